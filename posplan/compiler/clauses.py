@@ -1,0 +1,220 @@
+"""Pass 2 for clauses: lowering, classifying, and the warnings a rule writer wants.
+
+Warnings (DESIGN.md §4): singleton variables; time variables that no interval or ordering
+relates to the head's interval; and arguments written in the wrong order where the declared
+parameter types show it (the paper writes ``within-horizontal-reach`` one way in Rule 1 and
+the other in Rule 2). Such a swap is reordered to the declared order, and said so.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from posplan.compiler.declarations import meta_pairs
+from posplan.compiler.literals import BodyCompiler, interval_vars, time_variables
+from posplan.compiler.lower import ClauseScope, literal_terms, walk
+from posplan.compiler.program import Clause, Literal, goal_key
+from posplan.compiler.symbols import BUILTINS, SymbolTable
+from posplan.dsl import ast
+from posplan.dsl.source import did_you_mean
+
+RULE_META_KEYS = ("comfort", "tags", "doc")
+
+
+def evident_type(node: ast.Term, evidence: dict[str, list[tuple[int, str]]], owner: int):
+    """The type an argument evidently has: a part path is a ``part``, a number a
+    ``number``, a variable the type its other typed occurrences give it (ignoring those in
+    the compound ``owner``, the one under suspicion)."""
+    if isinstance(node, ast.PartPath):
+        return "part"
+    if isinstance(node, ast.Number):
+        return "number"
+    if isinstance(node, ast.Var):
+        types = {t for o, t in evidence.get(node.name, ()) if o != owner}
+        return types.pop() if len(types) == 1 else None
+    return None
+
+
+def find_swaps(terms: list[ast.Term], table: SymbolTable, scope: ClauseScope, body: BodyCompiler):
+    """Record in ``scope.swaps`` the argument order of each compound whose arguments are
+    evidently swapped against its declared types, and warn about it."""
+    typed: list[tuple[ast.Compound, tuple]] = []
+    evidence: dict[str, list[tuple[int, str]]] = {}
+    for term in terms:
+        for t in walk(term):
+            if isinstance(t, ast.Compound):
+                sig = table.signature(f"{t.functor}/{len(t.args)}")
+                if sig is None or sum(p.type is not None for p in sig.params) < 2:
+                    continue
+                typed.append((t, sig))
+                for arg, param in zip(t.args, sig.params):
+                    if isinstance(arg, ast.Var) and param.type:
+                        evidence.setdefault(arg.name, []).append((id(t), param.type))
+    for t, sig in typed:
+        have = [evident_type(a, evidence, id(t)) for a in t.args]
+        want = [p.type for p in sig.params]
+        for i in range(len(want)):
+            for j in range(i + 1, len(want)):
+                if (
+                    want[i] != want[j]
+                    and have[i] == want[j]
+                    and have[j] == want[i]
+                    and None not in (want[i], want[j])
+                ):
+                    order = list(range(len(want)))
+                    order[i], order[j] = j, i
+                    scope.swaps[id(t)] = tuple(order)
+                    declared = ", ".join(f"{p.name}: {p.type}" for p in sig.params)
+                    body.rep.warning(
+                        "swapped-arguments",
+                        f"the arguments of `{sig.indicator}` look swapped: argument {i + 1} "
+                        f"is a {have[i]} where a {want[i]} is declared; read as if written in "
+                        "the declared order",
+                        t.span,
+                        hint=f"declared as {sig.name}({declared}) at {sig.origin}",
+                    )
+
+
+def var_occurrences(head: ast.Term | None, body: tuple[ast.Literal, ...]) -> list[ast.Var]:
+    terms = [head] if head is not None else []
+    for lit in body:
+        terms.extend(literal_terms(lit))
+    return [t for term in terms for t in walk(term) if isinstance(t, ast.Var)]
+
+
+def warn_singletons(occurrences: list[ast.Var], body: BodyCompiler) -> set[str]:
+    counts = Counter(v.name for v in occurrences)
+    singles = set()
+    for v in occurrences:
+        if counts[v.name] == 1 and not v.name.startswith("_"):
+            singles.add(v.name)
+            body.rep.warning(
+                "singleton",
+                f"singleton variable `{v.name}`: it occurs only once in this clause",
+                v.span,
+                hint=f"if that is intended, call it `_{v.name}`",
+            )
+    return singles
+
+
+def warn_unrelated_times(
+    head: ast.Term, literals: tuple[ast.Literal, ...], times: set[str], singles: set[str],
+    body: BodyCompiler,
+) -> None:  # fmt: skip
+    """Warn about time variables that no interval or ordering connects to the head's."""
+    head_times = [
+        v.name for t in walk(head) if isinstance(t, ast.Compound)
+        and t.functor in ("achieve", "happen") and len(t.args) in (2, 3)
+        for v in interval_vars(t.args[-1])
+    ]  # fmt: skip
+    if not head_times:
+        return
+    parent = {name: name for name in times}
+
+    def find(x: str) -> str:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def link(names: list[str]) -> None:
+        names = [n for n in names if n in parent]
+        for a, b in zip(names, names[1:]):
+            parent[find(a)] = find(b)
+
+    first_seen: dict[str, ast.Var] = {}
+    for lit in literals:
+        for term in literal_terms(lit):
+            for t in walk(term):
+                if isinstance(t, ast.Var) and t.name in times:
+                    first_seen.setdefault(t.name, t)
+                if isinstance(t, ast.Compound) and t.functor in ("achieve", "happen", "holdat"):
+                    link([v.name for v in interval_vars(t.args[-1])])
+        if isinstance(lit, ast.Comparison):
+            link([t.name for s in (lit.left, lit.right) for t in walk(s) if isinstance(t, ast.Var)])
+    link(head_times)
+    root = find(head_times[0])
+    for name in sorted(times):
+        if find(name) != root and name not in singles and name in first_seen:
+            body.rep.warning(
+                "unrelated-time",
+                f"time variable `{name}` is not related to the head's interval by any "
+                "interval or ordering",
+                first_seen[name].span,
+                hint=f"order it against the head's times, e.g. `{head_times[0]} =< {name}`",
+            )
+
+
+def rule_meta(clause: ast.Clause, body: BodyCompiler) -> tuple[float, tuple[str, ...]]:
+    comfort, tags = 0.0, ()
+    for item in clause.meta:
+        if item.key == "comfort":
+            if isinstance(item.value, ast.Number):
+                comfort = float(item.value.value)
+            else:
+                body.rep.error("bad-comfort", "`comfort` is a number (lower is preferred)",
+                               item.value.span)  # fmt: skip
+        elif item.key == "tags":
+            if isinstance(item.value, ast.ListTerm) and all(
+                isinstance(t, ast.Atom) for t in item.value.items
+            ):
+                tags = tuple(t.name for t in item.value.items)
+            else:
+                body.rep.error("bad-tags", "`tags` is a list of words: `tags = [bending]`",
+                               item.value.span)  # fmt: skip
+        else:
+            hint = did_you_mean(item.key, RULE_META_KEYS)
+            if hint:
+                body.rep.warning("unknown-meta", f"unknown rule property `{item.key}`",
+                                 item.span, hint=hint)  # fmt: skip
+    return comfort, tags
+
+
+def compile_clause(
+    clause: ast.Clause, clause_id: int, table: SymbolTable, body: BodyCompiler,
+    style: str | None = None,
+) -> Clause | None:  # fmt: skip
+    """Compile one clause; None if it has errors (they are reported)."""
+    rep = body.rep
+    head_ind = f"{clause.head.functor}/{len(clause.head.args)}" if isinstance(
+        clause.head, ast.Compound) else f"{clause.head.name}/0"  # fmt: skip
+    if head_ind in BUILTINS or head_ind in ("holdat/2", "happen/2"):
+        rep.error("redefined-builtin", f"`{head_ind}` is built in and cannot be redefined",
+                  clause.head.span)  # fmt: skip
+        return None
+    scope = ClauseScope()
+    find_swaps([clause.head, *[t for lit in clause.body for t in literal_terms(lit)]],
+               table, scope, body)  # fmt: skip
+    body.check_parts(clause.head)
+    head = scope.term(clause.head)
+    times = time_variables(list(clause.body), clause.head)
+    literals: list[Literal] = []
+    ok = True
+    for lit in clause.body:
+        compiled = body.literal(lit, scope, times)
+        if compiled is None:
+            ok = False
+        else:
+            literals.append(compiled)
+    singles = warn_singletons(var_occurrences(clause.head, clause.body), body)
+    warn_unrelated_times(clause.head, clause.body, times, singles, body)
+    comfort, tags = rule_meta(clause, body)
+    if not ok:
+        return None
+    pure = all(lit.kind in ("goal", "builtin") for lit in literals) and not any(
+        isinstance(t, ast.PartPath) for t in walk(clause.head)
+    )
+    return Clause(
+        id=clause_id,
+        key=goal_key(head),
+        head=head,
+        body=tuple(literals),
+        var_names=tuple(scope.names),
+        style=style or clause.style,
+        name=clause.name,
+        comfort=comfort,
+        tags=tags,
+        meta=meta_pairs(clause.meta),
+        origin=rep.origin(clause.span),
+        pure=pure,
+    )

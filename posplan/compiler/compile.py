@@ -1,0 +1,181 @@
+"""The compiler's entry points: ``.rules`` files in, a :class:`Program` out (DESIGN.md §5).
+
+Stages: load (parse each file, follow imports, add the prelude), declare (pass 1: the symbol
+table), compile (pass 2: clauses, primitives, deductions, profiles, tasks), index.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+
+from posplan.compiler.cache import cached_parse
+from posplan.compiler.clauses import compile_clause
+from posplan.compiler.decl_bodies import (
+    compile_deduction,
+    compile_primitive,
+    compile_profile,
+    compile_task,
+)
+from posplan.compiler.declarations import declare
+from posplan.compiler.imports import Loader, LoadedFile
+from posplan.compiler.literals import BodyCompiler
+from posplan.compiler.program import Origin, Param, Program, Signature
+from posplan.compiler.reporter import Reporter
+from posplan.compiler.symbols import SymbolTable
+from posplan.dsl import ast
+from posplan.dsl.parser import parse_source
+from posplan.dsl.source import Source
+from posplan.errors import Diagnostic, SourceError
+from posplan.plugins import plugins
+
+
+@dataclass(frozen=True)
+class Compilation:
+    """The outcome of compiling: the program (None if there were errors) and every
+    diagnostic, errors and warnings, in file order."""
+
+    program: Program | None
+    diagnostics: tuple[Diagnostic, ...]
+
+    @property
+    def errors(self) -> tuple[Diagnostic, ...]:
+        return tuple(d for d in self.diagnostics if d.severity == "error")
+
+    @property
+    def warnings(self) -> tuple[Diagnostic, ...]:
+        return tuple(d for d in self.diagnostics if d.severity == "warning")
+
+
+def _plugin_signatures(table: SymbolTable) -> None:
+    """Plug-ins registered in Python are known without a declaration in any file."""
+    for key, spec in plugins.items():
+        if key not in table.signatures:
+            params = tuple(Param(n, t) for n, t in spec.params)
+            table.signatures[key] = Signature(spec.kind, spec.name, params, (),
+                                              Origin("<plugin>", 0, 0))  # fmt: skip
+
+
+def link(files: Sequence[LoadedFile], rep: Reporter) -> Program | None:
+    """Declare, then compile, every item of ``files`` (already in load order)."""
+    table = SymbolTable()
+    _plugin_signatures(table)
+    for f in files:
+        rep.source = f.source
+        for item in f.tree.items:
+            declare(item, table, rep)
+    body = BodyCompiler(table, rep)
+    clauses, deductions = [], []
+    primitives, profiles, tasks = {}, {}, {}
+    pending_profiles = []
+    for f in files:
+        rep.source = f.source
+        for item in f.tree.items:
+            if isinstance(item, ast.Clause):
+                compiled = compile_clause(item, len(clauses), table, body)
+                if compiled is not None:
+                    clauses.append(compiled)
+                clauses.extend(_aux(body, table, len(clauses), item))
+            elif isinstance(item, ast.Declaration):
+                kw = item.keyword
+                if kw == "primitive":
+                    prim = compile_primitive(item, body)
+                    if prim is not None:
+                        primitives[f"{prim.indicator}"] = prim
+                elif kw == "deduction" and item.head is not None:
+                    ded = compile_deduction(item, len(deductions), table, body)
+                    if ded is not None:
+                        deductions.append(ded)
+                elif kw == "profile" and isinstance(item.subject, ast.Atom):
+                    pending_profiles.append((f.source, item))
+                elif kw == "task" and item.body:
+                    task = compile_task(item, body)
+                    if task is not None:
+                        tasks[f"{task.name}/{_arity(task.pattern)}"] = task
+    for source, item in pending_profiles:
+        rep.source = source
+        prof = compile_profile(item, table, body)
+        profiles[prof.name] = prof
+    if rep.failed:
+        return None
+    return Program(
+        clauses=tuple(clauses),
+        deductions=tuple(deductions),
+        primitives=MappingProxyType(primitives),
+        signatures=MappingProxyType(dict(table.signatures)),
+        parts=MappingProxyType(dict(table.parts)),
+        profiles=MappingProxyType(profiles),
+        tasks=MappingProxyType(tasks),
+        dynamic=frozenset(table.dynamic),
+        sources=tuple((f.source.path, _digest(f.source.text)) for f in files),
+    )
+
+
+def _aux(body: BodyCompiler, table: SymbolTable, first_id: int, item: ast.Clause) -> list:
+    """Clauses made for negated conjunctions while compiling ``item``."""
+    out = []
+    while body.aux_clauses:
+        head, lits = body.aux_clauses.pop(0)
+        aux = ast.Clause(head, lits, "prolog", arrow=":-", span=item.span)
+        table.heads.setdefault(f"{head.functor}/{len(head.args)}", body.rep.origin(item.span))
+        compiled = compile_clause(aux, first_id + len(out), table, body, style="auxiliary")
+        if compiled is not None:
+            out.append(compiled)
+    return out
+
+
+def _arity(term) -> int:
+    return len(term.args) if hasattr(term, "args") else 0
+
+
+def _digest(text: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def check_rules(
+    paths: Iterable[str | Path] = (),
+    *,
+    texts: Iterable[tuple[str, str]] = (),
+    search_path: Iterable[str | Path] = (),
+    use_cache: bool = True,
+) -> Compilation:
+    """Compile ``.rules`` files (and in-memory ``(name, text)`` pairs) and report
+    everything; never raises for a problem in the rules themselves."""
+    loader = Loader(cached_parse if use_cache else parse_source, search_path)
+    try:
+        for path in paths:
+            loader.load(Path(path))
+        for name, text in texts:
+            loader.load(Path(name), Source(name, text))
+    except SourceError as exc:
+        return Compilation(None, tuple(loader.diagnostics) + exc.diagnostics)
+    rep = Reporter()
+    rep.diagnostics.extend(loader.diagnostics)
+    if rep.failed:
+        return Compilation(None, tuple(rep.diagnostics))
+    program = link(loader.files, rep)
+    return Compilation(program, tuple(rep.diagnostics))
+
+
+def compile_rules(
+    paths: Iterable[str | Path] = (),
+    *,
+    texts: Iterable[tuple[str, str]] = (),
+    search_path: Iterable[str | Path] = (),
+    use_cache: bool = True,
+) -> Program:
+    """Compile ``.rules`` files into a :class:`Program`; raises :class:`SourceError` with
+    every error (and the warnings) when there are errors."""
+    result = check_rules(paths, texts=texts, search_path=search_path, use_cache=use_cache)
+    if result.program is None:
+        raise SourceError(result.diagnostics)
+    return result.program
+
+
+def compile_text(text: str, path: str = "<text>", **options) -> Program:
+    """Compile one rule text held in memory (with the prelude, unless it opts out)."""
+    return compile_rules(texts=[(path, text)], **options)

@@ -1,0 +1,143 @@
+"""Finding the files a program is made of: imports, the prelude, the standard library.
+
+``import name.`` looks for ``name.rules`` in the standard library, then in the folders of the
+search path, then in the importing file's folder; ``import "path/file.rules".`` does the same
+with a path, and a path that starts with ``./`` or ``../`` is taken from the importing file's
+folder only. Every file imports the prelude (``stdlib_rules/prelude.rules``: the declarations
+of the standard relations, constraints, parts and primitives) unless it says ``no prelude.``.
+A cycle of imports is an error that names the cycle.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from posplan.dsl import ast
+from posplan.dsl.parser import read_source
+from posplan.dsl.source import Source
+from posplan.errors import Diagnostic, SourceError
+
+STDLIB_LABEL = "<stdlib>"
+PRELUDE = "prelude"
+
+
+def stdlib_dir() -> Path:
+    return Path(str(resources.files("posplan.stdlib_rules")))
+
+
+@dataclass(frozen=True, slots=True)
+class LoadedFile:
+    """A parsed file of the program, with the name messages use for it."""
+
+    source: Source
+    tree: ast.RuleFile
+    stdlib: bool
+
+
+def display_name(path: Path) -> str:
+    """Standard-library files are shown as ``<stdlib>/name.rules``, never as a machine path."""
+    try:
+        return f"{STDLIB_LABEL}/{path.resolve().relative_to(stdlib_dir().resolve())}"
+    except ValueError:
+        return str(path)
+
+
+class Loader:
+    """Loads root files and, depth first, everything they import (each file once)."""
+
+    def __init__(
+        self,
+        parse: Callable[[Source], ast.RuleFile],
+        search_path: Iterable[str | Path] = (),
+    ) -> None:
+        self.parse = parse
+        self.search_path = [Path(p) for p in search_path]
+        self.files: list[LoadedFile] = []
+        self.diagnostics: list[Diagnostic] = []
+        self._done: set[Path] = set()
+        self._stack: list[Path] = []
+
+    def load(self, path: Path, source: Source | None = None) -> None:
+        resolved = path.resolve()
+        if resolved in self._done:
+            return
+        if source is None:
+            source = read_source(path)
+            source.path = display_name(path)
+        tree = self.parse(source)
+        self._stack.append(resolved)
+        if not any(_is_no_prelude(i) for i in tree.items):
+            self.load(stdlib_dir() / f"{PRELUDE}.rules")
+        for item in tree.items:
+            if isinstance(item, ast.Declaration) and item.keyword == "import":
+                self._import(item, path, source)
+            elif isinstance(item, ast.Declaration) and item.keyword == "no":
+                if not _is_no_prelude(item):
+                    self._error(source, item.subject.span, "bad-option",
+                                "the only `no` declaration is `no prelude.`")  # fmt: skip
+        self._stack.pop()
+        self._done.add(resolved)
+        stdlib = source.path.startswith(STDLIB_LABEL)
+        self.files.append(LoadedFile(source, tree, stdlib))
+
+    def _import(self, item: ast.Declaration, importer: Path, source: Source) -> None:
+        subject = item.subject
+        if isinstance(subject, ast.Atom):
+            wanted = subject.name + ".rules"
+        elif isinstance(subject, ast.String):
+            wanted = subject.value
+        else:
+            self._error(source, subject.span, "bad-import",
+                        'import a library by name (`import reach.`) or a file by path '
+                        '(`import "my/rules.rules".`)')  # fmt: skip
+            return
+        found = self._resolve(wanted, importer.parent)
+        if found is None:
+            where = ["the standard library", *map(str, self.search_path)]
+            where.append(str(importer.parent) if str(importer.parent) != "." else "this folder")
+            self._error(source, subject.span, "missing-import",
+                        f"cannot find `{wanted}` to import; looked in " + ", ".join(where),
+                        hint="check the name, or give the file's path in quotes")  # fmt: skip
+            return
+        resolved = found.resolve()
+        if resolved in self._stack:
+            cycle = self._stack[self._stack.index(resolved) :] + [resolved]
+            names = " → ".join(display_name(p) if p.is_relative_to(stdlib_dir().resolve())
+                               else p.name for p in cycle)  # fmt: skip
+            self._error(source, subject.span, "import-cycle", f"import cycle: {names}",
+                        hint="move what both files need into a third file they both import")  # fmt: skip
+            return
+        try:
+            self.load(found)
+        except SourceError as exc:
+            self.diagnostics.extend(exc.diagnostics)
+
+    def _resolve(self, wanted: str, folder: Path) -> Path | None:
+        candidate = Path(wanted)
+        if candidate.is_absolute():
+            return candidate if candidate.is_file() else None
+        if wanted.startswith(("./", "../")):
+            places = [folder]
+        else:
+            places = [stdlib_dir(), *self.search_path, folder]
+        for place in places:
+            path = place / candidate
+            if path.is_file():
+                return path
+        return None
+
+    def _error(self, source: Source, span: ast.Span, code: str, message: str,
+               hint: str | None = None) -> None:  # fmt: skip
+        self.diagnostics.append(source.diagnostic("error", code, message, span, hint=hint))
+
+
+def _is_no_prelude(item: ast.Item) -> bool:
+    return (
+        isinstance(item, ast.Declaration)
+        and item.keyword == "no"
+        and isinstance(item.subject, ast.Atom)
+        and item.subject.name == "prelude"
+    )

@@ -1,0 +1,292 @@
+"""Pass 2: classifying body literals and checking the names they use (paper §2.3, Table 6).
+
+Each literal becomes a :class:`~posplan.compiler.program.Literal` of one kind: ``query``
+(``?G``, asked of the world), ``goal`` (reduced by rules), ``condition`` (``holdat``),
+``action`` (``happen`` of a declared primitive), ``ordering`` (a comparison of time points),
+``constraint`` (a goal no rule reduces, handed to a solver) or ``builtin`` (Prolog's
+unification and arithmetic). Unknown names and wrong arities are errors with a suggestion.
+"""
+
+from __future__ import annotations
+
+from posplan.compiler.lower import ClauseScope, walk
+from posplan.compiler.program import Literal
+from posplan.compiler.reporter import Reporter
+from posplan.compiler.symbols import BUILTINS, SymbolTable, arities_of
+from posplan.compiler.terms import Struct
+from posplan.dsl import ast
+from posplan.dsl.source import did_you_mean
+
+ORDERING_OPS = frozenset({"<", "=<", ">", ">=", "=", "=:="})
+
+
+def indicator_of(term: ast.Term) -> str | None:
+    if isinstance(term, ast.Atom):
+        return f"{term.name}/0"
+    if isinstance(term, ast.Compound):
+        return f"{term.functor}/{len(term.args)}"
+    return None
+
+
+def interval_vars(term: ast.Term) -> list[ast.Var]:
+    """The variables of an interval ``[T1, T2]`` or a time point ``T``."""
+    if isinstance(term, ast.ListTerm):
+        return [t for t in term.items if isinstance(t, ast.Var)]
+    return [term] if isinstance(term, ast.Var) else []
+
+
+def time_variables(literals: list[ast.Literal], head: ast.Term | None) -> set[str]:
+    """Names of variables used as time points: in the intervals of ``achieve`` and
+    ``happen`` and the time of ``holdat``, anywhere in the clause."""
+    out: set[str] = set()
+    terms = [head] if head is not None else []
+    for lit in literals:
+        if isinstance(lit, (ast.Call, ast.Query)):
+            terms.append(lit.term)
+    for term in terms:
+        for t in walk(term):
+            if isinstance(t, ast.Compound):
+                if t.functor in ("achieve", "happen") and len(t.args) in (2, 3):
+                    out.update(v.name for v in interval_vars(t.args[-1]))
+                elif t.functor == "holdat" and len(t.args) == 2:
+                    out.update(v.name for v in interval_vars(t.args[1]))
+    out.discard("_")
+    return out
+
+
+class BodyCompiler:
+    """Compiles the body literals of clauses against one symbol table."""
+
+    def __init__(self, table: SymbolTable, rep: Reporter) -> None:
+        self.table = table
+        self.rep = rep
+        self._callable = table.callable()
+        self._fluents = table.fluents()
+        self._achievable = table.achievable()
+        self.aux_clauses: list[tuple[ast.Compound, tuple[ast.Literal, ...]]] = []
+
+    # --- name checks ---------------------------------------------------------------------
+
+    def _unknown(self, what: str, ind: str, span: ast.Span, known: set[str]) -> None:
+        name = ind.rsplit("/", 1)[0]
+        others = arities_of(name, known)
+        if others:
+            self.rep.error(
+                "wrong-arity",
+                f"{what} `{ind}` is not known; `{name}` is known with "
+                + " and ".join(f"{o.rsplit('/', 1)[1]} arguments" for o in others),
+                span,
+                hint=f"check the number of arguments of `{name}`",
+            )
+            return
+        names = {k.rsplit("/", 1)[0] for k in known}
+        self.rep.error(
+            "unknown-predicate" if what == "predicate" else f"unknown-{what.split()[0]}",
+            f"unknown {what} `{ind}`",
+            span,
+            hint=did_you_mean(name, names)
+            or "define it with a rule, or declare it (see docs/language.md)",
+        )
+
+    def _check_callable(self, term: ast.Term, span: ast.Span) -> str | None:
+        if isinstance(term, ast.Var):
+            self.rep.error(
+                "variable-goal",
+                f"the variable `{term.name}` cannot be called as a goal",
+                span,
+                hint="posplan's Horn subset has no call/1; name the predicate",
+            )
+            return None
+        ind = indicator_of(term)
+        if ind is None:
+            self.rep.error("not-callable", "a number, string or list is not a goal", span)
+            return None
+        return ind
+
+    def check_parts(self, term: ast.Term) -> None:
+        if not self.table.parts:
+            return
+        for t in walk(term):
+            if isinstance(t, ast.PartPath) and isinstance(t.part, ast.Atom):
+                if t.part.name not in self.table.parts:
+                    self.rep.error(
+                        "unknown-part",
+                        f"unknown body part `{t.part.name}`",
+                        t.part.span,
+                        hint=did_you_mean(t.part.name, self.table.parts)
+                        or "declare it with `part name.`",
+                    )
+
+    # --- classification ------------------------------------------------------------------
+
+    def literal(self, lit: ast.Literal, scope: ClauseScope, times: set[str]) -> Literal | None:
+        """Classify and check one literal; None when it is in error (already reported)."""
+        origin = self.rep.origin(lit.span)
+        if isinstance(lit, ast.Comparison):
+            self.check_parts(lit.left)
+            self.check_parts(lit.right)
+            kind = "builtin"
+            if lit.op in ORDERING_OPS:
+                names = {
+                    t.name for side in (lit.left, lit.right) for t in walk(side)
+                    if isinstance(t, ast.Var)
+                }  # fmt: skip
+                if names and names <= times:
+                    kind = "ordering"
+            term = Struct(lit.op, (scope.term(lit.left), scope.term(lit.right)))
+            return Literal(kind, term, False, origin)
+        if isinstance(lit, ast.Query):
+            return self._query(lit, scope, origin)
+        if isinstance(lit, ast.Property):
+            self.rep.error(
+                "misplaced-property",
+                f"`{lit.key} ...` belongs in a primitive's declaration, not here",
+                lit.span,
+            )
+            return None
+        return self._call(lit.term, lit.span, scope, origin)
+
+    def _query(self, lit: ast.Query, scope: ClauseScope, origin) -> Literal | None:
+        term = lit.term
+        self.check_parts(term)
+        if isinstance(term, ast.Compound) and term.functor == "," and len(term.args) == 2:
+            return self._negated_conjunction(lit, scope, origin)
+        ind = self._check_callable(term, lit.span)
+        if ind is None:
+            return None
+        if ind == "holdat/2":
+            self._check_fluent(term.args[0], lit.span)
+            return Literal("query", scope.term(term), lit.negated, origin)
+        if ind in BUILTINS:
+            return Literal("builtin", scope.term(term), lit.negated, origin)
+        sig = self.table.signature(ind)
+        if ind not in self._callable and ind not in self._fluents:
+            self._unknown("predicate", ind, lit.span, self._callable | self._fluents)
+            return None
+        if lit.negated and (sig is None or sig.kind != "relation"):
+            kind = "goal"
+        else:
+            kind = "query"
+        return Literal(kind, scope.term(term), lit.negated, origin)
+
+    def _negated_conjunction(self, lit: ast.Query, scope: ClauseScope, origin) -> Literal:
+        """``\\+ (A, B)`` becomes ``\\+ '$negN'(Vars)`` with the clause
+        ``'$negN'(Vars) :- A, B.``, as a Prolog compiler would do it."""
+        conj: list[ast.Term] = []
+        t = lit.term
+        while isinstance(t, ast.Compound) and t.functor == "," and len(t.args) == 2:
+            conj.append(t.args[0])
+            t = t.args[1]
+        conj.append(t)
+        names = list(
+            dict.fromkeys(
+                v.name for c in conj for v in walk(c) if isinstance(v, ast.Var) and v.name != "_"
+            )
+        )
+        head = ast.Compound(
+            f"$neg{len(self.aux_clauses) + 1}",
+            tuple(ast.Var(n, lit.span) for n in names),
+            span=lit.span,
+        )
+        body = tuple(_as_literal(c) for c in conj)
+        self.aux_clauses.append((head, body))
+        self._callable.add(indicator_of(head))
+        return Literal("goal", scope.term(head), True, origin)
+
+    def _call(self, term: ast.Term, span: ast.Span, scope: ClauseScope, origin) -> Literal | None:
+        self.check_parts(term)
+        ind = self._check_callable(term, span)
+        if ind is None:
+            return None
+        if ind == "achieve/3":
+            kind = self._achieve(term, span)
+        elif ind == "holdat/2":
+            self._check_fluent(term.args[0], span)
+            kind = "condition"
+        elif ind == "happen/2":
+            kind = self._happen(term, span)
+        elif ind == "not/1":
+            inner = ast.Query(term.args[0], negated=True, span=span)
+            return self._query(inner, scope, origin)
+        elif ind in BUILTINS:
+            kind = "builtin"
+        elif self.table.defined_by_clauses(ind) or ind in self.table.deduction_heads:
+            kind = "goal"
+        elif (sig := self.table.signature(ind)) is not None and sig.kind != "function":
+            kind = "query" if sig.kind == "relation" else "constraint"
+        elif ind in self._fluents:
+            kind = "condition"
+        else:
+            if ind in self.table.primitives:
+                self.rep.error(
+                    "primitive-as-goal",
+                    f"`{ind}` is a primitive motion; perform it with `happen(...)`",
+                    span,
+                    hint=f"write happen({term.functor}(...), [T1, T2])",
+                )
+                return None
+            self._unknown("predicate", ind, span, self._callable)
+            return None
+        if kind is None:
+            return None
+        return Literal(kind, scope.term(term), False, origin)
+
+    def _achieve(self, term: ast.Compound, span: ast.Span) -> str | None:
+        goal = term.args[1]
+        ind = indicator_of(goal)
+        if ind is None:
+            if isinstance(goal, ast.Var):
+                return "goal"
+            self.rep.error("bad-goal", "the goal of `achieve` must be a term", goal.span)
+            return None
+        self._check_interval(term.args[2])
+        if f"achieve:{ind}" in self.table.heads:
+            return "goal"
+        if ind in self._achievable:
+            return "constraint"
+        self._unknown("goal", ind, goal.span, self._achievable)
+        return None
+
+    def _happen(self, term: ast.Compound, span: ast.Span) -> str | None:
+        action = term.args[0]
+        self._check_interval(term.args[1])
+        ind = indicator_of(action)
+        if ind is None:
+            if isinstance(action, ast.Var):
+                return "action"
+            self.rep.error("bad-action", "`happen` needs a primitive motion", action.span)
+            return None
+        if ind not in self.table.primitives:
+            self._unknown("primitive", ind, action.span, set(self.table.primitives))
+            return None
+        return "action"
+
+    def _check_fluent(self, fluent: ast.Term, span: ast.Span) -> None:
+        ind = indicator_of(fluent)
+        if ind is None:
+            if not isinstance(fluent, ast.Var):
+                self.rep.error("bad-condition", "a condition must be a term", fluent.span)
+            return
+        if ind not in self._fluents:
+            self._unknown("condition", ind, fluent.span, self._fluents)
+
+    def _check_interval(self, interval: ast.Term) -> None:
+        if isinstance(interval, ast.Var):
+            return
+        if isinstance(interval, ast.ListTerm) and len(interval.items) == 2 and not interval.tail:
+            return
+        self.rep.error(
+            "bad-interval",
+            "an interval is written `[Start, End]`",
+            interval.span,
+            hint="give the two time points of the goal or the action, e.g. `[T1, T2]`",
+        )
+
+
+def _as_literal(term: ast.Term) -> ast.Literal:
+    if isinstance(term, ast.Compound) and len(term.args) == 2 and term.functor in (
+        "=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=",
+        "@<", "@>", "@=<", "@>=",
+    ):  # fmt: skip
+        return ast.Comparison(term.functor, term.args[0], term.args[1], span=term.span)
+    return ast.Call(term, span=term.span)

@@ -1,0 +1,112 @@
+"""Parsing ``.rules`` text into the AST (paper §2.3): the first stage of the pipeline.
+
+The grammar (``grammar.lark``, package data) is loaded once into an LALR parser whose
+transformer builds AST nodes while it parses. Lark's exceptions never leave this module: each
+becomes a :class:`~posplan.errors.SourceError` with ``file:line:col``, the line, a caret,
+what was expected, and a likely fix.
+"""
+
+from __future__ import annotations
+
+import functools
+from importlib import resources
+from pathlib import Path
+
+from lark import Lark
+from lark.exceptions import UnexpectedEOF, UnexpectedInput
+
+from posplan.dsl import ast
+from posplan.dsl.source import Source
+from posplan.dsl.syntax_errors import describe_syntax_error
+from posplan.dsl.transform import ShapeError, ToAst
+from posplan.errors import SourceError, UsageError
+
+
+@functools.cache
+def _parser(start: str) -> Lark:
+    grammar = resources.files("posplan.dsl").joinpath("grammar.lark").read_text("utf-8")
+    return Lark(
+        grammar,
+        parser="lalr",
+        lexer="contextual",
+        transformer=ToAst(),
+        start=start,
+        maybe_placeholders=False,
+    )
+
+
+def parse_source(source: Source) -> ast.RuleFile:
+    """Parse one source text into a :class:`~posplan.dsl.ast.RuleFile`.
+
+    Raises :class:`SourceError` with one diagnostic at the first syntax error.
+    """
+    try:
+        items = _parser("start").parse(source.text)
+    except ShapeError as exc:
+        raise SourceError(
+            [source.diagnostic("error", exc.code, exc.message, exc.span, hint=exc.hint)]
+        ) from None
+    except (UnexpectedInput, UnexpectedEOF) as exc:
+        raise SourceError([describe_syntax_error(source, exc)]) from None
+    return ast.RuleFile(source.path, items)
+
+
+def parse_text(text: str, path: str = "<text>") -> ast.RuleFile:
+    """Parse ``text`` as a ``.rules`` file named ``path`` (the name appears in messages)."""
+    return parse_source(Source(path, text))
+
+
+def read_source(path: str | Path) -> Source:
+    """Read a ``.rules`` file as UTF-8; an unreadable file is a :class:`UsageError`."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UsageError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise UsageError(f"{path}: is a folder, not a .rules file") from None
+    except UnicodeDecodeError as exc:
+        raise UsageError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot be read: {exc.strerror}") from None
+    return Source(str(path), text)
+
+
+def parse_file(path: str | Path) -> ast.RuleFile:
+    """Read and parse one ``.rules`` file."""
+    return parse_source(read_source(path))
+
+
+def parse_goal(text: str, path: str = "<goal>") -> ast.Term:
+    """Parse a goal such as ``pick-up(agent, block)`` (a task file's ``goal``, or the goal of
+    ``posplan query``): one term, with or without a final full stop."""
+    stripped = text.rstrip()
+    if not stripped.endswith("."):
+        stripped += " ."
+    source = Source(path, stripped)
+    rule_file = parse_source(source)
+    if len(rule_file.items) != 1 or not isinstance(rule_file.items[0], ast.Clause):
+        raise SourceError(
+            [
+                source.diagnostic(
+                    "error",
+                    "bad-goal",
+                    "a goal is one term such as `pick-up(agent, block)`",
+                    ast.Span(1, 1, 1, len(text) + 1),
+                )
+            ]
+        )
+    clause = rule_file.items[0]
+    if clause.style != "fact":
+        raise SourceError(
+            [
+                source.diagnostic(
+                    "error",
+                    "bad-goal",
+                    "a goal is one term, not a rule",
+                    clause.span,
+                    hint="write only the goal, e.g. `ancestor(tom, X)`",
+                )
+            ]
+        )
+    return clause.head
+

@@ -1,0 +1,61 @@
+"""A source text with its name, and the making of diagnostics that point into it."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from posplan.dsl.ast import Span
+from posplan.errors import Diagnostic
+
+
+@dataclass(slots=True)
+class Source:
+    """The text of one ``.rules`` file (or of a goal typed on the command line)."""
+
+    path: str
+    text: str
+    _lines: list[str] | None = field(default=None, repr=False)
+
+    def line(self, number: int) -> str:
+        """Line ``number`` (1-based) without its newline, or "" past the end."""
+        if self._lines is None:
+            self._lines = self.text.splitlines()
+        if 1 <= number <= len(self._lines):
+            return self._lines[number - 1]
+        return ""
+
+    def diagnostic(
+        self,
+        severity: str,
+        code: str,
+        message: str,
+        span: Span,
+        hint: str | None = None,
+        notes: Iterable[str] = (),
+    ) -> Diagnostic:
+        line = max(span.line, 1)
+        column = max(span.column, 1)
+        if span.end_line == span.line and span.end_column > span.column:
+            width = span.end_column - span.column
+        else:
+            width = 1
+        return Diagnostic(
+            severity=severity,
+            code=code,
+            message=message,
+            path=self.path,
+            line=line,
+            column=column,
+            width=width,
+            source_line=self.line(line),
+            hint=hint,
+            notes=tuple(notes),
+        )
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
+    """"did you mean `x`?" for the closest candidate, or None when nothing is close."""
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f"did you mean `{close[0]}`?" if close else None

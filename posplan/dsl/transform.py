@@ -1,0 +1,298 @@
+"""Lark parse → posplan AST, built inline while the LALR parser runs (no parse tree).
+
+Each method is named after a rule or alias of ``grammar.lark`` and returns a frozen AST node
+with its span. Shape errors that the grammar cannot express (an unknown declaration keyword,
+a fact that is a comparison) are raised as :class:`ShapeError` and turned into diagnostics by
+the parser, which knows the file.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from lark import Token, Transformer
+
+from posplan.dsl import ast
+from posplan.dsl.ast import Span
+
+DECLARATION_KEYWORDS = (
+    "rule",
+    "deduction",
+    "import",
+    "no",
+    "part",
+    "relation",
+    "constraint",
+    "function",
+    "primitive",
+    "profile",
+    "task",
+)
+
+_ESCAPES = {"n": "\n", "t": "\t", "\\": "\\", "'": "'", '"': '"', "0": "\0", "r": "\r"}
+_ESCAPE_RE = re.compile(r"\\(.)|''")
+
+
+class ShapeError(Exception):
+    """A parse that the grammar accepts but the language does not; carries where and why."""
+
+    def __init__(self, message: str, span: Span, hint: str | None = None, code: str = "syntax"):
+        super().__init__(message)
+        self.message = message
+        self.span = span
+        self.hint = hint
+        self.code = code
+
+
+def token_span(tok: Token) -> Span:
+    return Span(tok.line, tok.column, tok.end_line, tok.end_column)
+
+
+def span_of(node: Any) -> Span:
+    return token_span(node) if isinstance(node, Token) else node.span
+
+
+def join(first: Any, last: Any) -> Span:
+    a, b = span_of(first), span_of(last)
+    return Span(a.line, a.column, b.end_line, b.end_column)
+
+
+def _unquote(text: str) -> str:
+    body = text[1:-1]
+    if "\\" not in body and "''" not in body:
+        return body
+    return _ESCAPE_RE.sub(lambda m: "'" if m.group(0) == "''" else _ESCAPES.get(m.group(1), m.group(1)), body)
+
+
+class _DeclBody:
+    __slots__ = ("literals", "head")
+
+    def __init__(self, literals: tuple[ast.Literal, ...], head: ast.Term | None) -> None:
+        self.literals = literals
+        self.head = head
+
+
+def _head_term(lit: Any, what: str) -> ast.Term:
+    """The head of a clause must be a plain callable term."""
+    if isinstance(lit, ast.Call) and isinstance(lit.term, (ast.Atom, ast.Compound)):
+        return lit.term
+    raise ShapeError(
+        f"{what} must be an atom or a compound term such as `parent(tom, bob)`",
+        lit.span,
+        hint="a query (`?G`), a negation or a comparison can only appear in a rule body",
+        code="bad-head",
+    )
+
+
+class ToAst(Transformer):
+    """Builds :mod:`posplan.dsl.ast` nodes; used as Lark's inline transformer."""
+
+    # --- items ---------------------------------------------------------------------------
+
+    def start(self, items: list[Any]) -> tuple[ast.Item, ...]:
+        return tuple(items)
+
+    def fact(self, c: list[Any]) -> ast.Clause:
+        head = _head_term(c[0], "a fact")
+        return ast.Clause(head, (), "fact", span=join(c[0], c[1]))
+
+    def prolog_rule(self, c: list[Any]) -> ast.Clause:
+        head = _head_term(c[0], "the head of a rule")
+        return ast.Clause(head, c[2], "prolog", arrow=":-", span=join(c[0], c[3]))
+
+    def paper_rule(self, c: list[Any]) -> ast.Clause:
+        body, arrow, head_lit, end = c
+        head = _head_term(head_lit, "the head of a rule")
+        return ast.Clause(head, body, "paper", arrow=str(arrow), span=join(body[0], end))
+
+    def declaration(self, c: list[Any]) -> ast.Item:
+        keyword, subject = c[0], subject_node(c[1])
+        meta: tuple[ast.MetaItem, ...] = ()
+        body = _DeclBody((), None)
+        for part in c[2:-1]:
+            if isinstance(part, _DeclBody):
+                body = part
+            else:
+                meta = part
+        span = join(keyword, c[-1])
+        word = str(keyword)
+        if word not in DECLARATION_KEYWORDS:
+            from posplan.dsl.source import did_you_mean
+
+            raise ShapeError(
+                f"`{word}` does not begin a declaration",
+                token_span(keyword),
+                hint=did_you_mean(word, DECLARATION_KEYWORDS)
+                or "declarations begin with one of: " + ", ".join(DECLARATION_KEYWORDS),
+                code="unknown-declaration",
+            )
+        if word == "rule":
+            if not isinstance(subject, ast.Atom):
+                raise ShapeError(
+                    "a rule's name must be a word such as `reach_far`",
+                    span_of(subject),
+                    code="bad-rule-name",
+                )
+            if body.head is None:
+                raise ShapeError(
+                    f"rule `{subject.name}` has no head: end its body with `=> head`",
+                    span,
+                    code="missing-head",
+                )
+            for lit in body.literals:
+                if isinstance(lit, ast.Property):
+                    raise ShapeError(
+                        f"`{lit.key} ...` is a declaration property, not a rule condition",
+                        lit.span,
+                        hint="write a call with parentheses, e.g. `holdat(F, T)`",
+                        code="property-in-rule",
+                    )
+            return ast.Clause(
+                body.head, body.literals, "rule", name=subject.name, meta=meta, span=span
+            )
+        return ast.Declaration(word, subject, meta, body.literals, body.head, span=span)
+
+    def prolog_declaration(self, c: list[Any]) -> ast.Directive:
+        word = c[1]
+        call = ast.Compound(str(word), tuple(c[2:-1]), span=join(word, c[-2]))
+        return ast.Directive((ast.Call(call, span=call.span),), span=join(c[0], c[-1]))
+
+    def directive(self, c: list[Any]) -> ast.Directive:
+        return ast.Directive(c[1], span=join(c[0], c[-1]))
+
+    def decl_body(self, c: list[Any]) -> _DeclBody:
+        if len(c) >= 2 and isinstance(c[-2], Token) and c[-2].type == "IMPLIES":
+            return _DeclBody(tuple(c[:-2]), _head_term(c[-1], "the head"))
+        return _DeclBody(tuple(c), None)
+
+    def conds(self, c: list[Any]) -> tuple[ast.Literal, ...]:
+        return tuple(c)
+
+    def meta(self, c: list[Any]) -> tuple[ast.MetaItem, ...]:
+        return tuple(c[1:])
+
+    def meta_item(self, c: list[Any]) -> ast.MetaItem:
+        return ast.MetaItem(str(c[0]), c[2], span=join(c[0], c[2]))
+
+    def indicator(self, c: list[Any]) -> ast.Compound:
+        name = subject_node(c[0])
+        arity = ast.Number(int(c[2]), token_span(c[2]))
+        return ast.Compound("/", (name, arity), span=join(c[0], c[2]))
+
+    # --- literals ------------------------------------------------------------------------
+
+    def property(self, c: list[Any]) -> ast.Property:
+        conditions = tuple(x for x in c[2:] if not isinstance(x, Token))
+        return ast.Property(str(c[0]), c[1], conditions, span=join(c[0], c[-1]))
+
+    def query(self, c: list[Any]) -> ast.Query:
+        return ast.Query(c[1], span=join(c[0], c[1]))
+
+    def neg_query(self, c: list[Any]) -> ast.Query:
+        return ast.Query(c[2], negated=True, span=join(c[0], c[2]))
+
+    def naf(self, c: list[Any]) -> ast.Query:
+        return ast.Query(c[1], negated=True, prolog=True, span=join(c[0], c[1]))
+
+    def comparison(self, c: list[Any]) -> ast.Comparison:
+        return ast.Comparison(str(c[1]), c[0], c[2], span=join(c[0], c[2]))
+
+    def call(self, c: list[Any]) -> ast.Call:
+        return ast.Call(c[0], span=c[0].span)
+
+    # --- terms ---------------------------------------------------------------------------
+
+    def binop(self, c: list[Any]) -> ast.Compound:
+        return ast.Compound(str(c[1]), (c[0], c[2]), span=join(c[0], c[2]))
+
+    def comparison_term(self, c: list[Any]) -> ast.Compound:
+        return ast.Compound(str(c[1]), (c[0], c[2]), span=join(c[0], c[2]))
+
+    def negate(self, c: list[Any]) -> ast.Term:
+        minus, operand = c
+        # As in Prolog, `-1` is a number and `- 1` the term -(1).
+        if (
+            str(minus) == "-"
+            and isinstance(operand, ast.Number)
+            and operand.span.line == minus.end_line
+            and operand.span.column == minus.end_column
+        ):
+            return ast.Number(-operand.value, span=join(minus, operand))
+        return ast.Compound(str(minus), (operand,), span=join(minus, operand))
+
+    def var(self, c: list[Token]) -> ast.Var:
+        return ast.Var(str(c[0]), token_span(c[0]))
+
+    def atom(self, c: list[Token]) -> ast.Atom:
+        return ast.Atom(str(c[0]), token_span(c[0]))
+
+    def qatom(self, c: list[Token]) -> ast.Atom:
+        return ast.Atom(_unquote(str(c[0])), token_span(c[0]))
+
+    def integer(self, c: list[Token]) -> ast.Number:
+        return ast.Number(int(c[0]), token_span(c[0]))
+
+    def float(self, c: list[Token]) -> ast.Number:
+        return ast.Number(float(c[0]), token_span(c[0]))
+
+    def string(self, c: list[Token]) -> ast.String:
+        return ast.String(_unquote(str(c[0])), token_span(c[0]))
+
+    def paren(self, c: list[Any]) -> ast.Term:
+        items = c[1:]
+        term = items[-1]
+        for item in reversed(items[:-1]):
+            term = ast.Compound(",", (item, term), span=join(item, term))
+        return term
+
+    def compound(self, c: list[Any]) -> ast.Compound:
+        functor = str(c[0])
+        if functor.startswith("'"):
+            functor = _unquote(functor)
+        args = tuple(c[2:])
+        return ast.Compound(functor, args, span=join(c[0], args[-1]))
+
+    def typed(self, c: list[Any]) -> ast.Typed:
+        return ast.Typed(c[0], c[1], span=join(c[0], c[1]))
+
+    def empty_list(self, c: list[Token]) -> ast.Atom:
+        return ast.Atom("[]", token_span(c[0]))
+
+    def list(self, c: list[Any]) -> ast.ListTerm:
+        tail = None
+        items = c[1:]
+        if len(items) >= 2 and isinstance(items[-2], Token) and items[-2].type == "BAR":
+            tail = items[-1]
+            items = items[:-2]
+        last = tail if tail is not None else items[-1]
+        return ast.ListTerm(tuple(items), tail, span=join(c[0], last))
+
+    def path(self, c: list[Token]) -> ast.PartPath:
+        owner_tok, _, part_tok = c
+        owner = _name_node(owner_tok)
+        part = _name_node(part_tok)
+        return ast.PartPath(owner, part, span=join(owner_tok, part_tok))
+
+    # Single-token subjects of declarations reach here as raw tokens.
+    def __default_token__(self, token: Token) -> Token:
+        return token
+
+
+def _name_node(tok: Token) -> ast.Var | ast.Atom:
+    if tok.type == "VAR":
+        return ast.Var(str(tok), token_span(tok))
+    return ast.Atom(str(tok), token_span(tok))
+
+
+def subject_node(node: Any) -> ast.Term:
+    """A declaration's subject as a term (the grammar may hand over a bare token)."""
+    if not isinstance(node, Token):
+        return node
+    if node.type == "VAR":
+        return ast.Var(str(node), token_span(node))
+    if node.type == "STRING":
+        return ast.String(_unquote(str(node)), token_span(node))
+    if node.type == "QATOM":
+        return ast.Atom(_unquote(str(node)), token_span(node))
+    return ast.Atom(str(node), token_span(node))

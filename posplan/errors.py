@@ -1,0 +1,100 @@
+"""posplan's one error root and the diagnostics it carries.
+
+Every problem a user can cause surfaces as a :class:`PosplanError`; the command line prints it
+and exits with its ``exit_code`` (2 for bad input or usage, DESIGN.md §10), never with a
+traceback. Errors in source text carry :class:`Diagnostic` objects that print as
+``file:line:col: error: message`` followed by the line and a caret (STYLE.md habit 5).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostic:
+    """One message about a place in a source file.
+
+    ``line`` and ``column`` are 1-based; ``width`` is how many characters the caret marks.
+    ``code`` names the kind of problem (``unknown-predicate``, ``singleton``...) for tools and
+    tests; ``hint`` is a likely fix ("did you mean `within-view-of`?").
+    """
+
+    severity: str
+    code: str
+    message: str
+    path: str
+    line: int
+    column: int
+    width: int = 1
+    source_line: str = ""
+    hint: str | None = None
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def location(self) -> str:
+        return f"{self.path}:{self.line}:{self.column}"
+
+    def render(self) -> str:
+        """The diagnostic as text: header, source line, caret, then hint and notes."""
+        out = [f"{self.location}: {self.severity}: {self.message}"]
+        if self.source_line:
+            text = self.source_line.expandtabs(1)
+            gutter = f"{self.line:>5} | "
+            out.append(gutter + text)
+            pad = " " * (len(gutter) - 2) + "| "
+            start = max(self.column - 1, 0)
+            width = max(1, min(self.width, max(len(text) - start, 1)))
+            out.append(pad + " " * start + "^" + "~" * (width - 1))
+        for note in self.notes:
+            out.append(f"      = note: {note}")
+        if self.hint:
+            out.append(f"      = help: {self.hint}")
+        return "\n".join(out)
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "severity": self.severity,
+            "code": self.code,
+            "message": self.message,
+            "path": self.path,
+            "line": self.line,
+            "column": self.column,
+            "hint": self.hint,
+            "notes": list(self.notes),
+        }
+
+
+class PosplanError(Exception):
+    """The root of every error that posplan reports to its user.
+
+    ``exit_code`` is what the command line exits with: 2 for bad input or usage.
+    """
+
+    exit_code = 2
+
+    def render(self) -> str:
+        return f"error: {self}"
+
+
+class UsageError(PosplanError):
+    """A command was called wrongly, or a file it names cannot be read."""
+
+
+class SourceError(PosplanError):
+    """Errors in ``.rules`` text, each a :class:`Diagnostic`; warnings found on the way ride
+    along so that a caller can still show them."""
+
+    def __init__(self, diagnostics: list[Diagnostic] | tuple[Diagnostic, ...]) -> None:
+        self.diagnostics = tuple(diagnostics)
+        errors = [d for d in self.diagnostics if d.severity == "error"]
+        first = errors[0] if errors else self.diagnostics[0]
+        super().__init__(f"{first.location}: {first.message}")
+
+    @property
+    def errors(self) -> tuple[Diagnostic, ...]:
+        return tuple(d for d in self.diagnostics if d.severity == "error")
+
+    def render(self) -> str:
+        ordered = sorted(self.diagnostics, key=lambda d: d.severity != "error")
+        return "\n".join(d.render() for d in ordered)

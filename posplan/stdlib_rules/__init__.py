@@ -1,0 +1,1 @@
+"""The standard rule library: ``.rules`` files shipped with posplan (the prelude first)."""
