@@ -83,7 +83,8 @@ class UsageError(PosplanError):
 
 class SourceError(PosplanError):
     """Errors in ``.rules`` text, each a :class:`Diagnostic`; warnings found on the way ride
-    along so that a caller can still show them."""
+    along so that a caller can still show them.
+    """
 
     def __init__(self, diagnostics: list[Diagnostic] | tuple[Diagnostic, ...]) -> None:
         self.diagnostics = tuple(diagnostics)

@@ -24,7 +24,8 @@ RULE_META_KEYS = ("comfort", "tags", "doc")
 def evident_type(node: ast.Term, evidence: dict[str, list[tuple[int, str]]], owner: int):
     """The type an argument evidently has: a part path is a ``part``, a number a
     ``number``, a variable the type its other typed occurrences give it (ignoring those in
-    the compound ``owner``, the one under suspicion)."""
+    the compound ``owner``, the one under suspicion).
+    """
     if isinstance(node, ast.PartPath):
         return "part"
     if isinstance(node, ast.Number):
@@ -37,7 +38,8 @@ def evident_type(node: ast.Term, evidence: dict[str, list[tuple[int, str]]], own
 
 def find_swaps(terms: list[ast.Term], table: SymbolTable, scope: ClauseScope, body: BodyCompiler):
     """Record in ``scope.swaps`` the argument order of each compound whose arguments are
-    evidently swapped against its declared types, and warn about it."""
+    evidently swapped against its declared types, and warn about it.
+    """
     typed: list[tuple[ast.Compound, tuple]] = []
     evidence: dict[str, list[tuple[int, str]]] = {}
     for term in terms:

@@ -20,7 +20,7 @@ from posplan.compiler.decl_bodies import (
     compile_task,
 )
 from posplan.compiler.declarations import declare
-from posplan.compiler.imports import Loader, LoadedFile
+from posplan.compiler.imports import LoadedFile, Loader
 from posplan.compiler.literals import BodyCompiler
 from posplan.compiler.program import Origin, Param, Program, Signature
 from posplan.compiler.reporter import Reporter
@@ -35,7 +35,8 @@ from posplan.plugins import plugins
 @dataclass(frozen=True)
 class Compilation:
     """The outcome of compiling: the program (None if there were errors) and every
-    diagnostic, errors and warnings, in file order."""
+    diagnostic, errors and warnings, in file order.
+    """
 
     program: Program | None
     diagnostics: tuple[Diagnostic, ...]
@@ -119,7 +120,12 @@ def _aux(body: BodyCompiler, table: SymbolTable, first_id: int, item: ast.Clause
     while body.aux_clauses:
         head, lits = body.aux_clauses.pop(0)
         aux = ast.Clause(head, lits, "prolog", arrow=":-", span=item.span)
-        table.heads.setdefault(f"{head.functor}/{len(head.args)}", body.rep.origin(item.span))
+        key = (
+            f"{head.functor}/{len(head.args)}"
+            if isinstance(head, ast.Compound)
+            else f"{head.name}/0"
+        )
+        table.heads.setdefault(key, body.rep.origin(item.span))
         compiled = compile_clause(aux, first_id + len(out), table, body, style="auxiliary")
         if compiled is not None:
             out.append(compiled)
@@ -144,7 +150,8 @@ def check_rules(
     use_cache: bool = True,
 ) -> Compilation:
     """Compile ``.rules`` files (and in-memory ``(name, text)`` pairs) and report
-    everything; never raises for a problem in the rules themselves."""
+    everything; never raises for a problem in the rules themselves.
+    """
     loader = Loader(cached_parse if use_cache else parse_source, search_path)
     try:
         for path in paths:
@@ -169,7 +176,8 @@ def compile_rules(
     use_cache: bool = True,
 ) -> Program:
     """Compile ``.rules`` files into a :class:`Program`; raises :class:`SourceError` with
-    every error (and the warnings) when there are errors."""
+    every error (and the warnings) when there are errors.
+    """
     result = check_rules(paths, texts=texts, search_path=search_path, use_cache=use_cache)
     if result.program is None:
         raise SourceError(result.diagnostics)

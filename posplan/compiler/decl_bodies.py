@@ -1,5 +1,6 @@
 """Pass 2 for declarations with bodies: primitives' effects, deduction rules, profiles and
-task goals (paper §2.1, §2.2 rule 6, §4, Table 6 Check-Consistency-of-Plan)."""
+task goals (paper §2.1, §2.2 rule 6, §4, Table 6 Check-Consistency-of-Plan).
+"""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ conditions, task expansions, profile targets) are compiled in pass 2.
 from __future__ import annotations
 
 from posplan.compiler.lower import ClauseScope
-from posplan.compiler.program import Origin, Param, Signature, goal_key
+from posplan.compiler.program import Param, Signature, goal_key
 from posplan.compiler.reporter import Reporter
 from posplan.compiler.symbols import PrimitiveInfo, SymbolTable
 from posplan.compiler.terms import Term
@@ -235,4 +235,3 @@ def _indicators(args: tuple[ast.Term, ...]):
             yield f"{arg.args[0].name}/{arg.args[1].value}"
         else:
             yield None
-

@@ -107,8 +107,8 @@ class Loader:
             cycle = self._stack[self._stack.index(resolved) :] + [resolved]
             names = " → ".join(display_name(p) if p.is_relative_to(stdlib_dir().resolve())
                                else p.name for p in cycle)  # fmt: skip
-            self._error(source, subject.span, "import-cycle", f"import cycle: {names}",
-                        hint="move what both files need into a third file they both import")  # fmt: skip
+            hint = "move what both files need into a third file that both import"
+            self._error(source, subject.span, "import-cycle", f"import cycle: {names}", hint)
             return
         try:
             self.load(found)

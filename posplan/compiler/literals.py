@@ -37,7 +37,8 @@ def interval_vars(term: ast.Term) -> list[ast.Var]:
 
 def time_variables(literals: list[ast.Literal], head: ast.Term | None) -> set[str]:
     """Names of variables used as time points: in the intervals of ``achieve`` and
-    ``happen`` and the time of ``holdat``, anywhere in the clause."""
+    ``happen`` and the time of ``holdat``, anywhere in the clause.
+    """
     out: set[str] = set()
     terms = [head] if head is not None else []
     for lit in literals:
@@ -63,7 +64,8 @@ class BodyCompiler:
         self._callable = table.callable()
         self._fluents = table.fluents()
         self._achievable = table.achievable()
-        self.aux_clauses: list[tuple[ast.Compound, tuple[ast.Literal, ...]]] = []
+        self.aux_clauses: list[tuple[ast.Atom | ast.Compound, tuple[ast.Literal, ...]]] = []
+        self._aux_count = 0
 
     # --- name checks ---------------------------------------------------------------------
 
@@ -171,7 +173,8 @@ class BodyCompiler:
 
     def _negated_conjunction(self, lit: ast.Query, scope: ClauseScope, origin) -> Literal:
         """``\\+ (A, B)`` becomes ``\\+ '$negN'(Vars)`` with the clause
-        ``'$negN'(Vars) :- A, B.``, as a Prolog compiler would do it."""
+        ``'$negN'(Vars) :- A, B.``, as a Prolog compiler would do it.
+        """
         conj: list[ast.Term] = []
         t = lit.term
         while isinstance(t, ast.Compound) and t.functor == "," and len(t.args) == 2:
@@ -183,11 +186,11 @@ class BodyCompiler:
                 v.name for c in conj for v in walk(c) if isinstance(v, ast.Var) and v.name != "_"
             )
         )
-        head = ast.Compound(
-            f"$neg{len(self.aux_clauses) + 1}",
-            tuple(ast.Var(n, lit.span) for n in names),
-            span=lit.span,
-        )
+        self._aux_count += 1
+        name = f"$neg{self._aux_count}"
+        head: ast.Atom | ast.Compound = ast.Atom(name, lit.span)
+        if names:
+            head = ast.Compound(name, tuple(ast.Var(n, lit.span) for n in names), span=lit.span)
         body = tuple(_as_literal(c) for c in conj)
         self.aux_clauses.append((head, body))
         self._callable.add(indicator_of(head))

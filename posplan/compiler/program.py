@@ -11,9 +11,9 @@ embed the compiler's output without the parser.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
-from typing import Mapping
 
 from posplan.compiler.terms import Struct, Term, first_arg_key
 
@@ -36,7 +36,8 @@ class Origin:
 @dataclass(frozen=True, slots=True)
 class Literal:
     """One classified body literal. ``term`` is the literal as a term: for a comparison or
-    an ordering it is ``op(Left, Right)``; for a query it is the queried term."""
+    an ordering it is ``op(Left, Right)``; for a query it is the queried term.
+    """
 
     kind: str
     term: Term
@@ -48,7 +49,8 @@ class Literal:
 class Clause:
     """A compiled clause. ``key`` is the goal key its head answers (see :func:`goal_key`);
     ``var_names[i]`` is the source name of slot ``i``; ``comfort`` is its comfort cost
-    (paper §2.2 rule 6; lower is tried first), ``tags`` the names profiles may adjust it by."""
+    (paper §2.2 rule 6; lower is tried first), ``tags`` the names profiles may adjust it by.
+    """
 
     id: int
     key: str
@@ -71,7 +73,8 @@ class Clause:
 @dataclass(frozen=True, slots=True)
 class Param:
     """A declared parameter: its name, its type (``part``, ``position``...) or None, and
-    its mode: ``in``, ``out`` or ``any``."""
+    its mode: ``in``, ``out`` or ``any``.
+    """
 
     name: str
     type: str | None
@@ -96,7 +99,8 @@ class Signature:
 @dataclass(frozen=True, slots=True)
 class Effect:
     """``initiates`` or ``terminates`` a fluent, when the conditions hold (Table 6,
-    Check-Consistency-of-Plan). Variables are slots of the primitive's clause."""
+    Check-Consistency-of-Plan). Variables are slots of the primitive's clause.
+    """
 
     kind: str
     fluent: Term
@@ -106,7 +110,8 @@ class Effect:
 @dataclass(frozen=True, slots=True)
 class Primitive:
     """A primitive motion (paper §2.1, Tables 1–2): its action term pattern, properties
-    (``duration`` in seconds, ``part``, ``pivot``...), and effects."""
+    (``duration`` in seconds, ``part``, ``pivot``...), and effects.
+    """
 
     name: str
     pattern: Term
@@ -123,7 +128,8 @@ class Primitive:
 @dataclass(frozen=True, slots=True)
 class Adjustment:
     """One change a profile makes: ``op`` is ``+``, ``-`` or ``=`` on the comfort cost of the
-    rules named ``target`` or tagged with it."""
+    rules named ``target`` or tagged with it.
+    """
 
     target: str
     op: str
@@ -143,7 +149,8 @@ class Profile:
 @dataclass(frozen=True, slots=True)
 class Task:
     """A task goal that a task file may pose (``pick-up(Agent, Object)``) and the literals it
-    expands into; variables are slots of ``pattern`` and ``body`` together."""
+    expands into; variables are slots of ``pattern`` and ``body`` together.
+    """
 
     name: str
     pattern: Term
@@ -157,7 +164,8 @@ class Task:
 class PredicateIndex:
     """Clauses answering one goal key, in comfort order, and the same split by the first
     argument: ``by_first[k]`` holds, in order, the clauses whose first head argument has key
-    ``k`` or is a variable; ``var_first`` the clauses whose first argument is a variable."""
+    ``k`` or is a variable; ``var_first`` the clauses whose first argument is a variable.
+    """
 
     clauses: tuple[int, ...]
     by_first: Mapping[str, tuple[int, ...]]
@@ -190,7 +198,8 @@ def goal_key(term: Term) -> str:
 
 def index_first_arg(head: Term) -> str | None:
     """The first-argument key of a head: for ``achieve`` heads, that of the goal's first
-    argument (``positioned-at(Ag.Hand, ...)`` is keyed by its part path)."""
+    argument (``positioned-at(Ag.Hand, ...)`` is keyed by its part path).
+    """
     if isinstance(head, Struct) and head.name == "achieve" and len(head.args) == 3:
         return first_arg_key(head.args[1])
     return first_arg_key(head)
@@ -198,7 +207,8 @@ def index_first_arg(head: Term) -> str | None:
 
 def build_index(clauses: tuple[Clause, ...]) -> dict[str, PredicateIndex]:
     """Group clauses by key, order each group by comfort (stable: source order breaks ties,
-    so Prolog programs keep Prolog's order) and sub-index it by first argument."""
+    so Prolog programs keep Prolog's order) and sub-index it by first argument.
+    """
     groups: dict[str, list[Clause]] = {}
     for clause in clauses:
         groups.setdefault(clause.key, []).append(clause)
@@ -247,7 +257,8 @@ class Program:
 
     def with_profiles(self, names: tuple[str, ...] | list[str]) -> Program:
         """The same program with the comfort costs changed by the named agent profiles
-        (applied in order) and the alternatives re-ordered accordingly."""
+        (applied in order) and the alternatives re-ordered accordingly.
+        """
         from posplan.compiler.profiles import apply_profiles
 
         return apply_profiles(self, tuple(names))
@@ -278,4 +289,3 @@ class Program:
     def evolve(self, **changes: object) -> Program:
         changes.setdefault("index", {})
         return replace(self, **changes)
-

@@ -19,9 +19,7 @@ class Reporter:
         self.diagnostics.append(self.source.diagnostic("error", code, message, span, hint=hint))
 
     def warning(self, code: str, message: str, span: Span, hint: str | None = None) -> None:
-        self.diagnostics.append(
-            self.source.diagnostic("warning", code, message, span, hint=hint)
-        )
+        self.diagnostics.append(self.source.diagnostic("warning", code, message, span, hint=hint))
 
     def origin(self, span: Span) -> Origin:
         return Origin(self.source.path, span.line, span.column)

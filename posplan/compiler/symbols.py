@@ -60,7 +60,8 @@ class SymbolTable:
 
     def fluents(self) -> set[str]:
         """Indicators that can hold in the world: relations, effects, deduced and
-        clause-defined conditions, dynamic predicates."""
+        clause-defined conditions, dynamic predicates.
+        """
         out = {k for k, s in self.signatures.items() if s.kind == "relation"}
         for info in self.primitives.values():
             out |= info.fluents
@@ -71,7 +72,8 @@ class SymbolTable:
 
     def achievable(self) -> set[str]:
         """Goal indicators an ``achieve`` literal may name: rule-reduced goals, declared
-        constraints and relations, and fluents of primitive effects."""
+        constraints and relations, and fluents of primitive effects.
+        """
         out = {k.split(":", 1)[1] for k in self.heads if k.startswith("achieve:")}
         out |= {k for k, s in self.signatures.items() if s.kind in ("constraint", "relation")}
         for info in self.primitives.values():

@@ -10,7 +10,6 @@ hashable, so clauses can be shared by any number of planner runs.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
 
 NIL = "[]"
 CONS = "[|]"
@@ -43,7 +42,7 @@ class Struct:
         return f"{self.name}/{len(self.args)}"
 
 
-Term = Union[str, int, float, Var, Str, Struct]
+Term = str | int | float | Var | Str | Struct
 
 
 def indicator(term: Term) -> str | None:
@@ -88,7 +87,8 @@ def variables(term: Term) -> list[int]:
 def first_arg_key(term: Term) -> str | None:
     """The first-argument index key of a call or head: ``a:name`` for an atom, ``n:3`` for a
     number, ``s:text`` for a string, ``f:name/2`` for a compound; None for a variable or when
-    there is no first argument."""
+    there is no first argument.
+    """
     if not isinstance(term, Struct) or not term.args:
         return None
     return term_key(term.args[0])

@@ -1,0 +1,1 @@
+"""The rule language: grammar, parser, AST, diagnostics and formatter (paper §2.3)."""

@@ -15,7 +15,6 @@ inside declarations, properties (``duration 1.0``, ``initiates positioned-at(P, 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,7 +94,8 @@ class ListTerm:
 @dataclass(frozen=True, slots=True)
 class PartPath:
     """A body part of an agent: ``Ag.Hand`` (paper Table 3), owner and part each a variable
-    or an atom."""
+    or an atom.
+    """
 
     owner: Var | Atom
     part: Var | Atom
@@ -111,7 +111,7 @@ class Typed:
     span: Span = _span_field()
 
 
-Term = Union[Var, Atom, Number, String, Compound, ListTerm, PartPath, Typed]
+Term = Var | Atom | Number | String | Compound | ListTerm | PartPath | Typed
 
 
 # --- body literals -----------------------------------------------------------------------
@@ -120,7 +120,8 @@ Term = Union[Var, Atom, Number, String, Compound, ListTerm, PartPath, Typed]
 @dataclass(frozen=True, slots=True)
 class Call:
     """A goal, a condition or an action written as a plain term: ``achieve(...)``,
-    ``holdat(...)``, ``happen(...)`` or any Prolog goal. The compiler classifies it."""
+    ``holdat(...)``, ``happen(...)`` or any Prolog goal. The compiler classifies it.
+    """
 
     term: Term
     span: Span = _span_field()
@@ -129,7 +130,8 @@ class Call:
 @dataclass(frozen=True, slots=True)
 class Query:
     """``?G`` (asked of the world, Table 6 step 2.1), ``?not G`` and ``\\+ G`` (negation as
-    failure). ``prolog`` is True for the ``\\+`` spelling, kept so the formatter keeps it."""
+    failure). ``prolog`` is True for the ``\\+`` spelling, kept so the formatter keeps it.
+    """
 
     term: Term
     negated: bool = False
@@ -142,7 +144,8 @@ class Comparison:
     """``left op right`` with op one of ``= \\= == \\== is < =< > >= =:= =\\= @< @> @=< @>=``.
 
     Between time points it is a temporal ordering (Table 6 step 2.2), otherwise a Prolog
-    built-in; the compiler decides from where the variables occur."""
+    built-in; the compiler decides from where the variables occur.
+    """
 
     op: str
     left: Term
@@ -153,7 +156,8 @@ class Comparison:
 @dataclass(frozen=True, slots=True)
 class Property:
     """``key value [if cond and cond ...]`` inside a declaration body: ``duration 1.0``,
-    ``initiates holding(Ag, Obj) if free(Hand)``."""
+    ``initiates holding(Ag, Obj) if free(Hand)``.
+    """
 
     key: str
     value: Term
@@ -161,7 +165,7 @@ class Property:
     span: Span = _span_field()
 
 
-Literal = Union[Call, Query, Comparison, Property]
+Literal = Call | Query | Comparison | Property
 
 
 # --- items -------------------------------------------------------------------------------
@@ -179,7 +183,8 @@ class MetaItem:
 @dataclass(frozen=True, slots=True)
 class Clause:
     """A Horn clause. ``style`` is how it was written: ``fact`` (``h.``), ``prolog``
-    (``h :- b.``), ``paper`` (``b => h.``) or ``rule`` (``rule name [meta]: b => h.``)."""
+    (``h :- b.``), ``paper`` (``b => h.``) or ``rule`` (``rule name [meta]: b => h.``).
+    """
 
     head: Term
     body: tuple[Literal, ...]
@@ -194,7 +199,8 @@ class Clause:
 class Declaration:
     """``keyword subject [meta] [: body [=> head]].`` for the declaration keywords
     ``import``, ``no``, ``part``, ``relation``, ``constraint``, ``function``, ``primitive``,
-    ``deduction``, ``profile`` and ``task`` (see docs/language.md)."""
+    ``deduction``, ``profile`` and ``task`` (see docs/language.md).
+    """
 
     keyword: str
     subject: Term
@@ -207,13 +213,14 @@ class Declaration:
 @dataclass(frozen=True, slots=True)
 class Directive:
     """A Prolog directive ``:- dynamic p/1.``; only ``dynamic`` and ``discontiguous``
-    are meaningful to posplan."""
+    are meaningful to posplan.
+    """
 
     body: tuple[Literal, ...]
     span: Span = _span_field()
 
 
-Item = Union[Clause, Declaration, Directive]
+Item = Clause | Declaration | Directive
 
 
 @dataclass(frozen=True, slots=True)

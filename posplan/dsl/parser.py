@@ -21,17 +21,24 @@ from posplan.dsl.syntax_errors import describe_syntax_error
 from posplan.dsl.transform import ShapeError, ToAst
 from posplan.errors import SourceError, UsageError
 
+_COMMENTS: list[tuple[int, int, str]] = []
+
+
+def _keep_comment(token) -> None:
+    _COMMENTS.append((token.line, token.column, str(token).rstrip()))
+
 
 @functools.cache
-def _parser(start: str) -> Lark:
+def _parser(with_comments: bool = False) -> Lark:
     grammar = resources.files("posplan.dsl").joinpath("grammar.lark").read_text("utf-8")
+    callbacks = {"COMMENT": _keep_comment, "BLOCK_COMMENT": _keep_comment} if with_comments else {}
     return Lark(
         grammar,
         parser="lalr",
         lexer="contextual",
         transformer=ToAst(),
-        start=start,
         maybe_placeholders=False,
+        lexer_callbacks=callbacks,
     )
 
 
@@ -41,7 +48,7 @@ def parse_source(source: Source) -> ast.RuleFile:
     Raises :class:`SourceError` with one diagnostic at the first syntax error.
     """
     try:
-        items = _parser("start").parse(source.text)
+        items = _parser().parse(source.text)
     except ShapeError as exc:
         raise SourceError(
             [source.diagnostic("error", exc.code, exc.message, exc.span, hint=exc.hint)]
@@ -49,6 +56,26 @@ def parse_source(source: Source) -> ast.RuleFile:
     except (UnexpectedInput, UnexpectedEOF) as exc:
         raise SourceError([describe_syntax_error(source, exc)]) from None
     return ast.RuleFile(source.path, items)
+
+
+def parse_source_with_comments(
+    source: Source,
+) -> tuple[ast.RuleFile, list[tuple[int, int, str]]]:
+    """Parse ``source`` and also return its comments as ``(line, column, text)``, for the
+    formatter. (Parsing is single-threaded: the comment list is filled during the call.)
+    """
+    _COMMENTS.clear()
+    try:
+        items = _parser(True).parse(source.text)
+    except ShapeError as exc:
+        raise SourceError(
+            [source.diagnostic("error", exc.code, exc.message, exc.span, hint=exc.hint)]
+        ) from None
+    except (UnexpectedInput, UnexpectedEOF) as exc:
+        raise SourceError([describe_syntax_error(source, exc)]) from None
+    comments = list(_COMMENTS)
+    _COMMENTS.clear()
+    return ast.RuleFile(source.path, items), comments
 
 
 def parse_text(text: str, path: str = "<text>") -> ast.RuleFile:
@@ -78,7 +105,8 @@ def parse_file(path: str | Path) -> ast.RuleFile:
 
 def parse_goal(text: str, path: str = "<goal>") -> ast.Term:
     """Parse a goal such as ``pick-up(agent, block)`` (a task file's ``goal``, or the goal of
-    ``posplan query``): one term, with or without a final full stop."""
+    ``posplan query``): one term, with or without a final full stop.
+    """
     stripped = text.rstrip()
     if not stripped.endswith("."):
         stripped += " ."
@@ -109,4 +137,3 @@ def parse_goal(text: str, path: str = "<goal>") -> ast.Term:
             ]
         )
     return clause.head
-

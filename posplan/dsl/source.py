@@ -56,6 +56,6 @@ class Source:
 
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
-    """"did you mean `x`?" for the closest candidate, or None when nothing is close."""
+    """A "did you mean `x`?" for the closest candidate, or None when nothing is close."""
     close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     return f"did you mean `{close[0]}`?" if close else None

@@ -83,7 +83,8 @@ def _expected(names: set[str]) -> str:
 
 def _previous_token_end(text: str, pos: int) -> tuple[int, int] | None:
     """Line and column just after the last non-blank character before ``pos``, skipping
-    comments; None when there is none."""
+    comments; None when there is none.
+    """
     i = pos - 1
     while i >= 0:
         line_start = text.rfind("\n", 0, i + 1) + 1

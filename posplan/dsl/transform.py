@@ -62,7 +62,9 @@ def _unquote(text: str) -> str:
     body = text[1:-1]
     if "\\" not in body and "''" not in body:
         return body
-    return _ESCAPE_RE.sub(lambda m: "'" if m.group(0) == "''" else _ESCAPES.get(m.group(1), m.group(1)), body)
+    return _ESCAPE_RE.sub(
+        lambda m: "'" if m.group(0) == "''" else _ESCAPES.get(m.group(1), m.group(1)), body
+    )
 
 
 class _DeclBody:

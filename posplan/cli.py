@@ -1,0 +1,167 @@
+"""The ``posplan`` command: ``check``, ``compile`` and ``fmt`` for rule files.
+
+Exit codes (DESIGN.md §10): 0 success (warnings allowed), 1 "no" (``fmt --check`` found a
+file to reformat), 2 bad input or usage. Every problem prints as a message, never as a
+traceback; output files are written atomically, so a failure leaves none behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from posplan import __version__
+from posplan.compiler import check_rules
+from posplan.compiler.imports import stdlib_dir
+from posplan.dsl.formatter import format_source
+from posplan.dsl.parser import read_source
+from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder."""
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise UsageError(f"{path}: the folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _files(args: argparse.Namespace) -> list[Path]:
+    files = [Path(f) for f in args.files]
+    if getattr(args, "stdlib", False):
+        files = sorted(stdlib_dir().glob("*.rules")) + files
+    if not files:
+        raise UsageError("name at least one .rules file (or pass --stdlib)")
+    return files
+
+
+def _report(diagnostics: Sequence[Diagnostic], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps([d.to_json() for d in diagnostics], indent=2))
+        return
+    for d in sorted(diagnostics, key=lambda d: d.severity != "error"):
+        print(d.render(), file=sys.stderr)
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    result = check_rules(_files(args), search_path=args.path)
+    _report(result.diagnostics, args.json)
+    if result.program is None:
+        if not args.json:
+            print(f"{len(result.errors)} error(s), {len(result.warnings)} warning(s)",
+                  file=sys.stderr)  # fmt: skip
+        return 2
+    if not args.json:
+        p = result.program
+        print(
+            f"ok: {len(p.sources)} file(s), {len(p.clauses)} clause(s), "
+            f"{len(p.primitives)} primitive(s), {len(result.warnings)} warning(s)"
+        )
+    return 0
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    result = check_rules(_files(args), search_path=args.path)
+    _report(result.diagnostics, False)
+    if result.program is None:
+        return 2
+    program = result.program
+    if args.profile:
+        program = program.with_profiles(args.profile)
+    text = json.dumps(program.to_json(), indent=None if args.compact else 1) + "\n"
+    if args.prolog:
+        write_atomically(Path(args.prolog), program.to_prolog())
+    if args.output in (None, "-"):
+        sys.stdout.write(text)
+    else:
+        write_atomically(Path(args.output), text)
+        print(f"wrote {args.output}: {len(program.clauses)} clause(s)", file=sys.stderr)
+    return 0
+
+
+def cmd_fmt(args: argparse.Namespace) -> int:
+    status = 0
+    for name in args.files:
+        source = read_source(name)
+        text = format_source(source)
+        if args.check:
+            if text != source.text:
+                print(f"{name}: would be reformatted", file=sys.stderr)
+                status = 1
+        elif args.write:
+            if text != source.text:
+                write_atomically(Path(name), text)
+        else:
+            sys.stdout.write(text)
+    return status
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="posplan",
+        description="Human body motion by symbolic reasoning: motion rules, goal reduction, "
+        "posture solvers.",
+    )
+    parser.add_argument("--version", action="version", version=f"posplan {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def rules_command(name: str, help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("files", nargs="*", metavar="FILE", help=".rules files")
+        p.add_argument("--stdlib", action="store_true", help="include every standard file")
+        p.add_argument("--path", action="append", default=[], metavar="DIR",
+                       help="another folder to search for imports (repeatable)")  # fmt: skip
+        return p
+
+    p = rules_command("check", "check rule files and report errors and warnings")
+    p.add_argument("--json", action="store_true", help="print the diagnostics as JSON")
+    p.set_defaults(run=cmd_check)
+
+    p = rules_command("compile", "compile rule files into a program (JSON)")
+    p.add_argument("-o", "--output", metavar="FILE", help="write the JSON here (default: stdout)")
+    p.add_argument("--prolog", metavar="FILE", help="also write the pure Horn part as Prolog")
+    p.add_argument("--profile", action="append", default=[], metavar="NAME",
+                   help="apply an agent profile to the comfort order (repeatable)")  # fmt: skip
+    p.add_argument("--compact", action="store_true", help="no indentation in the JSON")
+    p.set_defaults(run=cmd_compile)
+
+    p = sub.add_parser("fmt", help="print rule files in canonical layout")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--check", action="store_true",
+                       help="exit 1 if a file is not in canonical layout")  # fmt: skip
+    group.add_argument("--write", action="store_true", help="rewrite the files in place")
+    p.set_defaults(run=cmd_fmt)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except SourceError as exc:
+        print(exc.render(), file=sys.stderr)
+        return exc.exit_code
+    except PosplanError as exc:
+        print(exc.render(), file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

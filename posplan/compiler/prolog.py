@@ -1,0 +1,117 @@
+"""The pure Horn part of a program as Prolog text (DESIGN.md §5), for SWI-Prolog.
+
+A predicate is pure when every clause of it uses only other pure predicates, unification,
+arithmetic, comparisons and negation as failure: no world queries, no planning literals.
+Clauses are written predicate by predicate in the order the planner tries them, in
+canonical (functional) notation so no operator table is needed to read them back.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import TYPE_CHECKING
+
+from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var, list_items
+
+if TYPE_CHECKING:
+    from posplan.compiler.program import Clause, Program
+
+_PLAIN_ATOM = re.compile(r"[a-z][A-Za-z0-9_]*\Z")
+
+
+def quote_atom(name: str) -> str:
+    if name == NIL or _PLAIN_ATOM.match(name):
+        return name
+    return "'" + name.replace("\\", "\\\\").replace("'", "\\'").replace("\n", "\\n") + "'"
+
+
+def _number(value: int | float) -> str:
+    if isinstance(value, int):
+        return str(value)
+    text = repr(value)
+    if "e" in text and "." not in text.split("e")[0]:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}.0e{exponent}"
+    return text
+
+
+def term_text(t: Term, names: tuple[str, ...]) -> str:
+    """``t`` in canonical Prolog syntax; ``names`` gives the clause's variable names."""
+    if isinstance(t, Var):
+        name = names[t.slot] if t.slot < len(names) else f"_V{t.slot}"
+        return "_" if name == "_" else name
+    if isinstance(t, str):
+        return quote_atom(t)
+    if isinstance(t, Str):
+        return '"' + t.value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(t, Struct):
+        if t.name == CONS and len(t.args) == 2:
+            items, tail = list_items(t)
+            inner = ",".join(term_text(i, names) for i in items)
+            if tail == NIL:
+                return f"[{inner}]"
+            return f"[{inner}|{term_text(tail, names)}]"
+        args = ",".join(term_text(a, names) for a in t.args)
+        return f"{quote_atom(t.name)}({args})"
+    return _number(t)
+
+
+def clause_text(clause: Clause) -> str:
+    names = _unique_names(clause.var_names)
+    head = term_text(clause.head, names)
+    if not clause.body:
+        return head + "."
+    goals = []
+    for lit in clause.body:
+        text = term_text(lit.term, names)
+        goals.append(f"\\+ {text}" if lit.negated else text)
+    return f"{head} :-\n    " + ",\n    ".join(goals) + "."
+
+
+def _unique_names(names: tuple[str, ...]) -> tuple[str, ...]:
+    # Anonymous variables stay `_`; others keep their (already unique) source names.
+    return names
+
+
+def pure_predicates(program: Program) -> set[str]:
+    """Keys of the predicates in the pure Horn part (a greatest fixpoint)."""
+    keys = {c.key for c in program.clauses if not c.key.startswith("achieve:")}
+    pure = {k for k in keys if all(program.clauses[i].pure for i in program.index[k].clauses)}
+    called: dict[str, set[str]] = {}
+    for c in program.clauses:
+        deps = called.setdefault(c.key, set())
+        for lit in c.body:
+            if lit.kind == "goal" and isinstance(lit.term, (Struct, str)):
+                deps.add(_key(lit.term))
+    changed = True
+    while changed:
+        changed = False
+        for k in list(pure):
+            if any(d not in pure and d not in program.dynamic for d in called.get(k, ())):
+                pure.discard(k)
+                changed = True
+    return pure
+
+
+def _key(term: Term) -> str:
+    if isinstance(term, Struct):
+        return f"{term.name}/{len(term.args)}"
+    return f"{term}/0"
+
+
+def program_to_prolog(program: Program) -> str:
+    """The pure Horn part of ``program`` as Prolog source text."""
+    out = ["% The pure Horn part of a posplan program.", ""]
+    pure = pure_predicates(program)
+    for ind in sorted(program.dynamic):
+        name, arity = ind.rsplit("/", 1)
+        out.append(f":- dynamic({quote_atom(name)}/{arity}).")
+    if program.dynamic:
+        out.append("")
+    for key, entry in program.index.items():
+        if key not in pure:
+            continue
+        for i in entry.clauses:
+            out.append(clause_text(program.clauses[i]))
+        out.append("")
+    return "\n".join(out)
