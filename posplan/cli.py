@@ -23,19 +23,34 @@ from posplan.dsl.parser import read_source
 from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError
 
 
-def write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder."""
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise UsageError(f"{path}: the folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+def write_atomically(*outputs: tuple[Path, str]) -> None:
+    """Write each ``(path, text)`` through a temporary file beside it, renaming only once
+    every file is written, so that a failure leaves no output behind (DESIGN.md §10).
+    """
+    temps: list[tuple[str, Path]] = []
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        for path, text in outputs:
+            folder = path.parent if str(path.parent) else Path(".")
+            if path.is_dir():
+                raise UsageError(f"{path}: is a folder; name a file to write")
+            if not folder.is_dir():
+                raise UsageError(f"{path}: the folder {folder} does not exist")
+            try:
+                fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+                temps.append((tmp, path))
+                with os.fdopen(fd, "w", encoding="utf-8") as f:
+                    f.write(text)
+            except OSError as exc:
+                raise UsageError(f"{path}: cannot be written: {exc.strerror}") from None
+        for tmp, path in temps:
+            try:
+                os.replace(tmp, path)
+            except OSError as exc:
+                raise UsageError(f"{path}: cannot be written: {exc.strerror}") from None
+        temps.clear()
+    finally:
+        for tmp, _ in temps:
+            Path(tmp).unlink(missing_ok=True)
 
 
 def _files(args: argparse.Namespace) -> list[Path]:
@@ -81,12 +96,13 @@ def cmd_compile(args: argparse.Namespace) -> int:
     if args.profile:
         program = program.with_profiles(args.profile)
     text = json.dumps(program.to_json(), indent=None if args.compact else 1) + "\n"
-    if args.prolog:
-        write_atomically(Path(args.prolog), program.to_prolog())
+    outputs = [(Path(args.prolog), program.to_prolog())] if args.prolog else []
+    if args.output not in (None, "-"):
+        outputs.append((Path(args.output), text))
+    write_atomically(*outputs)
     if args.output in (None, "-"):
         sys.stdout.write(text)
     else:
-        write_atomically(Path(args.output), text)
         print(f"wrote {args.output}: {len(program.clauses)} clause(s)", file=sys.stderr)
     return 0
 
@@ -102,7 +118,7 @@ def cmd_fmt(args: argparse.Namespace) -> int:
                 status = 1
         elif args.write:
             if text != source.text:
-                write_atomically(Path(name), text)
+                write_atomically((Path(name), text))
         else:
             sys.stdout.write(text)
     return status

@@ -155,7 +155,8 @@ def rule_meta(clause: ast.Clause, body: BodyCompiler) -> tuple[float, tuple[str,
                 comfort = float(item.value.value)
             else:
                 body.rep.error("bad-comfort", "`comfort` is a number (lower is preferred)",
-                               item.value.span)  # fmt: skip
+                               item.value.span, hint="write e.g. `comfort = 2`; the "
+                               "default is 0")  # fmt: skip
         elif item.key == "tags":
             if isinstance(item.value, ast.ListTerm) and all(
                 isinstance(t, ast.Atom) for t in item.value.items
@@ -182,7 +183,7 @@ def compile_clause(
         clause.head, ast.Compound) else f"{clause.head.name}/0"  # fmt: skip
     if head_ind in BUILTINS or head_ind in ("holdat/2", "happen/2"):
         rep.error("redefined-builtin", f"`{head_ind}` is built in and cannot be redefined",
-                  clause.head.span)  # fmt: skip
+                  clause.head.span, hint="give your predicate another name")  # fmt: skip
         return None
     scope = ClauseScope()
     find_swaps([clause.head, *[t for lit in clause.body for t in literal_terms(lit)]],
@@ -216,7 +217,7 @@ def compile_clause(
         name=clause.name,
         comfort=comfort,
         tags=tags,
-        meta=meta_pairs(clause.meta),
+        meta=meta_pairs(clause.meta, scope),
         origin=rep.origin(clause.span),
         pure=pure,
     )

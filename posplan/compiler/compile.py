@@ -26,7 +26,7 @@ from posplan.compiler.program import Origin, Param, Program, Signature
 from posplan.compiler.reporter import Reporter
 from posplan.compiler.symbols import SymbolTable
 from posplan.dsl import ast
-from posplan.dsl.parser import parse_source
+from posplan.dsl.parser import gc_paused, parse_source
 from posplan.dsl.source import Source
 from posplan.errors import Diagnostic, SourceError
 from posplan.plugins import plugins
@@ -152,6 +152,11 @@ def check_rules(
     """Compile ``.rules`` files (and in-memory ``(name, text)`` pairs) and report
     everything; never raises for a problem in the rules themselves.
     """
+    with gc_paused():
+        return _check_rules(paths, texts, search_path, use_cache)
+
+
+def _check_rules(paths, texts, search_path, use_cache) -> Compilation:
     loader = Loader(cached_parse if use_cache else parse_source, search_path)
     try:
         for path in paths:

@@ -30,7 +30,7 @@ def compile_primitive(decl: ast.Declaration, body: BodyCompiler) -> Primitive | 
             isinstance(item.value, (ast.Number, ast.Var)) and _non_negative(item.value)
         ):
             rep.error("bad-duration", "`duration` is a number of seconds, at least 0",
-                      item.value.span)  # fmt: skip
+                      item.value.span, hint="write e.g. `duration = 0.5`")  # fmt: skip
         elif item.key not in PRIMITIVE_PROPERTIES:
             rep.warning("unknown-meta", f"unknown primitive property `{item.key}`", item.span,
                         hint=did_you_mean(item.key, PRIMITIVE_PROPERTIES)
@@ -43,6 +43,7 @@ def compile_primitive(decl: ast.Declaration, body: BodyCompiler) -> Primitive | 
                 "a primitive's body lists its effects: `initiates F` or `terminates F`, "
                 "each optionally followed by `if` conditions",
                 lit.span,
+                hint=_effect_hint(lit),
             )
             continue
         times = time_variables(list(lit.conditions), None)
@@ -58,10 +59,25 @@ def compile_primitive(decl: ast.Declaration, body: BodyCompiler) -> Primitive | 
         name=decl.subject.functor if isinstance(decl.subject, ast.Compound) else decl.subject.name,
         pattern=pattern,
         var_names=tuple(scope.names),
-        properties=meta_pairs(decl.meta),
+        properties=meta_pairs(decl.meta, scope),
         effects=tuple(effects),
         origin=rep.origin(decl.span),
     )
+
+
+def _effect_hint(lit: ast.Literal) -> str:
+    """Suggest the effect the writer probably meant (a bare condition is most often an
+    ``initiates`` whose keyword was left out).
+    """
+    if isinstance(lit, ast.Property):
+        return did_you_mean(lit.key, ("initiates", "terminates")) or (
+            f"`{lit.key}` is not an effect; write `initiates` or `terminates`"
+        )
+    if isinstance(lit, ast.Call) and isinstance(lit.term, ast.Compound):
+        return f"did you mean `initiates {lit.term.functor}(...)`?"
+    if isinstance(lit, ast.Call) and isinstance(lit.term, ast.Atom):
+        return f"did you mean `initiates {lit.term.name}`?"
+    return "write `initiates F` for what the motion makes true, `terminates F` for what it ends"
 
 
 def _non_negative(value: ast.Term) -> bool:
@@ -130,5 +146,6 @@ def compile_task(decl: ast.Declaration, body: BodyCompiler) -> Task | None:
     if None in literals:
         return None
     name = decl.subject.functor if isinstance(decl.subject, ast.Compound) else decl.subject.name
-    return Task(name, pattern, tuple(literals), tuple(scope.names), meta_pairs(decl.meta),
+    meta = meta_pairs(decl.meta, scope)
+    return Task(name, pattern, tuple(literals), tuple(scope.names), meta,
                 body.rep.origin(decl.span))  # fmt: skip

@@ -8,6 +8,8 @@ conditions, task expansions, profile targets) are compiled in pass 2.
 
 from __future__ import annotations
 
+import re
+
 from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Param, Signature, goal_key
 from posplan.compiler.reporter import Reporter
@@ -65,8 +67,13 @@ def read_params(subject: ast.Term, rep: Reporter) -> tuple[Param, ...] | None:
     return tuple(params)
 
 
-def meta_pairs(meta: tuple[ast.MetaItem, ...]) -> tuple[tuple[str, Term], ...]:
-    scope = ClauseScope()
+def meta_pairs(
+    meta: tuple[ast.MetaItem, ...], scope: ClauseScope | None = None
+) -> tuple[tuple[str, Term], ...]:
+    """Metadata as ``(key, term)`` pairs; variables are numbered in ``scope`` when the
+    metadata refers to the variables of a clause or a primitive (``part = Part``).
+    """
+    scope = scope if scope is not None else ClauseScope()
     return tuple((m.key, scope.term(m.value)) for m in meta)
 
 
@@ -130,15 +137,36 @@ def declare_clause(clause: ast.Clause, table: SymbolTable, rep: Reporter) -> Non
         if earlier is not None:
             rep.error(
                 "duplicate-rule",
-                f"a rule named `{clause.name}` is already defined at {earlier}",
-                clause.span,
-                hint="give each rule its own name",
+                f"a rule named `{clause.name}` is already defined at {_where(earlier, rep)}",
+                _rule_name_span(clause, rep),
+                hint="give each rule its own name; profiles and explanations refer to it",
             )
         else:
             table.rule_names[clause.name] = rep.origin(clause.span)
     for item in clause.meta:
         if item.key == "tags" and isinstance(item.value, ast.ListTerm):
             table.tags.update(t.name for t in item.value.items if isinstance(t, ast.Atom))
+
+
+def _where(origin, rep: Reporter) -> str:
+    """An earlier place: ``line:col`` in the file being read, ``file:line:col`` elsewhere."""
+    if origin.path == rep.source.path:
+        return f"{origin.line}:{origin.column}"
+    return str(origin)
+
+
+def _rule_name_span(clause: ast.Clause, rep: Reporter) -> ast.Span:
+    """The span of the name in ``rule name ...``, found in the text (the AST keeps only the
+    clause's span); the whole clause when the name is not on the keyword's line.
+    """
+    line = rep.source.line(clause.span.line)
+    found = re.compile(r"rule\s+(" + re.escape(clause.name or "") + r")\b").match(
+        line, clause.span.column - 1
+    )
+    if found is None:
+        return clause.span
+    start = found.start(1) + 1
+    return ast.Span(clause.span.line, start, clause.span.line, start + len(found.group(1)))
 
 
 def declare(item: ast.Item, table: SymbolTable, rep: Reporter) -> None:

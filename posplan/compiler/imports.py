@@ -10,6 +10,7 @@ A cycle of imports is an error that names the cycle.
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib import resources
@@ -96,11 +97,11 @@ class Loader:
             return
         found = self._resolve(wanted, importer.parent)
         if found is None:
-            where = ["the standard library", *map(str, self.search_path)]
-            where.append(str(importer.parent) if str(importer.parent) != "." else "this folder")
+            places = self._places(wanted, importer.parent)
+            where = ", ".join(_place_name(p) for p in places)
+            hint = _import_hint(wanted, places, isinstance(subject, ast.String))
             self._error(source, subject.span, "missing-import",
-                        f"cannot find `{wanted}` to import; looked in " + ", ".join(where),
-                        hint="check the name, or give the file's path in quotes")  # fmt: skip
+                        f"cannot find `{wanted}` to import; looked in {where}", hint)  # fmt: skip
             return
         resolved = found.resolve()
         if resolved in self._stack:
@@ -119,19 +120,46 @@ class Loader:
         candidate = Path(wanted)
         if candidate.is_absolute():
             return candidate if candidate.is_file() else None
-        if wanted.startswith(("./", "../")):
-            places = [folder]
-        else:
-            places = [stdlib_dir(), *self.search_path, folder]
-        for place in places:
+        for place in self._places(wanted, folder):
             path = place / candidate
             if path.is_file():
                 return path
         return None
 
+    def _places(self, wanted: str, folder: Path) -> list[Path]:
+        """The folders searched for ``wanted``, in order."""
+        if wanted.startswith(("./", "../")):
+            return [folder]
+        return [stdlib_dir(), *self.search_path, folder]
+
     def _error(self, source: Source, span: ast.Span, code: str, message: str,
                hint: str | None = None) -> None:  # fmt: skip
         self.diagnostics.append(source.diagnostic("error", code, message, span, hint=hint))
+
+
+def _place_name(place: Path) -> str:
+    if place == stdlib_dir():
+        return "the standard library"
+    return "this folder" if str(place) == "." else str(place)
+
+
+def _import_hint(wanted: str, places: list[Path], quoted: bool) -> str:
+    """A "did you mean" among the ``.rules`` files the import could have named."""
+    wanted_path = Path(wanted)
+    stem = wanted_path.name.removesuffix(".rules")
+    found: dict[str, str] = {}
+    for place in places:
+        folder = place / wanted_path.parent
+        if folder.is_dir():
+            for f in sorted(folder.glob("*.rules")):
+                found.setdefault(f.stem, (wanted_path.parent / f.name).as_posix())
+    close = difflib.get_close_matches(stem, list(found), n=1, cutoff=0.6)
+    if close:
+        spelled = f'import "{found[close[0]]}".' if quoted else f"import {close[0]}."
+        return f"did you mean `{spelled}`?"
+    if quoted:
+        return "check the path: one that starts with `./` or `../` is read from this file's folder"
+    return "check the name, or give the file's path in quotes"
 
 
 def _is_no_prelude(item: ast.Item) -> bool:

@@ -13,6 +13,7 @@ from types import MappingProxyType
 from typing import Any
 
 from posplan.compiler.program import (
+    LITERAL_KINDS,
     Adjustment,
     Clause,
     Effect,
@@ -78,6 +79,10 @@ def _literal(lit: Literal) -> dict[str, Any]:
 
 
 def _literal_back(d: dict[str, Any]) -> Literal:
+    if d["kind"] not in LITERAL_KINDS:
+        raise ProgramFormatError(
+            f"unknown literal kind {d['kind']!r} (expected one of {', '.join(LITERAL_KINDS)})"
+        )
     return Literal(d["kind"], term_from_json(d["term"]), d["negated"], Origin(*d["origin"]))
 
 

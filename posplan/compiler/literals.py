@@ -76,7 +76,7 @@ class BodyCompiler:
             self.rep.error(
                 "wrong-arity",
                 f"{what} `{ind}` is not known; `{name}` is known with "
-                + " and ".join(f"{o.rsplit('/', 1)[1]} arguments" for o in others),
+                + " and ".join(_arguments(int(o.rsplit("/", 1)[1])) for o in others),
                 span,
                 hint=f"check the number of arguments of `{name}`",
             )
@@ -116,7 +116,7 @@ class BodyCompiler:
                         f"unknown body part `{t.part.name}`",
                         t.part.span,
                         hint=did_you_mean(t.part.name, self.table.parts)
-                        or "declare it with `part name.`",
+                        or f"declare it with `part {t.part.name}.`",
                     )
 
     # --- classification ------------------------------------------------------------------
@@ -284,6 +284,10 @@ class BodyCompiler:
             interval.span,
             hint="give the two time points of the goal or the action, e.g. `[T1, T2]`",
         )
+
+
+def _arguments(n: int) -> str:
+    return "1 argument" if n == 1 else f"{n} arguments"
 
 
 def _as_literal(term: ast.Term) -> ast.Literal:

@@ -1,9 +1,22 @@
-"""Lowering AST terms into compiled terms, numbering each clause's variables into slots."""
+"""Lowering AST terms into compiled terms, numbering each clause's variables into slots.
+
+These functions run for every term of every clause, several times per clause (the checks of
+pass 2 each walk the terms), so they dispatch on the exact AST class first and build compiled
+terms without going through the frozen dataclasses' ``__init__``; the results are the same.
+"""
 
 from __future__ import annotations
 
-from posplan.compiler.terms import NIL, PART, Str, Struct, Term, Var, make_list
+from posplan.compiler.terms import CONS, NIL, PART, Str, Struct, Term, Var
 from posplan.dsl import ast
+from posplan.dsl.transform import fast_constructor
+
+_Struct = fast_constructor(Struct)
+_Str = fast_constructor(Str)
+_Var = fast_constructor(Var)
+#: Compiled variables are plain values (``Var(3) == Var(3)``), so the common ones are shared.
+_VARS = tuple(_Var(i) for i in range(256))
+_LEAVES = frozenset({ast.Var, ast.Atom, ast.Number, ast.String})
 
 
 class ClauseScope:
@@ -19,17 +32,46 @@ class ClauseScope:
         self.swaps: dict[int, tuple[int, ...]] = {}
 
     def slot(self, name: str) -> Var:
+        names = self.names
         if name == "_":
-            self.names.append("_")
-            return Var(len(self.names) - 1)
-        slot = self.slots.get(name)
-        if slot is None:
-            slot = self.slots[name] = len(self.names)
-            self.names.append(name)
-        return Var(slot)
+            slot = len(names)
+            names.append("_")
+        else:
+            slot = self.slots.get(name)
+            if slot is None:
+                slot = self.slots[name] = len(names)
+                names.append(name)
+        return _VARS[slot] if slot < 256 else _Var(slot)
 
     def term(self, node: ast.Term) -> Term:
         """The compiled form of ``node``; part paths become ``'$part'(Owner, Part)``."""
+        cls = node.__class__
+        if cls is ast.Var:
+            return self.slot(node.name)
+        if cls is ast.Atom:
+            return node.name
+        if cls is ast.Compound:
+            args = node.args
+            if self.swaps:
+                order = self.swaps.get(id(node))
+                if order is not None:
+                    args = tuple(args[i] for i in order)
+            term = self.term
+            return _Struct(node.functor, tuple([term(a) for a in args]))
+        if cls is ast.Number:
+            return node.value
+        if cls is ast.PartPath:
+            return _Struct(PART, (self.term(node.owner), self.term(node.part)))
+        if cls is ast.ListTerm:
+            result = self.term(node.tail) if node.tail is not None else NIL
+            items = [self.term(i) for i in node.items]
+            for item in reversed(items):
+                result = _Struct(CONS, (item, result))
+            return result
+        return self._other(node)
+
+    def _other(self, node: ast.Term) -> Term:
+        """The rarer node classes, and subclasses of any of them (by ``isinstance``)."""
         if isinstance(node, ast.Var):
             return self.slot(node.name)
         if isinstance(node, ast.Atom):
@@ -37,42 +79,59 @@ class ClauseScope:
         if isinstance(node, ast.Number):
             return node.value
         if isinstance(node, ast.String):
-            return Str(node.value)
+            return _Str(node.value)
         if isinstance(node, ast.Compound):
             args = node.args
             order = self.swaps.get(id(node))
             if order is not None:
                 args = tuple(args[i] for i in order)
-            return Struct(node.functor, tuple(self.term(a) for a in args))
+            return _Struct(node.functor, tuple(self.term(a) for a in args))
         if isinstance(node, ast.ListTerm):
-            tail = self.term(node.tail) if node.tail is not None else NIL
-            return make_list([self.term(i) for i in node.items], tail)
+            result = self.term(node.tail) if node.tail is not None else NIL
+            for item in reversed([self.term(i) for i in node.items]):
+                result = _Struct(CONS, (item, result))
+            return result
         if isinstance(node, ast.PartPath):
-            return Struct(PART, (self.term(node.owner), self.term(node.part)))
+            return _Struct(PART, (self.term(node.owner), self.term(node.part)))
         if isinstance(node, ast.Typed):
             # Declarations read types themselves; elsewhere `X: t` is the term ':'(X, t).
             return Struct(":", (self.term(node.term), self.term(node.type)))
         raise TypeError(f"not a term: {node!r}")
 
 
-def walk(node: ast.Term):
-    """Every subterm of ``node``, parents before children."""
+def walk(node: ast.Term) -> list[ast.Term]:
+    """Every subterm of ``node``, parents before children (a list, built in one go)."""
+    cls = node.__class__
+    if cls in _LEAVES:
+        return [node]
+    out: list[ast.Term] = []
+    emit = out.append
     stack = [node]
+    pop, push, extend = stack.pop, stack.append, stack.extend
     while stack:
-        t = stack.pop()
-        yield t
-        if isinstance(t, ast.Compound):
-            stack.extend(reversed(t.args))
+        t = pop()
+        emit(t)
+        cls = t.__class__
+        if cls in _LEAVES:
+            continue
+        if cls is ast.Compound:
+            extend(t.args[::-1])
+        elif cls is ast.PartPath:
+            push(t.part)
+            push(t.owner)
         elif isinstance(t, ast.ListTerm):
             if t.tail is not None:
-                stack.append(t.tail)
-            stack.extend(reversed(t.items))
+                push(t.tail)
+            extend(t.items[::-1])
+        elif isinstance(t, ast.Compound):
+            extend(t.args[::-1])
         elif isinstance(t, ast.PartPath):
-            stack.append(t.part)
-            stack.append(t.owner)
+            push(t.part)
+            push(t.owner)
         elif isinstance(t, ast.Typed):
-            stack.append(t.type)
-            stack.append(t.term)
+            push(t.type)
+            push(t.term)
+    return out
 
 
 def literal_terms(lit: ast.Literal):

@@ -218,11 +218,30 @@ def build_index(clauses: tuple[Clause, ...]) -> dict[str, PredicateIndex]:
         order = tuple(c.id for c in group)
         firsts = [index_first_arg(c.head) for c in group]
         var_first = tuple(c.id for c, k in zip(group, firsts) if k is None)
-        by_first: dict[str, tuple[int, ...]] = {}
-        for k in dict.fromkeys(k for k in firsts if k is not None):
-            by_first[k] = tuple(c.id for c, f in zip(group, firsts) if f is None or f == k)
-        index[key] = PredicateIndex(order, MappingProxyType(by_first), var_first)
+        index[key] = PredicateIndex(order, MappingProxyType(_by_first(order, firsts)), var_first)
     return index
+
+
+def _by_first(order: tuple[int, ...], firsts: list[str | None]) -> dict[str, tuple[int, ...]]:
+    """For each first-argument key (in order of first appearance), the clauses with that key
+    or a variable there, in order. One pass, then a merge per key with the variable-first
+    clauses: a predicate of n facts with distinct first arguments costs O(n), not O(n²).
+    """
+    positions: dict[str, list[int]] = {}
+    var_positions: list[int] = []
+    for pos, k in enumerate(firsts):
+        if k is None:
+            var_positions.append(pos)
+        else:
+            positions.setdefault(k, []).append(pos)
+    by_first: dict[str, tuple[int, ...]] = {}
+    for k, own in positions.items():
+        if var_positions:
+            merged = sorted(own + var_positions)
+        else:
+            merged = own
+        by_first[k] = tuple([order[p] for p in merged])
+    return by_first
 
 
 @dataclass(frozen=True)

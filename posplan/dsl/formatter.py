@@ -1,39 +1,71 @@
 """``posplan fmt``: a rule file in canonical layout, comments kept.
 
-Canonical layout: one item after another, a blank line kept where the source had one;
-a rule or declaration with a body puts each literal on its own line, indented four spaces,
-unless the whole clause fits in :data:`WIDTH` columns; operators spaced, commas followed by
-a space, atoms quoted only where they must be. Formatting is idempotent, and the formatted
-text parses to the same AST (spans aside).
+Canonical layout: one item after another, with one blank line wherever the source had one or
+more (between items, comment blocks, or both); a clause or declaration with a body stays on
+one line if it fits in :data:`WIDTH` columns, otherwise each body literal gets its own line,
+indented four spaces, and the paper's rules (§2.3, Tables 3-4) read as printed there. A term
+too long for its line breaks after the commas of its arguments, which align after the opening
+bracket (or hang four spaces in, when the bracket is far to the right). Operators are spaced
+and bracketed only where the grammar needs it; atoms are quoted only where they must be.
+
+Comments are kept: one before an item stays before it, one after an item's full stop stays
+there, and one written inside an item moves to just before it. The output depends only on
+the syntax tree and the comments, so formatting is idempotent, and the formatted text parses
+to the same tree (spans aside).
 """
 
 from __future__ import annotations
 
+import math
 import re
+from typing import Union
 
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_source_with_comments
 from posplan.dsl.source import Source
 
 WIDTH = 100
+INDENT = 4
 _PLAIN = re.compile(r"[a-z][A-Za-z0-9_]*(?:-[a-z][A-Za-z0-9_]*)*\Z")
-# Binary operators: precedence (lower binds tighter) and whether they associate right.
+# Words the lexer reads as keywords where an atom could also stand (`?not G`, `X is Y`,
+# `A mod B`): written alone they are quoted, so that they read back as atoms.
+_KEYWORDS = frozenset({"not", "is", "mod", "rem"})
+_ATOM_MOD = re.compile(r"[a-z][A-Za-z0-9_]*(?:-[a-z][A-Za-z0-9_]*)* (?:mod|rem) ")
+# Binary operators and their precedence (a higher number binds more loosely), as in the
+# grammar: `+ -` over `* / // mod rem` over the right-associative `** ^`, over unary signs.
 _BINARY = {"+": 500, "-": 500, "*": 400, "/": 400, "//": 400, "mod": 400, "rem": 400,
            "**": 200, "^": 200}  # fmt: skip
-_RIGHT = {"**", "^"}
-_COMPARE = {"=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=",
-            "@<", "@>", "@=<", "@>="}  # fmt: skip
+_RIGHT = frozenset({"**", "^"})
+_UNARY = 100
+_COMPARE = frozenset({"=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=",
+                      "@<", "@>", "@=<", "@>="})  # fmt: skip
+_ESCAPES = {"\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\0": "\\0"}
+
+# A term's written form is a sequence of fixed text and subterms.
+Piece = Union[str, ast.Term]  # noqa: UP007 - ast.Term is itself a union
+
+
+def _escape(text: str, mark: str) -> str:
+    # \r and \0 are escaped too: a raw carriage return would not survive reading the file.
+    return mark + "".join(_ESCAPES.get(c, "\\" + c if c == mark else c) for c in text) + mark
 
 
 def quote(name: str) -> str:
-    if name == "[]" or _PLAIN.match(name):
+    """An atom as written: bare if the lexer reads it back as that atom, else quoted."""
+    if name == "[]" or (_PLAIN.match(name) and name not in _KEYWORDS):
         return name
-    return "'" + name.replace("\\", "\\\\").replace("'", "\\'").replace("\n", "\\n") + "'"
+    return _escape(name, "'")
 
 
-def _string(value: str) -> str:
-    escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-    return '"' + escaped.replace("\t", "\\t") + '"'
+def _functor(name: str) -> str:
+    # A functor touches its bracket, so keywords need no quotes there, but `[]` does.
+    return name if _PLAIN.match(name) else _escape(name, "'")
+
+
+def _number(value: int | float) -> str:
+    if isinstance(value, float) and math.isinf(value):
+        return "-1.0e999" if value < 0 else "1.0e999"  # reads back as infinity
+    return repr(value)
 
 
 def _prec(t: ast.Term) -> int:
@@ -41,174 +73,356 @@ def _prec(t: ast.Term) -> int:
         if len(t.args) == 2 and t.functor in _BINARY:
             return _BINARY[t.functor]
         if len(t.args) == 1 and t.functor in ("-", "+"):
-            return 100
-    if isinstance(t, ast.Number) and t.value < 0:
-        return 100
+            return _UNARY
     return 0
 
 
-def term(t: ast.Term) -> str:
-    """``t`` as canonical source text."""
+def _is_op(t: ast.Term, ops: frozenset[str]) -> bool:
+    return isinstance(t, ast.Compound) and len(t.args) == 2 and t.functor in ops
+
+
+def _inner(t: ast.Term) -> list[Piece]:
+    # Inside `( , )` and after `\+` a comparison needs no brackets of its own.
+    if _is_op(t, _COMPARE):
+        return [t.args[0], f" {t.functor} ", t.args[1]]
+    return [t]
+
+
+def _conjunction(t: ast.Term) -> list[Piece]:
+    # `(a, b, c)` is `','(a, ','(b, c))`; a conjunction on the left keeps its brackets.
+    pieces: list[Piece] = ["("]
+    while _is_op(t, frozenset({","})):
+        left = t.args[0]
+        pieces += [left] if _is_op(left, frozenset({","})) else _inner(left)
+        pieces.append(", ")
+        t = t.args[1]
+    return pieces + _inner(t) + [")"]
+
+
+def _operator(t: ast.Compound) -> list[Piece]:
+    f, args = t.functor, t.args
+    if len(args) == 1:
+        (x,) = args
+        if _prec(x) > _UNARY:
+            return [f + "(", x, ")"]
+        text = term(x)
+        # `- 1` is the term -(1); `-1` would read back as a number.
+        sep = " " if text[0] in "-+" or (f == "-" and text[0].isdigit()) else ""
+        return [f + sep, x]
+    p, (left, right) = _BINARY[f], args
+    if f in _RIGHT:  # `unary ** power`: the left operand must be a unary term
+        wrap_left, wrap_right = _prec(left) > _UNARY, _prec(right) > p
+    else:  # left-associative
+        wrap_left, wrap_right = _prec(left) > p, _prec(right) >= p
+    lhs: list[Piece] = ["(", left, ")"] if wrap_left else [left]
+    rhs: list[Piece] = ["(", right, ")"] if wrap_right else [right]
+    return [*lhs, f" {f} ", *rhs]
+
+
+def _structure(t: ast.Term) -> tuple | None:
+    """How ``t`` is written: ``("seq", pieces)``, ``("args", opening, parts, closing)`` with
+    parts ``(prefix, term)``, or None for a single token.
+    """
+    if isinstance(t, ast.Typed):
+        return ("seq", [t.term, ": ", t.type])
+    if isinstance(t, ast.ListTerm):
+        parts = [("", x) for x in t.items]
+        if t.tail is not None:
+            parts.append(("| ", t.tail))
+        return ("args", "[", parts, "]")
+    if isinstance(t, ast.Compound):
+        if _prec(t):
+            return ("seq", _operator(t))
+        if _is_op(t, frozenset({","})):
+            return ("seq", _conjunction(t))
+        if _is_op(t, _COMPARE):
+            return ("seq", ["(", *_inner(t), ")"])
+        return ("args", _functor(t.functor) + "(", [("", a) for a in t.args], ")")
+    return None
+
+
+def _token(t: ast.Term) -> str:
     if isinstance(t, ast.Var):
         return t.name
     if isinstance(t, ast.Atom):
         return quote(t.name)
     if isinstance(t, ast.Number):
-        return repr(t.value)
+        return _number(t.value)
     if isinstance(t, ast.String):
-        return _string(t.value)
+        return _escape(t.value, '"')
     if isinstance(t, ast.PartPath):
-        return f"{term(t.owner)}.{term(t.part)}"
-    if isinstance(t, ast.Typed):
-        return f"{term(t.term)}: {term(t.type)}"
-    if isinstance(t, ast.ListTerm):
-        inner = ", ".join(_arg(i) for i in t.items)
-        return f"[{inner} | {_arg(t.tail)}]" if t.tail is not None else f"[{inner}]"
-    if isinstance(t, ast.Compound):
-        return _compound(t)
+        return f"{t.owner.name}.{t.part.name}"  # the grammar takes bare words only here
     raise TypeError(f"not a term: {t!r}")
 
 
-def _arg(t: ast.Term) -> str:
-    # Comparisons and conjunctions inside arguments need their brackets.
-    if isinstance(t, ast.Compound) and len(t.args) == 2 and t.functor in _COMPARE | {","}:
-        return f"({_inner(t)})"
-    return term(t)
+def _flat(pieces: list[Piece]) -> str:
+    return "".join(p if isinstance(p, str) else term(p) for p in pieces)
 
 
-def _inner(t: ast.Term) -> str:
-    if isinstance(t, ast.Compound) and len(t.args) == 2 and t.functor == ",":
-        return f"{_inner(t.args[0])}, {_inner(t.args[1])}"
-    if isinstance(t, ast.Compound) and len(t.args) == 2 and t.functor in _COMPARE:
-        return f"{term(t.args[0])} {t.functor} {term(t.args[1])}"
-    return term(t)
+def term(t: ast.Term) -> str:
+    """``t`` as canonical one-line source text, valid wherever an expression may stand."""
+    s = _structure(t)
+    if s is None:
+        return _token(t)
+    if s[0] == "seq":
+        return _flat(s[1])
+    _, opening, parts, closing = s
+    texts = [("" if i == 0 else " " if p == "| " else ", ") + p + term(x)
+             for i, (p, x) in enumerate(parts)]  # fmt: skip
+    return opening + "".join(texts) + closing
 
 
-def _compound(t: ast.Compound) -> str:
-    f, args = t.functor, t.args
-    if len(args) == 2 and f in _BINARY:
-        p = _BINARY[f]
-        left, right = args
-        lp, rp = _prec(left), _prec(right)
-        if f in _RIGHT:
-            ls = f"({term(left)})" if lp >= p or lp == 100 and False else _operand(left, p, True)
-            rs = f"({term(right)})" if rp > p else term(right)
+# --- layout over lines -------------------------------------------------------------------
+
+
+def _column(col: int, text: str) -> int:
+    """The column after ``text`` written from column ``col``."""
+    newline = text.rfind("\n")
+    return col + len(text) if newline < 0 else len(text) - newline - 1
+
+
+def _lay(t: ast.Term, col: int, trail: int) -> str:
+    """``t`` written from column ``col`` with ``trail`` characters to follow it; broken
+    over lines only if its one-line text does not fit.
+    """
+    flat = term(t)
+    s = _structure(t)
+    if col + len(flat) + trail <= WIDTH or s is None:
+        return flat
+    if s[0] == "seq":
+        return _seq(s[1], col, trail)
+    return _wrap(s[1], s[2], s[3], col, trail)
+
+
+def _seq(pieces: list[Piece], col: int, trail: int) -> str:
+    out = ""
+    for i, p in enumerate(pieces):
+        if isinstance(p, str):
+            out += p
+            continue
+        follow = 0
+        for q in pieces[i + 1 :]:
+            if not isinstance(q, str):
+                break
+            follow += len(q)
         else:
-            ls = f"({term(left)})" if lp > p else term(left)
-            rs = f"({term(right)})" if rp >= p and rp != 100 else term(right)
-        return f"{ls} {f} {rs}"
-    if len(args) == 1 and f in ("-", "+"):
-        operand = args[0]
-        if _prec(operand) not in (0,) or isinstance(operand, ast.Compound) and _prec(operand):
-            return f"{f}({term(operand)})"
-        # `- 1` is the term -(1); `-1` would read back as a number.
-        sep = " " if isinstance(operand, ast.Number) else ""
-        return f"{f}{sep}{term(operand)}"
-    if len(args) == 2 and f in _COMPARE | {","}:
-        return f"({_inner(t)})"
-    return f"{quote(f)}(" + ", ".join(_arg(a) for a in args) + ")"
+            follow += trail
+        out += _lay(p, _column(col, out), follow)
+    return out
 
 
-def _operand(t: ast.Term, p: int, left: bool) -> str:
-    # The left operand of `**` is a unary term in the grammar: wrap anything looser.
-    if isinstance(t, ast.Compound) and len(t.args) == 2 and t.functor in _BINARY:
-        return f"({term(t)})"
-    return term(t)
+def _wrap(opening: str, parts: list, closing: str, col: int, trail: int) -> str:
+    """Bracketed parts, filled onto lines: a part that does not fit where it would go starts
+    a new line, aligned with the first part, or, if it fits nowhere, breaks in place.
+    """
+    flats = [prefix + term(x) for prefix, x in parts]
+    start = col + len(opening)
+    out = opening
+    if start > WIDTH // 2 and any(start + len(f) + 1 > WIDTH for f in flats):
+        # Aligned after a bracket far to the right the parts would not fit: hang them.
+        start = col + INDENT
+        out += "\n" + " " * start
+    cur = start
+    for i, ((prefix, x), flat) in enumerate(zip(parts, flats)):
+        last = i == len(parts) - 1
+        comma = not last and parts[i + 1][0] != "| "
+        after = len(closing) + trail if last else int(comma)
+        if i and cur + 1 + len(flat) + after <= WIDTH:
+            out, cur = out + " " + flat, cur + 1 + len(flat)
+        else:
+            at = start
+            if i and start + len(flat) + after > WIDTH and cur < WIDTH // 2:
+                at = cur + 1
+                out += " "
+            elif i:
+                out += "\n" + " " * start
+            text = prefix + _lay(x, at + len(prefix), after)
+            out, cur = out + text, _column(at, text)
+        if comma:
+            out, cur = out + ",", cur + 1
+    return out + closing
 
 
-def literal(lit: ast.Literal) -> str:
+# --- literals and items ------------------------------------------------------------------
+
+
+def _lead_word(t: ast.Term) -> bool:
+    # `not.x` after `?`, or `mod.x` after a property key, would read as a keyword.
+    while isinstance(t, ast.Compound) and _prec(t) > _UNARY:
+        t = t.args[0]
+    return (
+        isinstance(t, ast.PartPath)
+        and isinstance(t.owner, ast.Atom)
+        and (t.owner.name in _KEYWORDS)
+    )
+
+
+def _bracketed(t: ast.Term) -> list[Piece]:
+    return ["(", t, ")"]
+
+
+def _first(t: ast.Term) -> list[Piece]:
+    # Where a word may follow a word (`part pelvis`, `duration 1.0`), the lexer reads the
+    # `mod` of `a mod b` as an atom: a literal or head that begins so is bracketed.
+    return _bracketed(t) if _ATOM_MOD.match(term(t)) else [t]
+
+
+def _head(t: ast.Term, col: int, trail: int) -> str:
+    return _seq(_first(t), col, trail)
+
+
+def _literal(lit: ast.Literal) -> list[Piece]:
     if isinstance(lit, ast.Call):
-        return term(lit.term)
+        return _first(lit.term)
     if isinstance(lit, ast.Query):
         if lit.prolog:
-            return f"\\+ {_inner(lit.term)}" if _is_cmp(lit.term) else f"\\+ {_arg(lit.term)}"
-        return ("?not " if lit.negated else "?") + term(lit.term)
+            return ["\\+ ", *_inner(lit.term)]
+        if lit.negated:
+            return ["?not ", lit.term]
+        return ["?", *(_bracketed(lit.term) if _lead_word(lit.term) else [lit.term])]
     if isinstance(lit, ast.Comparison):
-        return f"{_side(lit.left)} {lit.op} {_side(lit.right)}"
+        return [*_first(lit.left), f" {lit.op} ", lit.right]
     if isinstance(lit, ast.Property):
-        value = lit.value
-        text = term(value)
-        if _prec(value) or isinstance(value, ast.Compound) and value.functor in _COMPARE:
-            text = f"({text})"
-        if lit.conditions:
-            text += " if " + " and ".join(literal(c) for c in lit.conditions)
-        return f"{lit.key} {text}"
+        # The value is a primary in the grammar: `duration (-1)`, `value (A + B)`.
+        v = lit.value
+        simple = not _prec(v) and not term(v).startswith("-") and not _lead_word(v)
+        pieces: list[Piece] = [lit.key + " ", *([v] if simple else _bracketed(v))]
+        for i, cond in enumerate(lit.conditions):
+            pieces += [" and " if i else " if ", *_literal(cond)]
+        return pieces
     raise TypeError(f"not a literal: {lit!r}")
 
 
-def _is_cmp(t: ast.Term) -> bool:
-    return isinstance(t, ast.Compound) and len(t.args) == 2 and t.functor in _COMPARE
+def literal(lit: ast.Literal) -> str:
+    """A body literal as canonical one-line text."""
+    return _flat(_literal(lit))
 
 
-def _side(t: ast.Term) -> str:
-    return f"({_inner(t)})" if _is_cmp(t) else term(t)
+def _meta(meta: tuple[ast.MetaItem, ...]) -> list[tuple[str, ast.Term]]:
+    return [(f"{m.key} = ", m.value) for m in meta]
 
 
-def _meta(meta: tuple[ast.MetaItem, ...]) -> str:
-    if not meta:
-        return ""
-    return " [" + ", ".join(f"{m.key} = {_arg(m.value)}" for m in meta) + "]"
-
-
-def _layout(opening: str, body: list[str], closing: str | None, one_line_sep: str) -> str:
-    """``opening`` then the body literals, then ``=> closing``, on one line if it fits."""
-    tail = f" => {closing}" if closing is not None else ""
-    flat = opening + one_line_sep + ", ".join(body) + tail + "."
-    if len(flat) <= WIDTH and "\n" not in flat:
+def _opening(keyword: str, subject: ast.Term, meta: tuple[ast.MetaItem, ...], end: str) -> str:
+    """``keyword subject [meta]`` and ``end``; the metadata moves to its own line if need be."""
+    parts = _meta(meta)
+    meta_text = " [" + ", ".join(p + term(v) for p, v in parts) + "]" if meta else ""
+    flat = f"{keyword} {term(subject)}{meta_text}{end}"
+    if len(flat) <= WIDTH:
         return flat
-    lines = [opening.rstrip()] if opening.strip() else []
-    for i, text in enumerate(body):
-        comma = "," if i < len(body) - 1 else ""
-        lines.append("    " + text + comma)
-    if closing is not None:
-        lines.append("    => " + closing)
-    return "\n".join(lines) + "."
+    head = f"{keyword} " + _lay(subject, len(keyword) + 1, 0 if meta else len(end))
+    if not meta:
+        return head + end
+    return head + "\n" + " " * INDENT + _wrap("[", parts, "]", INDENT, len(end)) + end
+
+
+def _lines(body: tuple[ast.Literal, ...], last_end: str, first: int = INDENT) -> list[str]:
+    """Each literal on its own line; the first from column ``first``, the rest indented."""
+    out = []
+    for i, lit in enumerate(body):
+        col = first if i == 0 else INDENT
+        end = "," if i < len(body) - 1 else last_end
+        out.append(" " * col + _seq(_literal(lit), col, len(end)) + end)
+    return out
+
+
+def _with_body(opening: str, body: tuple[ast.Literal, ...], arrow: str, head: ast.Term | None):
+    """``opening`` then the body and ``arrow head``: on one line if it fits, else broken."""
+    lits = ", ".join(literal(b) for b in body)
+    tail = f" {arrow} {_flat(_first(head))}" if head is not None else ""
+    flat = f"{opening} {lits}{tail}."
+    if "\n" not in flat and len(flat) <= WIDTH:
+        return flat
+    if head is None:
+        return "\n".join([opening, *_lines(body, ".")])
+    arrow_line = " " * INDENT + f"{arrow} " + _head(head, INDENT + len(arrow) + 1, 1) + "."
+    return "\n".join([opening, *_lines(body, ""), arrow_line])
+
+
+def _indicator(t: ast.Term) -> bool:
+    return (
+        _is_op(t, frozenset({"/"}))
+        and isinstance(t.args[0], ast.Atom)
+        and isinstance(t.args[1], ast.Number)
+        and type(t.args[1].value) is int
+        and t.args[1].value >= 0
+    )
+
+
+def _directive(it: ast.Directive) -> str:
+    if len(it.body) == 1 and isinstance(it.body[0], ast.Call):
+        goal = it.body[0].term
+        if isinstance(goal, ast.Compound) and goal.functor in ("dynamic", "discontiguous"):
+            if all(_indicator(a) for a in goal.args):  # `:- dynamic p/1, q/2.`
+                names = [a.args[0].name for a in goal.args]  # type: ignore[union-attr]
+                specs = [f"{_functor(n) if n == '[]' else quote(n)}/{a.args[1].value}"  # type: ignore[union-attr]
+                         for n, a in zip(names, goal.args)]  # fmt: skip
+                return f":- {goal.functor} " + ", ".join(specs) + "."
+    return _with_body(":-", it.body, "", None)
 
 
 def item(it: ast.Item) -> str:
     """One item (clause, declaration or directive) in canonical layout."""
     if isinstance(it, ast.Directive):
-        return _layout(":-", [literal(b) for b in it.body], None, " ")
+        return _directive(it)
     if isinstance(it, ast.Declaration):
-        head = f"{it.keyword} {term(it.subject)}{_meta(it.meta)}"
         if not it.body:
-            return head + "."
-        closing = term(it.head) if it.head is not None else None
-        return _layout(head + ":", [literal(b) for b in it.body], closing, " ")
-    body = [literal(b) for b in it.body]
+            return _opening(it.keyword, it.subject, it.meta, ".")
+        return _with_body(_opening(it.keyword, it.subject, it.meta, ":"), it.body, "=>", it.head)
     if it.style == "fact":
-        return term(it.head) + "."
-    if it.style == "prolog":
-        return _layout(term(it.head) + " :-", body, None, " ")
+        return _head(it.head, 0, 1) + "."
     if it.style == "rule":
-        return _layout(f"rule {quote(it.name)}{_meta(it.meta)}:", body, term(it.head), " ")
-    text = _layout("", body, term(it.head), "")
-    return text.replace(" => ", f" {it.arrow} ").replace("    => ", f"{it.arrow} ")
+        opening = _opening("rule", ast.Atom(it.name or ""), it.meta, ":")
+        return _with_body(opening, it.body, "=>", it.head)
+    if it.style == "prolog":
+        flat = f"{_flat(_first(it.head))} :- " + ", ".join(literal(b) for b in it.body) + "."
+        if len(flat) <= WIDTH:
+            return flat
+        return "\n".join([_head(it.head, 0, 3) + " :-", *_lines(it.body, ".")])
+    # A paper rule: `b1, b2 => h.`; broken, the first literal keeps column 0.
+    flat = ", ".join(literal(b) for b in it.body) + f" {it.arrow} {_flat(_first(it.head))}."
+    if len(flat) <= WIDTH:
+        return flat
+    arrow_line = " " * INDENT + f"{it.arrow} " + _head(it.head, INDENT + len(it.arrow) + 1, 1)
+    return "\n".join([*_lines(it.body, "", first=0), arrow_line + "."])
+
+
+# --- comments and blank lines ------------------------------------------------------------
 
 
 def format_source(source: Source) -> str:
     """The canonical text of ``source``; raises SourceError if it does not parse."""
     tree, comments = parse_source_with_comments(source)
+    notes = sorted(comments)
     out: list[str] = []
-    pending = sorted(comments)
-    last_line = 0
-    for it in tree.items:
-        lead = [c for c in pending if c[0] < it.span.line]
-        pending = [c for c in pending if c[0] >= it.span.line]
-        first = lead[0][0] if lead else it.span.line
-        if out and first > last_line + 1:
-            out.append("")
-        out.extend(text for _, _, text in lead)
-        inner = [c for c in pending if c[0] <= it.span.end_line]
-        pending = [c for c in pending if c[0] > it.span.end_line]
-        text = item(it)
-        if inner:
-            # Comments written inside a clause are kept, placed just before it.
-            text = "\n".join(c[2] for c in inner) + "\n" + text
+    last: int | None = None  # the source line where the previous output block ended
+
+    def emit(first: int, end: int, text: str) -> None:
+        nonlocal last
+        if last is not None and first > last + 1:
+            out.append("")  # the source had blank lines here: keep one
         out.append(text)
-        last_line = it.span.end_line
-    if pending:
-        if out and pending[0][0] > last_line + 1:
-            out.append("")
-        out.extend(text for _, _, text in pending)
+        last = end
+
+    def ends(note: tuple[int, int, str]) -> int:
+        return note[0] + note[2].count("\n")
+
+    items = tree.items
+    for n, it in enumerate(items):
+        sp = it.span
+        start, stop = (sp.line, sp.column), (sp.end_line, sp.end_column)
+        upto = (items[n + 1].span.line, items[n + 1].span.column) if n + 1 < len(items) else None
+        lead = [c for c in notes if c[:2] < start]
+        inner = [c for c in notes if start <= c[:2] < stop]
+        after = [c for c in notes if c[:2] >= stop and c[0] == sp.end_line]
+        after = [c for c in after if upto is None or c[:2] < upto]
+        notes = [c for c in notes if c not in lead + inner + after]
+        for c in lead:
+            emit(c[0], ends(c), c[2])
+        text = item(it)
+        if after:  # comments after the full stop stay on its line
+            text += "  " + " ".join(c[2] for c in after)
+        text = "\n".join([*(c[2] for c in inner), text])  # inside comments go before it
+        emit(sp.line, max([sp.end_line, *map(ends, after)]), text)
+    for c in notes:
+        emit(c[0], ends(c), c[2])
     return "\n".join(out) + "\n" if out else ""

@@ -1,21 +1,25 @@
 """Parsing ``.rules`` text into the AST (paper §2.3): the first stage of the pipeline.
 
 The grammar (``grammar.lark``, package data) is loaded once into an LALR parser whose
-transformer builds AST nodes while it parses. Lark's exceptions never leave this module: each
-becomes a :class:`~posplan.errors.SourceError` with ``file:line:col``, the line, a caret,
+transformer builds AST nodes while it parses. The parser's tables are run by
+:mod:`posplan.dsl.lalr_driver`, a tighter loop than Lark's own; at a syntax error the text is
+parsed again by Lark, so that errors are Lark's. Lark's exceptions never leave this module:
+each becomes a :class:`~posplan.errors.SourceError` with ``file:line:col``, the line, a caret,
 what was expected, and a likely fix.
 """
 
 from __future__ import annotations
 
 import functools
+import gc
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
 from lark import Lark
 from lark.exceptions import UnexpectedEOF, UnexpectedInput
 
-from posplan.dsl import ast
+from posplan.dsl import ast, lalr_driver
 from posplan.dsl.source import Source
 from posplan.dsl.syntax_errors import describe_syntax_error
 from posplan.dsl.transform import ShapeError, ToAst
@@ -42,13 +46,49 @@ def _parser(with_comments: bool = False) -> Lark:
     )
 
 
+@functools.cache
+def _tables() -> lalr_driver.Tables | None:
+    parser = _parser()
+    try:
+        return lalr_driver.Tables(parser, parser.options.transformer)
+    except lalr_driver.Fallback:  # a grammar feature the driver does not mirror: use Lark
+        return None
+
+
+@contextmanager
+def gc_paused():
+    """Pause the cyclic garbage collector. Parsing and compiling make millions of small
+    acyclic objects; the collector, triggered again and again by the allocations, would scan
+    the growing AST for nothing (a third of the time of compiling a large file).
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _parse_items(text: str) -> tuple[ast.Item, ...]:
+    """The items of ``text``: by the fast driver, or by Lark when it stops (at an error)."""
+    tables = _tables()
+    with gc_paused():
+        if tables is not None:
+            try:
+                return lalr_driver.parse(tables, text)
+            except lalr_driver.Fallback:
+                pass
+        return _parser().parse(text)
+
+
 def parse_source(source: Source) -> ast.RuleFile:
     """Parse one source text into a :class:`~posplan.dsl.ast.RuleFile`.
 
     Raises :class:`SourceError` with one diagnostic at the first syntax error.
     """
     try:
-        items = _parser().parse(source.text)
+        items = _parse_items(source.text)
     except ShapeError as exc:
         raise SourceError(
             [source.diagnostic("error", exc.code, exc.message, exc.span, hint=exc.hint)]

@@ -4,10 +4,15 @@ Each method is named after a rule or alias of ``grammar.lark`` and returns a fro
 with its span. Shape errors that the grammar cannot express (an unknown declaration keyword,
 a fact that is a comparison) are raised as :class:`ShapeError` and turned into diagnostics by
 the parser, which knows the file.
+
+Nodes are made by :func:`fast_constructor`: a 100,000-line file makes a million of them, and a
+frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``, which costs
+about twice as much as writing the slots directly. The nodes are the same frozen dataclasses.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from typing import Any
 
@@ -34,6 +39,54 @@ _ESCAPES = {"n": "\n", "t": "\t", "\\": "\\", "'": "'", '"': '"', "0": "\0", "r"
 _ESCAPE_RE = re.compile(r"\\(.)|''")
 
 
+def fast_constructor(cls: type) -> Any:
+    """A function taking the same arguments as ``cls(...)`` (positional, with the same
+    defaults) that builds the frozen, slotted dataclass ``cls`` by setting its slots through
+    their descriptors. Falls back to ``cls`` itself for a class it cannot mirror.
+    """
+    fields = dataclasses.fields(cls)
+    slots = getattr(cls, "__slots__", ())
+    if hasattr(cls, "__post_init__") or any(
+        f.name not in slots or not f.init or f.default_factory is not dataclasses.MISSING
+        for f in fields
+    ):
+        return cls
+    env: dict[str, Any] = {"_new": object.__new__, "_cls": cls}
+    params = []
+    for f in fields:
+        env[f"_set_{f.name}"] = cls.__dict__[f.name].__set__
+        if f.default is dataclasses.MISSING:
+            params.append(f.name)
+        else:
+            env[f"_default_{f.name}"] = f.default
+            params.append(f"{f.name}=_default_{f.name}")
+    body = "".join(f"    _set_{f.name}(o, {f.name})\n" for f in fields)
+    src = f"def make({', '.join(params)}):\n    o = _new(_cls)\n{body}    return o\n"
+    exec(src, env)  # noqa: S102 - generated from the dataclass's own field list
+    make = env["make"]
+    make.__doc__ = f"Build a :class:`{cls.__qualname__}` (see :func:`fast_constructor`)."
+    return make
+
+
+_Span = fast_constructor(Span)
+_Var = fast_constructor(ast.Var)
+_Atom = fast_constructor(ast.Atom)
+_Number = fast_constructor(ast.Number)
+_String = fast_constructor(ast.String)
+_Compound = fast_constructor(ast.Compound)
+_ListTerm = fast_constructor(ast.ListTerm)
+_PartPath = fast_constructor(ast.PartPath)
+_Typed = fast_constructor(ast.Typed)
+_Call = fast_constructor(ast.Call)
+_Query = fast_constructor(ast.Query)
+_Comparison = fast_constructor(ast.Comparison)
+_Property = fast_constructor(ast.Property)
+_MetaItem = fast_constructor(ast.MetaItem)
+_Clause = fast_constructor(ast.Clause)
+_Declaration = fast_constructor(ast.Declaration)
+_Directive = fast_constructor(ast.Directive)
+
+
 class ShapeError(Exception):
     """A parse that the grammar accepts but the language does not; carries where and why."""
 
@@ -46,7 +99,7 @@ class ShapeError(Exception):
 
 
 def token_span(tok: Token) -> Span:
-    return Span(tok.line, tok.column, tok.end_line, tok.end_column)
+    return _Span(tok.line, tok.column, tok.end_line, tok.end_column)
 
 
 def span_of(node: Any) -> Span:
@@ -54,8 +107,17 @@ def span_of(node: Any) -> Span:
 
 
 def join(first: Any, last: Any) -> Span:
-    a, b = span_of(first), span_of(last)
-    return Span(a.line, a.column, b.end_line, b.end_column)
+    # The hot path of every node that spans children: read the two ends without building
+    # the intermediate spans of tokens.
+    if isinstance(first, Token):
+        line, column = first.line, first.column
+    else:
+        a = first.span
+        line, column = a.line, a.column
+    if isinstance(last, Token):
+        return _Span(line, column, last.end_line, last.end_column)
+    b = last.span
+    return _Span(line, column, b.end_line, b.end_column)
 
 
 def _unquote(text: str) -> str:
@@ -97,16 +159,16 @@ class ToAst(Transformer):
 
     def fact(self, c: list[Any]) -> ast.Clause:
         head = _head_term(c[0], "a fact")
-        return ast.Clause(head, (), "fact", span=join(c[0], c[1]))
+        return _Clause(head, (), "fact", None, (), "=>", join(c[0], c[1]))
 
     def prolog_rule(self, c: list[Any]) -> ast.Clause:
         head = _head_term(c[0], "the head of a rule")
-        return ast.Clause(head, c[2], "prolog", arrow=":-", span=join(c[0], c[3]))
+        return _Clause(head, c[2], "prolog", None, (), ":-", join(c[0], c[3]))
 
     def paper_rule(self, c: list[Any]) -> ast.Clause:
         body, arrow, head_lit, end = c
         head = _head_term(head_lit, "the head of a rule")
-        return ast.Clause(head, body, "paper", arrow=str(arrow), span=join(body[0], end))
+        return _Clause(head, body, "paper", None, (), str(arrow), join(body[0], end))
 
     def declaration(self, c: list[Any]) -> ast.Item:
         keyword, subject = c[0], subject_node(c[1])
@@ -150,18 +212,16 @@ class ToAst(Transformer):
                         hint="write a call with parentheses, e.g. `holdat(F, T)`",
                         code="property-in-rule",
                     )
-            return ast.Clause(
-                body.head, body.literals, "rule", name=subject.name, meta=meta, span=span
-            )
-        return ast.Declaration(word, subject, meta, body.literals, body.head, span=span)
+            return _Clause(body.head, body.literals, "rule", subject.name, meta, "=>", span)
+        return _Declaration(word, subject, meta, body.literals, body.head, span)
 
     def prolog_declaration(self, c: list[Any]) -> ast.Directive:
         word = c[1]
-        call = ast.Compound(str(word), tuple(c[2:-1]), span=join(word, c[-2]))
-        return ast.Directive((ast.Call(call, span=call.span),), span=join(c[0], c[-1]))
+        call = _Compound(str(word), tuple(c[2:-1]), join(word, c[-2]))
+        return _Directive((_Call(call, call.span),), join(c[0], c[-1]))
 
     def directive(self, c: list[Any]) -> ast.Directive:
-        return ast.Directive(c[1], span=join(c[0], c[-1]))
+        return _Directive(c[1], join(c[0], c[-1]))
 
     def decl_body(self, c: list[Any]) -> _DeclBody:
         if len(c) >= 2 and isinstance(c[-2], Token) and c[-2].type == "IMPLIES":
@@ -175,41 +235,42 @@ class ToAst(Transformer):
         return tuple(c[1:])
 
     def meta_item(self, c: list[Any]) -> ast.MetaItem:
-        return ast.MetaItem(str(c[0]), c[2], span=join(c[0], c[2]))
+        return _MetaItem(str(c[0]), c[2], join(c[0], c[2]))
 
     def indicator(self, c: list[Any]) -> ast.Compound:
         name = subject_node(c[0])
-        arity = ast.Number(int(c[2]), token_span(c[2]))
-        return ast.Compound("/", (name, arity), span=join(c[0], c[2]))
+        arity = _Number(int(c[2]), token_span(c[2]))
+        return _Compound("/", (name, arity), join(c[0], c[2]))
 
     # --- literals ------------------------------------------------------------------------
 
     def property(self, c: list[Any]) -> ast.Property:
         conditions = tuple(x for x in c[2:] if not isinstance(x, Token))
-        return ast.Property(str(c[0]), c[1], conditions, span=join(c[0], c[-1]))
+        return _Property(str(c[0]), c[1], conditions, join(c[0], c[-1]))
 
     def query(self, c: list[Any]) -> ast.Query:
-        return ast.Query(c[1], span=join(c[0], c[1]))
+        return _Query(c[1], False, False, join(c[0], c[1]))
 
     def neg_query(self, c: list[Any]) -> ast.Query:
-        return ast.Query(c[2], negated=True, span=join(c[0], c[2]))
+        return _Query(c[2], True, False, join(c[0], c[2]))
 
     def naf(self, c: list[Any]) -> ast.Query:
-        return ast.Query(c[1], negated=True, prolog=True, span=join(c[0], c[1]))
+        return _Query(c[1], True, True, join(c[0], c[1]))
 
     def comparison(self, c: list[Any]) -> ast.Comparison:
-        return ast.Comparison(str(c[1]), c[0], c[2], span=join(c[0], c[2]))
+        return _Comparison(str(c[1]), c[0], c[2], join(c[0], c[2]))
 
     def call(self, c: list[Any]) -> ast.Call:
-        return ast.Call(c[0], span=c[0].span)
+        term = c[0]
+        return _Call(term, term.span)
 
     # --- terms ---------------------------------------------------------------------------
 
     def binop(self, c: list[Any]) -> ast.Compound:
-        return ast.Compound(str(c[1]), (c[0], c[2]), span=join(c[0], c[2]))
+        return _Compound(str(c[1]), (c[0], c[2]), join(c[0], c[2]))
 
     def comparison_term(self, c: list[Any]) -> ast.Compound:
-        return ast.Compound(str(c[1]), (c[0], c[2]), span=join(c[0], c[2]))
+        return _Compound(str(c[1]), (c[0], c[2]), join(c[0], c[2]))
 
     def negate(self, c: list[Any]) -> ast.Term:
         minus, operand = c
@@ -220,32 +281,35 @@ class ToAst(Transformer):
             and operand.span.line == minus.end_line
             and operand.span.column == minus.end_column
         ):
-            return ast.Number(-operand.value, span=join(minus, operand))
-        return ast.Compound(str(minus), (operand,), span=join(minus, operand))
+            return _Number(-operand.value, join(minus, operand))
+        return _Compound(str(minus), (operand,), join(minus, operand))
 
     def var(self, c: list[Token]) -> ast.Var:
-        return ast.Var(str(c[0]), token_span(c[0]))
+        t = c[0]
+        return _Var(str(t), _Span(t.line, t.column, t.end_line, t.end_column))
 
     def atom(self, c: list[Token]) -> ast.Atom:
-        return ast.Atom(str(c[0]), token_span(c[0]))
+        t = c[0]
+        return _Atom(str(t), _Span(t.line, t.column, t.end_line, t.end_column))
 
     def qatom(self, c: list[Token]) -> ast.Atom:
-        return ast.Atom(_unquote(str(c[0])), token_span(c[0]))
+        return _Atom(_unquote(str(c[0])), token_span(c[0]))
 
     def integer(self, c: list[Token]) -> ast.Number:
-        return ast.Number(int(c[0]), token_span(c[0]))
+        t = c[0]
+        return _Number(int(t), _Span(t.line, t.column, t.end_line, t.end_column))
 
     def float(self, c: list[Token]) -> ast.Number:
-        return ast.Number(float(c[0]), token_span(c[0]))
+        return _Number(float(c[0]), token_span(c[0]))
 
     def string(self, c: list[Token]) -> ast.String:
-        return ast.String(_unquote(str(c[0])), token_span(c[0]))
+        return _String(_unquote(str(c[0])), token_span(c[0]))
 
     def paren(self, c: list[Any]) -> ast.Term:
         items = c[1:]
         term = items[-1]
         for item in reversed(items[:-1]):
-            term = ast.Compound(",", (item, term), span=join(item, term))
+            term = _Compound(",", (item, term), join(item, term))
         return term
 
     def compound(self, c: list[Any]) -> ast.Compound:
@@ -253,13 +317,13 @@ class ToAst(Transformer):
         if functor.startswith("'"):
             functor = _unquote(functor)
         args = tuple(c[2:])
-        return ast.Compound(functor, args, span=join(c[0], args[-1]))
+        return _Compound(functor, args, join(c[0], args[-1]))
 
     def typed(self, c: list[Any]) -> ast.Typed:
-        return ast.Typed(c[0], c[1], span=join(c[0], c[1]))
+        return _Typed(c[0], c[1], join(c[0], c[1]))
 
     def empty_list(self, c: list[Token]) -> ast.Atom:
-        return ast.Atom("[]", token_span(c[0]))
+        return _Atom("[]", token_span(c[0]))
 
     def list(self, c: list[Any]) -> ast.ListTerm:
         tail = None
@@ -268,13 +332,13 @@ class ToAst(Transformer):
             tail = items[-1]
             items = items[:-2]
         last = tail if tail is not None else items[-1]
-        return ast.ListTerm(tuple(items), tail, span=join(c[0], last))
+        return _ListTerm(tuple(items), tail, join(c[0], last))
 
     def path(self, c: list[Token]) -> ast.PartPath:
         owner_tok, _, part_tok = c
         owner = _name_node(owner_tok)
         part = _name_node(part_tok)
-        return ast.PartPath(owner, part, span=join(owner_tok, part_tok))
+        return _PartPath(owner, part, join(owner_tok, part_tok))
 
     # Single-token subjects of declarations reach here as raw tokens.
     def __default_token__(self, token: Token) -> Token:
@@ -283,8 +347,8 @@ class ToAst(Transformer):
 
 def _name_node(tok: Token) -> ast.Var | ast.Atom:
     if tok.type == "VAR":
-        return ast.Var(str(tok), token_span(tok))
-    return ast.Atom(str(tok), token_span(tok))
+        return _Var(str(tok), token_span(tok))
+    return _Atom(str(tok), token_span(tok))
 
 
 def subject_node(node: Any) -> ast.Term:
@@ -292,9 +356,9 @@ def subject_node(node: Any) -> ast.Term:
     if not isinstance(node, Token):
         return node
     if node.type == "VAR":
-        return ast.Var(str(node), token_span(node))
+        return _Var(str(node), token_span(node))
     if node.type == "STRING":
-        return ast.String(_unquote(str(node)), token_span(node))
+        return _String(_unquote(str(node)), token_span(node))
     if node.type == "QATOM":
-        return ast.Atom(_unquote(str(node)), token_span(node))
-    return ast.Atom(str(node), token_span(node))
+        return _Atom(_unquote(str(node)), token_span(node))
+    return _Atom(str(node), token_span(node))

@@ -1,0 +1,371 @@
+"""Diagnostics for broken input: each file in ``tests/data/broken`` holds one mistake, and
+each test asserts the diagnostic's code, message, hint and position, and how it renders.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from posplan.cli import main
+from posplan.compiler.compile import check_rules, compile_rules
+from posplan.compiler.terms import Struct
+from posplan.errors import Diagnostic, SourceError
+
+REPO = Path(__file__).resolve().parents[2]
+PAPER = REPO / "examples" / "paper_rules" / "paper.rules"
+
+# (file, code, part of the message, part of the hint or None, line, column)
+CASES = [
+    # --- syntax --------------------------------------------------------------------------
+    ("unterminated_clause", "unterminated-clause", "not terminated: expected `.`",
+     "the next clause begins on line 2", 1, 17),
+    ("unterminated_clause_eof", "unterminated-clause", "unexpected end of file",
+     "end every clause with `.`", 2, 17),
+    ("unclosed_bracket", "unclosed-bracket", "this `(` is not closed: the clause ends first, "
+     "at 2:30", "close it with `)` before the final `.`", 2, 25),
+    ("unclosed_bracket_eof", "unclosed-bracket", "this `[` is never closed: the file ends",
+     "close it with `]`", 2, 9),
+    ("mismatched_bracket", "unclosed-bracket", "this `)` comes before the `[` opened at 1:6",
+     "close the `[` with `]` first", 1, 11),
+    ("unmatched_bracket", "unmatched-bracket", "this `)` closes nothing", "remove it", 1, 31),
+    ("unterminated_quoted_atom", "unterminated-quote", "quoted name is not closed on its line",
+     "add the closing '", 1, 10),
+    ("unterminated_string", "unterminated-quote", "string is not closed on its line",
+     'add the closing "', 1, 12),
+    ("unterminated_comment", "unterminated-comment", "`/*` comment is never closed",
+     "`*/`", 2, 1),
+    ("bad_path_number", "bad-path", "a part name must begin with a letter", "part right_hand",
+     2, 34),
+    ("bad_path_two_parts", "bad-path", "a part path is an agent and one part",
+     "a part of a part", 2, 38),
+    ("full_stop_without_space", "full-stop", "must be followed by a space or a new line",
+     "joins an agent and its part", 1, 17),
+    ("cut", "unsupported", "the cut `!` is not part of the pure Horn subset",
+     "separate clauses", 1, 24),
+    ("disjunction", "unsupported", "disjunction `;` is not part of the pure Horn subset",
+     "its own clause", 1, 22),
+    ("if_then_else", "unsupported", "if-then-else `->` is not part of the pure Horn subset",
+     "its own clause", 1, 22),
+    ("unknown_declaration", "unknown-declaration", "`primitve` does not begin a declaration",
+     "did you mean `primitive`?", 1, 1),
+    ("fact_is_query", "bad-head", "a fact must be an atom or a compound term",
+     "can only appear in a rule body", 1, 1),
+    ("missing_head", "missing-head", "rule `lonely` has no head", None, 1, 1),
+    ("functor_space", "syntax", "unexpected `(`", "a functor must touch its `(`", 1, 26),
+    ("neck_and_arrow", "syntax", "unexpected `=>`", "either `head :- body` or `body => head`",
+     1, 32),
+    ("missing_comma", "syntax", "unexpected `ancestor`; expected `,`, `.` (the end of the "
+     "clause) or an operator", "may be missing before `ancestor`", 1, 32),
+    ("dynamic_without_arity", "syntax", "expected `/`", "with its arity, e.g. `p/1`", 1, 19),
+    # --- names and arities ---------------------------------------------------------------
+    ("unknown_predicate", "unknown-predicate", "unknown predicate `within-veiw-of/2`",
+     "did you mean `within-view-of`?", 3, 5),
+    ("wrong_arity", "wrong-arity", "`parent/3` is not known; `parent` is known with 2 "
+     "arguments", "check the number of arguments of `parent`", 2, 36),
+    ("unknown_primitive", "unknown-primitive", "unknown primitive `mvoe/4`",
+     "did you mean `move`?", 2, 12),
+    ("primitive_arity", "wrong-arity", "primitive `move/3` is not known; `move` is known with "
+     "4 arguments", "check the number of arguments of `move`", 2, 12),
+    ("unknown_condition", "unknown-condition", "unknown condition `within-veiw-of/2`",
+     "did you mean `within-view-of`?", 2, 12),
+    ("unknown_goal", "unknown-goal", "unknown goal `positoned-at/2`",
+     "did you mean `positioned-at`?", 2, 17),
+    ("unknown_part", "unknown-part", "unknown body part `nose`", "part nose.", 2, 34),
+    ("misspelt_part", "unknown-part", "unknown body part `rigth_hand`",
+     "did you mean `right_hand`?", 2, 34),
+    ("primitive_as_goal", "primitive-as-goal", "`move/4` is a primitive motion",
+     "happen(move(...), [T1, T2])", 1, 20),
+    ("call_variable", "variable-goal", "the variable `G` cannot be called as a goal",
+     "no call/1", 1, 15),
+    ("redefine_builtin", "redefined-builtin", "`true/0` is built in and cannot be redefined",
+     "another name", 1, 1),
+    ("redefine_holdat", "redefined-builtin", "`holdat/2` is built in", "another name", 1, 1),
+    # --- declarations --------------------------------------------------------------------
+    ("duplicate_rule", "duplicate-rule", "a rule named `reach_far` is already defined at 2:1",
+     "give each rule its own name", 3, 6),
+    ("unknown_type", "unknown-type", "unknown parameter type `positon`",
+     "did you mean `position`?", 1, 22),
+    ("bad_interval", "bad-interval", "an interval is written `[Start, End]`", "`[T1, T2]`",
+     2, 49),
+    ("profile_unknown_rule", "unknown-target", "no rule is named or tagged `reach_fr`",
+     "did you mean `reach_far`?", 3, 16),
+    ("profile_unknown_tag", "unknown-target", "no rule is named or tagged `bendng`",
+     "did you mean `bending`?", 3, 21),
+    ("bad_comfort", "bad-comfort", "`comfort` is a number", "comfort = 2", 2, 27),
+    ("unsupported_directive", "unsupported-directive", "only the directives `:- dynamic",
+     "other directives would run code", 1, 4),
+    ("effect_not_an_effect", "bad-effect", "a primitive's body lists its effects",
+     "did you mean `initiates positioned-at(...)`?", 2, 5),
+    ("bad_duration", "bad-duration", "`duration` is a number of seconds, at least 0",
+     "duration = 0.5", 1, 54),
+    ("bad_no_option", "bad-option", "the only `no` declaration is `no prelude.`", None, 1, 4),
+]  # fmt: skip
+
+
+def only_error(path: Path) -> Diagnostic:
+    result = check_rules([path], use_cache=False)
+    assert result.program is None
+    assert len(result.errors) == 1, [d.render() for d in result.errors]
+    return result.errors[0]
+
+
+def assert_renders(diag: Diagnostic, path: Path) -> None:
+    """The header names the place; the source line is shown with a caret under the column."""
+    header, shown, caret, *rest = diag.render().splitlines()
+    assert header == f"{diag.path}:{diag.line}:{diag.column}: {diag.severity}: {diag.message}"
+    line_text = path.read_text(encoding="utf-8").splitlines()[diag.line - 1]
+    assert diag.source_line == line_text
+    assert shown == f"{diag.line:>5} | {line_text}"
+    gutter = len(f"{diag.line:>5} | ")
+    assert caret.index("^") == gutter + diag.column - 1
+    assert set(caret[gutter:].strip()) <= {"^", "~"}
+    if diag.hint:
+        assert rest[-1] == f"      = help: {diag.hint}"
+
+
+@pytest.mark.parametrize(
+    ("name", "code", "message", "hint", "line", "column"), CASES, ids=[c[0] for c in CASES]
+)
+def test_broken_file(broken_dir, name, code, message, hint, line, column):
+    path = broken_dir / f"{name}.rules"
+    diag = only_error(path)
+    assert diag.code == code
+    assert message in diag.message
+    if hint is not None:
+        assert diag.hint is not None and hint in diag.hint
+    assert (diag.line, diag.column) == (line, column)
+    assert diag.path == str(path)
+    assert_renders(diag, path)
+
+
+def test_every_broken_file_has_a_case(broken_dir):
+    files = {p.stem for p in broken_dir.glob("*.rules") if not p.stem.startswith("warn_")}
+    assert files == {c[0] for c in CASES}
+    assert len(CASES) >= 24
+
+
+def test_caret_marks_the_whole_token():
+    """A multi-character name is underlined along its length."""
+    diag = compile_error("p :- missing_thing.\n")
+    assert diag.code == "unknown-predicate"
+    assert (diag.line, diag.column, diag.width) == (1, 6, len("missing_thing"))
+    caret = diag.render().splitlines()[2]
+    assert caret.endswith(" ^" + "~" * (len("missing_thing") - 1))
+
+
+def compile_error(text: str) -> Diagnostic:
+    with pytest.raises(SourceError) as info:
+        compile_rules(texts=[("mem.rules", text)], use_cache=False)
+    return info.value.errors[0]
+
+
+# --- imports -----------------------------------------------------------------------------
+
+
+def test_import_cycle_names_the_cycle(broken_dir):
+    diag = only_error(broken_dir / "import_cycle" / "a.rules")
+    assert diag.code == "import-cycle"
+    assert "import cycle: a.rules → b.rules → c.rules → a.rules" in diag.message
+    assert "third file" in diag.hint
+    # Reported at the import that closes the cycle.
+    assert diag.path.endswith("c.rules")
+    assert (diag.line, diag.column) == (2, 8)
+    assert_renders(diag, broken_dir / "import_cycle" / "c.rules")
+
+
+def test_missing_import_by_name_suggests_a_close_file(broken_dir):
+    path = broken_dir / "missing_import" / "main.rules"
+    diag = only_error(path)
+    assert diag.code == "missing-import"
+    assert "cannot find `helper.rules` to import; looked in the standard library" in diag.message
+    assert diag.hint == "did you mean `import helpers.`?"
+    assert (diag.line, diag.column) == (2, 8)
+    assert_renders(diag, path)
+
+
+def test_missing_import_by_relative_path_looks_only_beside_the_file(broken_dir):
+    path = broken_dir / "missing_import" / "by_path.rules"
+    diag = only_error(path)
+    assert diag.code == "missing-import"
+    assert "cannot find `./sub/gone.rules`" in diag.message
+    assert "standard library" not in diag.message
+    assert "check the path" in diag.hint
+    assert (diag.line, diag.column) == (2, 8)
+
+
+def test_syntax_error_in_an_imported_file_names_that_file(tmp_path):
+    (tmp_path / "lib.rules").write_text("p(a)\nq(b).\n", encoding="utf-8")
+    main_file = tmp_path / "main.rules"
+    main_file.write_text("import lib.\nr :- p(a).\n", encoding="utf-8")
+    diag = only_error(main_file)
+    assert diag.code == "unterminated-clause"
+    assert diag.path == str(tmp_path / "lib.rules")
+    assert (diag.line, diag.column) == (1, 5)
+
+
+# --- warnings ----------------------------------------------------------------------------
+
+
+def test_singleton_warnings_with_positions(broken_dir):
+    path = broken_dir / "warn_singleton.rules"
+    result = check_rules([path], use_cache=False)
+    assert result.program is not None
+    assert [(d.code, d.line, d.column) for d in result.warnings] == [
+        ("singleton", 2, 7),
+        ("singleton", 2, 26),
+    ]
+    first = result.warnings[0]
+    assert first.severity == "warning"
+    assert "singleton variable `X`" in first.message
+    assert first.hint == "if that is intended, call it `_X`"
+    assert_renders(first, path)
+
+
+def test_underscore_variables_are_not_singletons():
+    result = check_rules(texts=[("m.rules", "q(a).\np(_X, _) :- q(_Y).\n")], use_cache=False)
+    assert result.program is not None
+    assert result.diagnostics == ()
+
+
+def test_unrelated_time_variables(broken_dir):
+    path = broken_dir / "warn_unrelated_time.rules"
+    result = check_rules([path], use_cache=False)
+    assert result.program is not None
+    assert [(d.code, d.line, d.column) for d in result.warnings] == [
+        ("unrelated-time", 3, 53),
+        ("unrelated-time", 3, 57),
+    ]
+    first = result.warnings[0]
+    assert "time variable `T5` is not related to the head's interval" in first.message
+    assert "`T1 =< T5`" in first.hint
+    assert_renders(first, path)
+
+
+def test_an_ordering_relates_the_time_variables(broken_dir):
+    text = (broken_dir / "warn_unrelated_time.rules").read_text(encoding="utf-8")
+    text = text.replace("[T5, T6])\n    =>", "[T5, T6]),\n    T2 =< T5, T6 =< T2\n    =>")
+    result = check_rules(texts=[("fixed.rules", text)], use_cache=False)
+    assert result.program is not None
+    assert result.diagnostics == ()
+
+
+def test_paper_rule_2_has_exactly_one_swapped_arguments_warning():
+    result = check_rules([PAPER], use_cache=False)
+    assert result.program is not None
+    assert result.errors == ()
+    (warning,) = result.diagnostics
+    assert warning.severity == "warning"
+    assert warning.code == "swapped-arguments"
+    assert (warning.line, warning.column) == (20, 20)
+    assert "the arguments of `within-horizontal-reach/2` look swapped" in warning.message
+    assert "declared as within-horizontal-reach(Position: position, Part: part)" in warning.hint
+    assert_renders(warning, PAPER)
+
+
+def test_swapped_arguments_are_compiled_in_declared_order():
+    program = check_rules([PAPER], use_cache=False).program
+    (clause,) = [c for c in program.clauses if c.name == "horizontal_reach"]
+    achieve = clause.head
+    assert isinstance(achieve, Struct) and achieve.name == "achieve"
+    reach = achieve.args[1]
+    assert reach.name == "within-horizontal-reach"
+    position, part = reach.args
+    assert clause.var_names[position.slot] == "GoalPos"
+    assert isinstance(part, Struct) and part.name == "$part"
+    assert [clause.var_names[v.slot] for v in part.args] == ["Ag", "Hand"]
+    # Rule 1 writes the same relation in the declared order and is left alone.
+    (rule1,) = [c for c in program.clauses if c.name == "reach_far"]
+    reach1 = rule1.body[2].term.args[1]
+    assert rule1.var_names[reach1.args[0].slot] == "GoalPos"
+
+
+# --- through the command line ------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "name", ["unterminated_clause", "unknown_predicate", "mismatched_bracket", "bad_comfort"]
+)
+def test_cli_check_reports_a_broken_file(broken_dir, capsys, name):
+    path = broken_dir / f"{name}.rules"
+    diag = only_error(path)
+    assert main(["check", str(path)]) == 2
+    out, err = capsys.readouterr()
+    assert diag.render() in err
+    assert f"{path}:{diag.line}:{diag.column}: error:" in err
+    assert "1 error(s)" in err
+    assert "Traceback" not in out + err
+
+
+def test_cli_check_reports_an_import_cycle(broken_dir, capsys):
+    assert main(["check", str(broken_dir / "import_cycle" / "a.rules")]) == 2
+    out, err = capsys.readouterr()
+    assert "error: import cycle: a.rules → b.rules → c.rules → a.rules" in err
+    assert "Traceback" not in out + err
+
+
+def test_cli_check_json(broken_dir, capsys):
+    path = broken_dir / "unknown_goal.rules"
+    assert main(["check", "--json", str(path)]) == 2
+    out, err = capsys.readouterr()
+    (entry,) = json.loads(out)
+    assert entry["code"] == "unknown-goal"
+    assert (entry["line"], entry["column"]) == (2, 17)
+    assert entry["hint"] == "did you mean `positioned-at`?"
+    assert "Traceback" not in out + err
+
+
+def test_cli_check_missing_file(tmp_path, capsys):
+    assert main(["check", str(tmp_path / "nowhere.rules")]) == 2
+    out, err = capsys.readouterr()
+    assert "nowhere.rules: no such file" in err
+    assert "Traceback" not in out + err
+
+
+def test_cli_check_paper_rules_warns_and_succeeds(capsys):
+    assert main(["check", str(PAPER)]) == 0
+    out, err = capsys.readouterr()
+    assert f"{PAPER}:20:20: warning: the arguments of `within-horizontal-reach/2`" in err
+    assert "1 warning(s)" in out
+    assert "Traceback" not in out + err
+
+
+# --- robustness --------------------------------------------------------------------------
+
+
+def test_every_prefix_of_the_paper_rules_gives_a_diagnostic_not_a_crash():
+    """Cutting the file anywhere leaves broken text; each cut must give a positioned
+    diagnostic (never a Lark exception or an IndexError from the error describer).
+    """
+    from posplan.dsl.parser import parse_text
+
+    text = PAPER.read_text(encoding="utf-8")
+    lines = text.splitlines()
+    for end in range(0, len(text), 3):
+        try:
+            parse_text(text[:end] + "\n(", "cut.rules")
+        except SourceError as exc:
+            (diag,) = exc.diagnostics
+            assert 1 <= diag.line <= len(lines) + 1
+            assert diag.column >= 1
+            assert diag.render().startswith(f"cut.rules:{diag.line}:{diag.column}: error: ")
+        else:
+            raise AssertionError(f"parsed although broken at {end}")
+
+
+@pytest.mark.parametrize("insert", [")", "]", "(", "[", "'", '"', ".", ",", "!", ";", "/*", "->"])
+def test_mutated_paper_rules_give_positioned_diagnostics(insert):
+    from posplan.dsl.parser import parse_text
+
+    text = PAPER.read_text(encoding="utf-8")
+    for pos in range(0, len(text), 11):
+        mutated = text[:pos] + insert + text[pos:]
+        try:
+            parse_text(mutated, "m.rules")
+        except SourceError as exc:
+            (diag,) = exc.diagnostics
+            assert diag.code and diag.message
+            assert diag.source_line == mutated.splitlines()[diag.line - 1]
+            assert 1 <= diag.column <= len(diag.source_line) + 1
