@@ -165,7 +165,8 @@ def rule_meta(clause: ast.Clause, body: BodyCompiler) -> tuple[float, tuple[str,
             else:
                 body.rep.error("bad-tags", "`tags` is a list of words: `tags = [bending]`",
                                item.value.span)  # fmt: skip
-        else:
+        elif item.key not in RULE_META_KEYS:
+            # Free-form metadata is kept; only a near miss of a known key is worth a word.
             hint = did_you_mean(item.key, RULE_META_KEYS)
             if hint:
                 body.rep.warning("unknown-meta", f"unknown rule property `{item.key}`",

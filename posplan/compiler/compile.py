@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
-from posplan.compiler.cache import cached_parse
+from posplan.compiler.cache import cached_parse, load_program, store_program
 from posplan.compiler.clauses import compile_clause
 from posplan.compiler.decl_bodies import (
     compile_deduction,
@@ -169,7 +169,16 @@ def _check_rules(paths, texts, search_path, use_cache) -> Compilation:
     rep.diagnostics.extend(loader.diagnostics)
     if rep.failed:
         return Compilation(None, tuple(rep.diagnostics))
+    sources = [f.source for f in loader.files]
+    if use_cache:
+        # An unchanged set of files (same texts, same load order) links to the same program.
+        hit = load_program(sources)
+        if hit is not None:
+            return Compilation(hit[0], tuple(rep.diagnostics) + hit[1])
+    first = len(rep.diagnostics)
     program = link(loader.files, rep)
+    if use_cache and program is not None:
+        store_program(sources, program, rep.diagnostics[first:])
     return Compilation(program, tuple(rep.diagnostics))
 
 

@@ -87,6 +87,8 @@ def _non_negative(value: ast.Term) -> bool:
 def compile_deduction(
     decl: ast.Declaration, clause_id: int, table: SymbolTable, body: BodyCompiler
 ) -> Clause | None:
+    if not isinstance(decl.subject, ast.Atom):
+        return None  # reported in pass 1 (bad-deduction)
     clause = ast.Clause(decl.head, decl.body, "deduction", name=decl.subject.name,
                         meta=decl.meta, span=decl.span)  # fmt: skip
     return compile_clause(clause, clause_id, table, body, style="deduction")
@@ -139,6 +141,8 @@ def _adjustment(lit: ast.Literal):
 
 
 def compile_task(decl: ast.Declaration, body: BodyCompiler) -> Task | None:
+    if decl.head is not None:
+        return None  # reported in pass 1 (bad-task): a task has no `=> head`
     scope = ClauseScope()
     pattern = scope.term(decl.subject)
     times = time_variables(list(decl.body), None)

@@ -212,7 +212,7 @@ def declare(item: ast.Item, table: SymbolTable, rep: Reporter) -> None:
         table.profiles[item.subject.name] = rep.origin(item.span)
     elif kw == "task":
         name = _name(item.subject)
-        if name is None or not item.body:
+        if name is None or not item.body or item.head is not None:
             rep.error(
                 "bad-task",
                 "a task reads `task name(Params): literals.`, e.g. "

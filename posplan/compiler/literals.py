@@ -151,8 +151,12 @@ class BodyCompiler:
     def _query(self, lit: ast.Query, scope: ClauseScope, origin) -> Literal | None:
         term = lit.term
         self.check_parts(term)
+        if isinstance(term, ast.Compound) and term.functor == "not" and len(term.args) == 1:
+            # `?not(G)` reads as `?not G`.
+            inner = ast.Query(term.args[0], negated=not lit.negated, span=lit.span)
+            return self._query(inner, scope, origin)
         if isinstance(term, ast.Compound) and term.functor == "," and len(term.args) == 2:
-            return self._negated_conjunction(lit, scope, origin)
+            return self._conjunction(lit, scope, origin)
         ind = self._check_callable(term, lit.span)
         if ind is None:
             return None
@@ -171,9 +175,10 @@ class BodyCompiler:
             kind = "query"
         return Literal(kind, scope.term(term), lit.negated, origin)
 
-    def _negated_conjunction(self, lit: ast.Query, scope: ClauseScope, origin) -> Literal:
+    def _conjunction(self, lit: ast.Query, scope: ClauseScope, origin) -> Literal:
         """``\\+ (A, B)`` becomes ``\\+ '$negN'(Vars)`` with the clause
-        ``'$negN'(Vars) :- A, B.``, as a Prolog compiler would do it.
+        ``'$negN'(Vars) :- A, B.``, as a Prolog compiler would do it (and ``?(A, B)`` the
+        same call, not negated).
         """
         conj: list[ast.Term] = []
         t = lit.term
@@ -194,7 +199,7 @@ class BodyCompiler:
         body = tuple(_as_literal(c) for c in conj)
         self.aux_clauses.append((head, body))
         self._callable.add(indicator_of(head))
-        return Literal("goal", scope.term(head), True, origin)
+        return Literal("goal", scope.term(head), lit.negated, origin)
 
     def _call(self, term: ast.Term, span: ast.Span, scope: ClauseScope, origin) -> Literal | None:
         self.check_parts(term)

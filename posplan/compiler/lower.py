@@ -100,37 +100,53 @@ class ClauseScope:
 
 
 def walk(node: ast.Term) -> list[ast.Term]:
-    """Every subterm of ``node``, parents before children (a list, built in one go)."""
+    """Every subterm of ``node``, parents before children, left to right (as a list)."""
     cls = node.__class__
     if cls in _LEAVES:
         return [node]
+    out = [node]
+    try:
+        _subterms(node, cls, out)
+    except RecursionError:  # a term nested deeper than the interpreter's stack
+        return _walk_iteratively(node)
+    return out
+
+
+def _children(node: ast.Term, cls: type) -> tuple[ast.Term, ...]:
+    if cls is ast.Compound:
+        return node.args
+    if cls is ast.PartPath:
+        return (node.owner, node.part)
+    if cls is ast.ListTerm:
+        return node.items if node.tail is None else (*node.items, node.tail)
+    if cls is ast.Typed:
+        return (node.term, node.type)
+    if isinstance(node, ast.Compound):
+        return node.args
+    if isinstance(node, ast.ListTerm):
+        return node.items if node.tail is None else (*node.items, node.tail)
+    if isinstance(node, ast.PartPath):
+        return (node.owner, node.part)
+    if isinstance(node, ast.Typed):
+        return (node.term, node.type)
+    return ()
+
+
+def _subterms(node: ast.Term, cls: type, out: list[ast.Term]) -> None:
+    for child in _children(node, cls):
+        out.append(child)
+        c = child.__class__
+        if c not in _LEAVES:
+            _subterms(child, c, out)
+
+
+def _walk_iteratively(node: ast.Term) -> list[ast.Term]:
     out: list[ast.Term] = []
-    emit = out.append
     stack = [node]
-    pop, push, extend = stack.pop, stack.append, stack.extend
     while stack:
-        t = pop()
-        emit(t)
-        cls = t.__class__
-        if cls in _LEAVES:
-            continue
-        if cls is ast.Compound:
-            extend(t.args[::-1])
-        elif cls is ast.PartPath:
-            push(t.part)
-            push(t.owner)
-        elif isinstance(t, ast.ListTerm):
-            if t.tail is not None:
-                push(t.tail)
-            extend(t.items[::-1])
-        elif isinstance(t, ast.Compound):
-            extend(t.args[::-1])
-        elif isinstance(t, ast.PartPath):
-            push(t.part)
-            push(t.owner)
-        elif isinstance(t, ast.Typed):
-            push(t.type)
-            push(t.term)
+        t = stack.pop()
+        out.append(t)
+        stack.extend(reversed(_children(t, t.__class__)))
     return out
 
 

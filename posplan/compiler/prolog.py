@@ -57,7 +57,7 @@ def term_text(t: Term, names: tuple[str, ...]) -> str:
 
 
 def clause_text(clause: Clause) -> str:
-    names = _unique_names(clause.var_names)
+    names = _export_names(clause)
     head = term_text(clause.head, names)
     if not clause.body:
         return head + "."
@@ -68,9 +68,19 @@ def clause_text(clause: Clause) -> str:
     return f"{head} :-\n    " + ",\n    ".join(goals) + "."
 
 
-def _unique_names(names: tuple[str, ...]) -> tuple[str, ...]:
-    # Anonymous variables stay `_`; others keep their (already unique) source names.
-    return names
+def _export_names(clause: Clause) -> tuple[str, ...]:
+    """Source names, except that a variable occurring once is written `_`, so that Prolog
+    does not warn about singletons (auxiliary clauses can have them).
+    """
+    counts: dict[int, int] = {}
+    stack: list[Term] = [clause.head, *(lit.term for lit in clause.body)]
+    while stack:
+        t = stack.pop()
+        if isinstance(t, Var):
+            counts[t.slot] = counts.get(t.slot, 0) + 1
+        elif isinstance(t, Struct):
+            stack.extend(t.args)
+    return tuple("_" if counts.get(i, 0) < 2 else n for i, n in enumerate(clause.var_names))
 
 
 def pure_predicates(program: Program) -> set[str]:

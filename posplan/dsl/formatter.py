@@ -68,8 +68,13 @@ def _number(value: int | float) -> str:
     return repr(value)
 
 
+def _operands(t: ast.Term) -> bool:
+    # `'-'(X: t)` parses, but a typed argument cannot stand beside an operator.
+    return isinstance(t, ast.Compound) and not any(isinstance(a, ast.Typed) for a in t.args)
+
+
 def _prec(t: ast.Term) -> int:
-    if isinstance(t, ast.Compound):
+    if _operands(t):
         if len(t.args) == 2 and t.functor in _BINARY:
             return _BINARY[t.functor]
         if len(t.args) == 1 and t.functor in ("-", "+"):
@@ -78,7 +83,7 @@ def _prec(t: ast.Term) -> int:
 
 
 def _is_op(t: ast.Term, ops: frozenset[str]) -> bool:
-    return isinstance(t, ast.Compound) and len(t.args) == 2 and t.functor in ops
+    return _operands(t) and len(t.args) == 2 and t.functor in ops  # type: ignore[union-attr]
 
 
 def _inner(t: ast.Term) -> list[Piece]:
@@ -119,9 +124,10 @@ def _operator(t: ast.Compound) -> list[Piece]:
     return [*lhs, f" {f} ", *rhs]
 
 
-def _structure(t: ast.Term) -> tuple | None:
+def _structure(t: ast.Term, plain: bool = False) -> tuple | None:
     """How ``t`` is written: ``("seq", pieces)``, ``("args", opening, parts, closing)`` with
-    parts ``(prefix, term)``, or None for a single token.
+    parts ``(prefix, term)``, or None for a single token. ``plain`` writes even an operator
+    in functor notation, as a declaration's subject must be: `function '+'(A, B)`.
     """
     if isinstance(t, ast.Typed):
         return ("seq", [t.term, ": ", t.type])
@@ -130,13 +136,14 @@ def _structure(t: ast.Term) -> tuple | None:
         if t.tail is not None:
             parts.append(("| ", t.tail))
         return ("args", "[", parts, "]")
-    if isinstance(t, ast.Compound):
+    if isinstance(t, ast.Compound) and not plain:
         if _prec(t):
             return ("seq", _operator(t))
         if _is_op(t, frozenset({","})):
             return ("seq", _conjunction(t))
         if _is_op(t, _COMPARE):
             return ("seq", ["(", *_inner(t), ")"])
+    if isinstance(t, ast.Compound):
         return ("args", _functor(t.functor) + "(", [("", a) for a in t.args], ")")
     return None
 
@@ -159,9 +166,9 @@ def _flat(pieces: list[Piece]) -> str:
     return "".join(p if isinstance(p, str) else term(p) for p in pieces)
 
 
-def term(t: ast.Term) -> str:
+def term(t: ast.Term, plain: bool = False) -> str:
     """``t`` as canonical one-line source text, valid wherever an expression may stand."""
-    s = _structure(t)
+    s = _structure(t, plain)
     if s is None:
         return _token(t)
     if s[0] == "seq":
@@ -181,12 +188,12 @@ def _column(col: int, text: str) -> int:
     return col + len(text) if newline < 0 else len(text) - newline - 1
 
 
-def _lay(t: ast.Term, col: int, trail: int) -> str:
+def _lay(t: ast.Term, col: int, trail: int, plain: bool = False) -> str:
     """``t`` written from column ``col`` with ``trail`` characters to follow it; broken
     over lines only if its one-line text does not fit.
     """
-    flat = term(t)
-    s = _structure(t)
+    flat = term(t, plain)
+    s = _structure(t, plain)
     if col + len(flat) + trail <= WIDTH or s is None:
         return flat
     if s[0] == "seq":
@@ -306,10 +313,10 @@ def _opening(keyword: str, subject: ast.Term, meta: tuple[ast.MetaItem, ...], en
     """``keyword subject [meta]`` and ``end``; the metadata moves to its own line if need be."""
     parts = _meta(meta)
     meta_text = " [" + ", ".join(p + term(v) for p, v in parts) + "]" if meta else ""
-    flat = f"{keyword} {term(subject)}{meta_text}{end}"
+    flat = f"{keyword} {term(subject, True)}{meta_text}{end}"
     if len(flat) <= WIDTH:
         return flat
-    head = f"{keyword} " + _lay(subject, len(keyword) + 1, 0 if meta else len(end))
+    head = f"{keyword} " + _lay(subject, len(keyword) + 1, 0 if meta else len(end), True)
     if not meta:
         return head + end
     return head + "\n" + " " * INDENT + _wrap("[", parts, "]", INDENT, len(end)) + end

@@ -17,6 +17,7 @@ states the kind of the literal that begins on that line. A ```prolog block that 
 
 from __future__ import annotations
 
+import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +30,7 @@ from posplan.errors import Diagnostic
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "language.md"
 MARKER = re.compile(r"#\s*(error|warning|file):\s*(\S+)\s*$")
+LOOKS_LIKE_MARKER = re.compile(r"\s*#\s*(error|warning|file)\b")
 KIND_COMMENT = re.compile(r"%\s*(negated\s+)?(" + "|".join(LITERAL_KINDS) + r")\s*$")
 
 # `doc` is a documented rule property, but the compiler currently warns "unknown rule
@@ -110,9 +112,7 @@ def literals_by_line(program: Program, name: str) -> dict[int, list]:
     """Every compiled literal of the block (clauses, deductions, tasks, effects), by line."""
     lits = [lit for c in program.clauses + program.deductions for lit in c.body]
     lits += [lit for t in program.tasks.values() for lit in t.body]
-    lits += [
-        lit for p in program.primitives.values() for e in p.effects for lit in e.conditions
-    ]
+    lits += [lit for p in program.primitives.values() for e in p.effects for lit in e.conditions]
     out: dict[int, list] = {}
     for lit in lits:
         if lit.origin.path == name:
@@ -123,13 +123,13 @@ def literals_by_line(program: Program, name: str) -> dict[int, list]:
 def test_the_document_has_its_examples() -> None:
     # A broken extractor must not pass by finding nothing.
     assert len(RULES) >= 40, f"only {len(RULES)} rules blocks found in {DOC}"
-    kinds = {m for b in RULES for m in b.markers}
-    assert {k for k, _ in kinds} == {"error", "warning", "file"}
+    assert {k for b in RULES for k, _ in b.markers} == {"error", "warning", "file"}
+    # A marker that is misspelt, or not among the first lines, would silently be ignored.
     for block in RULES:
-        for text in block.text.splitlines()[: len(block.markers) + 1]:
-            if text.startswith("#") and ":" in text and MARKER.match(text.strip()) is None:
-                if text.split(":")[0].strip("# ") in ("error", "warning", "file"):
-                    pytest.fail(f"{block.where()}: malformed marker {text!r}")
+        rest = block.text.splitlines()[len(block.markers) :]
+        for number, text in enumerate(rest, start=len(block.markers) + 1):
+            if LOOKS_LIKE_MARKER.match(text):
+                pytest.fail(f"{block.where(number)}: marker not understood: {text!r}")
 
 
 def test_every_literal_kind_is_documented() -> None:
@@ -188,4 +188,16 @@ def test_prolog_export_block(rules: Block, prolog: Block, folder: Path) -> None:
     assert result.program is not None, show(rules, result.errors)
     assert result.program.to_prolog().strip() == prolog.text.strip(), (
         f"{prolog.where()}: the document's export differs from the compiler's"
+    )
+
+
+def test_json_example_is_what_compile_writes() -> None:
+    # The document shows the second clause of this two-line file, compiled as `fam.rules`.
+    shown = [b for b in BLOCKS if b.lang == "json"]
+    assert len(shown) == 1, "expected one json block in the document"
+    text = "parent(tom, bob).\nancestor(X, Y) :- parent(X, Y).\n"
+    result = check_rules(texts=[("fam.rules", text)], use_cache=False)
+    assert result.program is not None
+    assert result.program.to_json()["clauses"][1] == json.loads(shown[0].text), (
+        f"{shown[0].where()}: the document's clause differs from the compiler's"
     )

@@ -177,7 +177,7 @@ PLAIN = ["a", "foo", "within-view-of", "b2", "x_Y", "a-b-c", *KEYWORDS]
 QUOTED = ["hello world", "[]", "it's", "A", "_x", "", "back\\slash", "new\nline", "tab\t",
           "cr\r", "%", "#", ".", "-", "+", ",", "=", "é", "1", "a-B", "a-", "a--b"]  # fmt: skip
 VARS = ["X", "Y", "T1", "_", "_G", "Ag", "Hand"]
-BINARY = ["+", "-", "*", "/", "//", "mod", "rem", "**", "^"]
+BINARY = ["+", "-", "*", "/", "//", "mod", "rem", "^"]  # `**`: see test_formatter
 COMPARE = ["=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=", "@<", "@>",
            "@=<", "@>="]  # fmt: skip
 
