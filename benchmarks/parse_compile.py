@@ -14,6 +14,7 @@ measures speed only: it is never part of the test run's pass or fail.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import statistics
@@ -55,6 +56,7 @@ def make_rules(lines: int) -> str:
 def _median_time(fn, runs: int) -> float:
     times = []
     for _ in range(runs):
+        gc.collect()  # start each run clean, as pyperf does: no garbage left by the last one
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
@@ -120,7 +122,7 @@ def bench_startup(folder: Path, runs: int) -> dict[str, object]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000])
-    parser.add_argument("--runs", type=int, default=3, help="runs per measurement (median)")
+    parser.add_argument("--runs", type=int, default=5, help="runs per measurement (median)")
     args = parser.parse_args(argv)
     saved = {k: os.environ.get(k) for k in ("POSPLAN_CACHE_DIR", "POSPLAN_NO_CACHE")}
     os.environ.pop("POSPLAN_NO_CACHE", None)

@@ -188,20 +188,26 @@ def _column(col: int, text: str) -> int:
     return col + len(text) if newline < 0 else len(text) - newline - 1
 
 
-def _lay(t: ast.Term, col: int, trail: int, plain: bool = False) -> str:
-    """``t`` written from column ``col`` with ``trail`` characters to follow it; broken
-    over lines only if its one-line text does not fit.
+def _indent(indent: int, text: str) -> int:
+    """The indentation of the line that ``text`` ends on, if it began a new one."""
+    last = text[text.rfind("\n") + 1 :] if "\n" in text else None
+    return indent if last is None else len(last) - len(last.lstrip(" "))
+
+
+def _lay(t: ast.Term, col: int, trail: int, indent: int, plain: bool = False) -> str:
+    """``t`` written from column ``col`` (on a line indented ``indent``) with ``trail``
+    characters to follow it; broken over lines only if its one-line text does not fit.
     """
     flat = term(t, plain)
     s = _structure(t, plain)
     if col + len(flat) + trail <= WIDTH or s is None:
         return flat
     if s[0] == "seq":
-        return _seq(s[1], col, trail)
-    return _wrap(s[1], s[2], s[3], col, trail)
+        return _seq(s[1], col, trail, indent)
+    return _wrap(s[1], s[2], s[3], col, trail, indent)
 
 
-def _seq(pieces: list[Piece], col: int, trail: int) -> str:
+def _seq(pieces: list[Piece], col: int, trail: int, indent: int) -> str:
     out = ""
     for i, p in enumerate(pieces):
         if isinstance(p, str):
@@ -214,11 +220,11 @@ def _seq(pieces: list[Piece], col: int, trail: int) -> str:
             follow += len(q)
         else:
             follow += trail
-        out += _lay(p, _column(col, out), follow)
+        out += _lay(p, _column(col, out), follow, _indent(indent, out))
     return out
 
 
-def _wrap(opening: str, parts: list, closing: str, col: int, trail: int) -> str:
+def _wrap(opening: str, parts: list, closing: str, col: int, trail: int, indent: int) -> str:
     """Bracketed parts, filled onto lines: a part that does not fit where it would go starts
     a new line, aligned with the first part, or, if it fits nowhere, breaks in place.
     """
@@ -227,8 +233,9 @@ def _wrap(opening: str, parts: list, closing: str, col: int, trail: int) -> str:
     out = opening
     if start > WIDTH // 2 and any(start + len(f) + 1 > WIDTH for f in flats):
         # Aligned after a bracket far to the right the parts would not fit: hang them.
-        start = col + INDENT
+        start = indent + INDENT
         out += "\n" + " " * start
+        indent = start
     cur = start
     for i, ((prefix, x), flat) in enumerate(zip(parts, flats)):
         last = i == len(parts) - 1
@@ -239,12 +246,13 @@ def _wrap(opening: str, parts: list, closing: str, col: int, trail: int) -> str:
         else:
             at = start
             if i and start + len(flat) + after > WIDTH and cur < WIDTH // 2:
-                at = cur + 1
+                at = cur + 1  # fits on no line: break it where it stands
                 out += " "
             elif i:
                 out += "\n" + " " * start
-            text = prefix + _lay(x, at + len(prefix), after)
-            out, cur = out + text, _column(at, text)
+                indent = start
+            text = prefix + _lay(x, at + len(prefix), after, indent)
+            out, cur, indent = out + text, _column(at, text), _indent(indent, text)
         if comma:
             out, cur = out + ",", cur + 1
     return out + closing
@@ -274,8 +282,8 @@ def _first(t: ast.Term) -> list[Piece]:
     return _bracketed(t) if _ATOM_MOD.match(term(t)) else [t]
 
 
-def _head(t: ast.Term, col: int, trail: int) -> str:
-    return _seq(_first(t), col, trail)
+def _head(t: ast.Term, col: int, trail: int, indent: int = 0) -> str:
+    return _seq(_first(t), col, trail, indent)
 
 
 def _literal(lit: ast.Literal) -> list[Piece]:
@@ -316,10 +324,10 @@ def _opening(keyword: str, subject: ast.Term, meta: tuple[ast.MetaItem, ...], en
     flat = f"{keyword} {term(subject, True)}{meta_text}{end}"
     if len(flat) <= WIDTH:
         return flat
-    head = f"{keyword} " + _lay(subject, len(keyword) + 1, 0 if meta else len(end), True)
+    head = f"{keyword} " + _lay(subject, len(keyword) + 1, 0 if meta else len(end), 0, True)
     if not meta:
         return head + end
-    return head + "\n" + " " * INDENT + _wrap("[", parts, "]", INDENT, len(end)) + end
+    return head + "\n" + " " * INDENT + _wrap("[", parts, "]", INDENT, len(end), INDENT) + end
 
 
 def _lines(body: tuple[ast.Literal, ...], last_end: str, first: int = INDENT) -> list[str]:
@@ -328,7 +336,7 @@ def _lines(body: tuple[ast.Literal, ...], last_end: str, first: int = INDENT) ->
     for i, lit in enumerate(body):
         col = first if i == 0 else INDENT
         end = "," if i < len(body) - 1 else last_end
-        out.append(" " * col + _seq(_literal(lit), col, len(end)) + end)
+        out.append(" " * col + _seq(_literal(lit), col, len(end), col) + end)
     return out
 
 
@@ -341,7 +349,7 @@ def _with_body(opening: str, body: tuple[ast.Literal, ...], arrow: str, head: as
         return flat
     if head is None:
         return "\n".join([opening, *_lines(body, ".")])
-    arrow_line = " " * INDENT + f"{arrow} " + _head(head, INDENT + len(arrow) + 1, 1) + "."
+    arrow_line = " " * INDENT + f"{arrow} " + _head(head, INDENT + len(arrow) + 1, 1, INDENT) + "."
     return "\n".join([opening, *_lines(body, ""), arrow_line])
 
 
@@ -389,7 +397,9 @@ def item(it: ast.Item) -> str:
     flat = ", ".join(literal(b) for b in it.body) + f" {it.arrow} {_flat(_first(it.head))}."
     if len(flat) <= WIDTH:
         return flat
-    arrow_line = " " * INDENT + f"{it.arrow} " + _head(it.head, INDENT + len(it.arrow) + 1, 1)
+    arrow_line = (
+        " " * INDENT + f"{it.arrow} " + _head(it.head, INDENT + len(it.arrow) + 1, 1, INDENT)
+    )
     return "\n".join([*_lines(it.body, "", first=0), arrow_line + "."])
 
 

@@ -257,9 +257,9 @@ def deep_spans(node) -> list:
         Path(__file__).parents[2].joinpath("posplan/stdlib_rules/prelude.rules").read_text("utf-8"),
         Path(__file__).parents[2].joinpath("examples/paper_rules/paper.rules").read_text("utf-8"),
         RULES,
-        "p(- 1, -1, 2 ** 3 ^ 4, 1 mod 2 rem 3 // 4, 'q''x', \"s\\n\", [a | T], A.b).\n"
+        "p(- 1, -1, 2 ^ 3 ^ 4 * 5, 1 mod 2 rem 3 // 4, 'q''x', \"s\\n\", [a | T], A.b).\n"
         "p :- \\+ (a, b), ?not q, not(r), X is 1, X =\\= 2.\r\n:- dynamic p/1, q/2.\n"
-        "/* a\n block */ q(é) ⇒ r. % end",
+        "/* a\n block */ q('é') ⇒ r. % end",
     ],
     ids=["prelude", "paper", "rules", "corners"],
 )
