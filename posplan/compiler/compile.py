@@ -78,7 +78,6 @@ def link(files: Sequence[LoadedFile], rep: Reporter) -> Program | None:
                 compiled = compile_clause(item, len(clauses), table, body)
                 if compiled is not None:
                     clauses.append(compiled)
-                clauses.extend(_aux(body, table, len(clauses), item))
             elif isinstance(item, ast.Declaration):
                 kw = item.keyword
                 if kw == "primitive":
@@ -95,6 +94,9 @@ def link(files: Sequence[LoadedFile], rep: Reporter) -> Program | None:
                     task = compile_task(item, body)
                     if task is not None:
                         tasks[f"{task.name}/{_arity(task.pattern)}"] = task
+            # Negated conjunctions anywhere in the item (a rule, a task, an effect's
+            # conditions) become clauses of their own.
+            clauses.extend(_aux(body, table, len(clauses), item))
     for source, item in pending_profiles:
         rep.source = source
         prof = compile_profile(item, table, body)
@@ -114,8 +116,8 @@ def link(files: Sequence[LoadedFile], rep: Reporter) -> Program | None:
     )
 
 
-def _aux(body: BodyCompiler, table: SymbolTable, first_id: int, item: ast.Clause) -> list:
-    """Clauses made for negated conjunctions while compiling ``item``."""
+def _aux(body: BodyCompiler, table: SymbolTable, first_id: int, item: ast.Item) -> list:
+    """Clauses made for conjunctions under a negation or a query while compiling ``item``."""
     out = []
     while body.aux_clauses:
         head, lits = body.aux_clauses.pop(0)

@@ -1,21 +1,19 @@
 """``posplan fmt``: a rule file in canonical layout, comments kept.
 
-Canonical layout: one item after another, with one blank line wherever the source had one or
-more (between items, comment blocks, or both); a clause or declaration with a body stays on
-one line if it fits in :data:`WIDTH` columns, otherwise each body literal gets its own line,
-indented four spaces, and the paper's rules (§2.3, Tables 3-4) read as printed there. A term
-too long for its line breaks after the commas of its arguments, which align after the opening
-bracket (or hang four spaces in, when the bracket is far to the right). Operators are spaced
-and bracketed only where the grammar needs it; atoms are quoted only where they must be.
-
-Comments are kept: one before an item stays before it, one after an item's full stop stays
-there, and one written inside an item moves to just before it. The output depends only on
-the syntax tree and the comments, so formatting is idempotent, and the formatted text parses
-to the same tree (spans aside).
+Items follow one another, with one blank line wherever the source had any (between items,
+comment blocks, or both). A clause or declaration stays on one line if it fits in
+:data:`WIDTH` columns, else each body literal takes a line, indented four spaces, so that the
+paper's rules (§2.3, Tables 3-4) read as printed there; a term still too long breaks after the
+commas of its arguments, aligned after the bracket. Operators are spaced and bracketed only
+where the grammar needs it, atoms quoted only where they must be. A comment before an item or
+after its full stop stays there; one inside an item moves before it. The output depends only
+on the syntax tree and the comments: formatting is idempotent, and the text parses to the same
+tree (spans aside).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from typing import Union
@@ -36,6 +34,7 @@ _ATOM_MOD = re.compile(r"[a-z][A-Za-z0-9_]*(?:-[a-z][A-Za-z0-9_]*)* (?:mod|rem) 
 _BINARY = {"+": 500, "-": 500, "*": 400, "/": 400, "//": 400, "mod": 400, "rem": 400,
            "**": 200, "^": 200}  # fmt: skip
 _RIGHT = frozenset({"**", "^"})
+_COMMA = frozenset({","})
 _UNARY = 100
 _COMPARE = frozenset({"=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=",
                       "@<", "@>", "@=<", "@>="})  # fmt: skip
@@ -62,24 +61,17 @@ def _functor(name: str) -> str:
     return name if _PLAIN.match(name) else _escape(name, "'")
 
 
-def _number(value: int | float) -> str:
-    if isinstance(value, float) and math.isinf(value):
-        return "-1.0e999" if value < 0 else "1.0e999"  # reads back as infinity
-    return repr(value)
-
-
 def _operands(t: ast.Term) -> bool:
     # `'-'(X: t)` parses, but a typed argument cannot stand beside an operator.
     return isinstance(t, ast.Compound) and not any(isinstance(a, ast.Typed) for a in t.args)
 
 
 def _prec(t: ast.Term) -> int:
-    if _operands(t):
-        if len(t.args) == 2 and t.functor in _BINARY:
-            return _BINARY[t.functor]
-        if len(t.args) == 1 and t.functor in ("-", "+"):
-            return _UNARY
-    return 0
+    if not _operands(t):
+        return 0
+    if len(t.args) == 2:  # type: ignore[union-attr]
+        return _BINARY.get(t.functor, 0)  # type: ignore[union-attr]
+    return _UNARY if len(t.args) == 1 and t.functor in ("-", "+") else 0  # type: ignore
 
 
 def _is_op(t: ast.Term, ops: frozenset[str]) -> bool:
@@ -88,19 +80,15 @@ def _is_op(t: ast.Term, ops: frozenset[str]) -> bool:
 
 def _inner(t: ast.Term) -> list[Piece]:
     # Inside `( , )` and after `\+` a comparison needs no brackets of its own.
-    if _is_op(t, _COMPARE):
-        return [t.args[0], f" {t.functor} ", t.args[1]]
-    return [t]
+    return [t.args[0], f" {t.functor} ", t.args[1]] if _is_op(t, _COMPARE) else [t]
 
 
 def _conjunction(t: ast.Term) -> list[Piece]:
     # `(a, b, c)` is `','(a, ','(b, c))`; a conjunction on the left keeps its brackets.
     pieces: list[Piece] = ["("]
-    while _is_op(t, frozenset({","})):
-        left = t.args[0]
-        pieces += [left] if _is_op(left, frozenset({","})) else _inner(left)
-        pieces.append(", ")
-        t = t.args[1]
+    while _is_op(t, _COMMA):
+        left, t = t.args
+        pieces += [*([left] if _is_op(left, _COMMA) else _inner(left)), ", "]
     return pieces + _inner(t) + [")"]
 
 
@@ -132,14 +120,12 @@ def _structure(t: ast.Term, plain: bool = False) -> tuple | None:
     if isinstance(t, ast.Typed):
         return ("seq", [t.term, ": ", t.type])
     if isinstance(t, ast.ListTerm):
-        parts = [("", x) for x in t.items]
-        if t.tail is not None:
-            parts.append(("| ", t.tail))
-        return ("args", "[", parts, "]")
+        tail = [("| ", t.tail)] if t.tail is not None else []
+        return ("args", "[", [("", x) for x in t.items] + tail, "]")
     if isinstance(t, ast.Compound) and not plain:
         if _prec(t):
             return ("seq", _operator(t))
-        if _is_op(t, frozenset({","})):
+        if _is_op(t, _COMMA):
             return ("seq", _conjunction(t))
         if _is_op(t, _COMPARE):
             return ("seq", ["(", *_inner(t), ")"])
@@ -153,8 +139,11 @@ def _token(t: ast.Term) -> str:
         return t.name
     if isinstance(t, ast.Atom):
         return quote(t.name)
-    if isinstance(t, ast.Number):
-        return _number(t.value)
+    if isinstance(t, ast.Number):  # `1e999` (too big for a float) reads back as infinity
+        v = t.value
+        return (
+            ("-1e999" if v < 0 else "1e999") if isinstance(v, float) and math.isinf(v) else repr(v)
+        )
     if isinstance(t, ast.String):
         return _escape(t.value, '"')
     if isinstance(t, ast.PartPath):
@@ -184,14 +173,13 @@ def term(t: ast.Term, plain: bool = False) -> str:
 
 def _column(col: int, text: str) -> int:
     """The column after ``text`` written from column ``col``."""
-    newline = text.rfind("\n")
-    return col + len(text) if newline < 0 else len(text) - newline - 1
+    return col + len(text) if "\n" not in text else len(text) - text.rfind("\n") - 1
 
 
 def _indent(indent: int, text: str) -> int:
     """The indentation of the line that ``text`` ends on, if it began a new one."""
-    last = text[text.rfind("\n") + 1 :] if "\n" in text else None
-    return indent if last is None else len(last) - len(last.lstrip(" "))
+    last = text[text.rfind("\n") + 1 :]
+    return len(last) - len(last.lstrip(" ")) if "\n" in text else indent
 
 
 def _lay(t: ast.Term, col: int, trail: int, indent: int, plain: bool = False) -> str:
@@ -213,13 +201,9 @@ def _seq(pieces: list[Piece], col: int, trail: int, indent: int) -> str:
         if isinstance(p, str):
             out += p
             continue
-        follow = 0
-        for q in pieces[i + 1 :]:
-            if not isinstance(q, str):
-                break
-            follow += len(q)
-        else:
-            follow += trail
+        rest = pieces[i + 1 :]  # the fixed text up to the next term must fit too
+        fixed = list(itertools.takewhile(lambda q: isinstance(q, str), rest))
+        follow = sum(map(len, fixed)) + (trail if len(fixed) == len(rest) else 0)
         out += _lay(p, _column(col, out), follow, _indent(indent, out))
     return out
 
@@ -265,21 +249,13 @@ def _lead_word(t: ast.Term) -> bool:
     # `not.x` after `?`, or `mod.x` after a property key, would read as a keyword.
     while isinstance(t, ast.Compound) and _prec(t) > _UNARY:
         t = t.args[0]
-    return (
-        isinstance(t, ast.PartPath)
-        and isinstance(t.owner, ast.Atom)
-        and (t.owner.name in _KEYWORDS)
-    )
-
-
-def _bracketed(t: ast.Term) -> list[Piece]:
-    return ["(", t, ")"]
+    return isinstance(t, ast.PartPath) and getattr(t.owner, "name", "") in _KEYWORDS
 
 
 def _first(t: ast.Term) -> list[Piece]:
     # Where a word may follow a word (`part pelvis`, `duration 1.0`), the lexer reads the
     # `mod` of `a mod b` as an atom: a literal or head that begins so is bracketed.
-    return _bracketed(t) if _ATOM_MOD.match(term(t)) else [t]
+    return ["(", t, ")"] if _ATOM_MOD.match(term(t)) else [t]
 
 
 def _head(t: ast.Term, col: int, trail: int, indent: int = 0) -> str:
@@ -294,14 +270,14 @@ def _literal(lit: ast.Literal) -> list[Piece]:
             return ["\\+ ", *_inner(lit.term)]
         if lit.negated:
             return ["?not ", lit.term]
-        return ["?", *(_bracketed(lit.term) if _lead_word(lit.term) else [lit.term])]
+        return ["?(", lit.term, ")"] if _lead_word(lit.term) else ["?", lit.term]
     if isinstance(lit, ast.Comparison):
         return [*_first(lit.left), f" {lit.op} ", lit.right]
     if isinstance(lit, ast.Property):
         # The value is a primary in the grammar: `duration (-1)`, `value (A + B)`.
         v = lit.value
         simple = not _prec(v) and not term(v).startswith("-") and not _lead_word(v)
-        pieces: list[Piece] = [lit.key + " ", *([v] if simple else _bracketed(v))]
+        pieces: list[Piece] = [lit.key + " ", v] if simple else [lit.key + " (", v, ")"]
         for i, cond in enumerate(lit.conditions):
             pieces += [" and " if i else " if ", *_literal(cond)]
         return pieces
@@ -313,13 +289,9 @@ def literal(lit: ast.Literal) -> str:
     return _flat(_literal(lit))
 
 
-def _meta(meta: tuple[ast.MetaItem, ...]) -> list[tuple[str, ast.Term]]:
-    return [(f"{m.key} = ", m.value) for m in meta]
-
-
 def _opening(keyword: str, subject: ast.Term, meta: tuple[ast.MetaItem, ...], end: str) -> str:
     """``keyword subject [meta]`` and ``end``; the metadata moves to its own line if need be."""
-    parts = _meta(meta)
+    parts = [(f"{m.key} = ", m.value) for m in meta]
     meta_text = " [" + ", ".join(p + term(v) for p, v in parts) + "]" if meta else ""
     flat = f"{keyword} {term(subject, True)}{meta_text}{end}"
     if len(flat) <= WIDTH:
@@ -341,37 +313,39 @@ def _lines(body: tuple[ast.Literal, ...], last_end: str, first: int = INDENT) ->
 
 
 def _with_body(opening: str, body: tuple[ast.Literal, ...], arrow: str, head: ast.Term | None):
-    """``opening`` then the body and ``arrow head``: on one line if it fits, else broken."""
+    """``opening`` then the body and ``arrow head``: on one line if it fits, else one literal
+    a line. Without an opening (a paper rule) the first literal keeps column 0.
+    """
     lits = ", ".join(literal(b) for b in body)
     tail = f" {arrow} {_flat(_first(head))}" if head is not None else ""
-    flat = f"{opening} {lits}{tail}."
+    flat = f"{opening} {lits}{tail}." if opening else f"{lits}{tail}."
     if "\n" not in flat and len(flat) <= WIDTH:
         return flat
-    if head is None:
-        return "\n".join([opening, *_lines(body, ".")])
-    arrow_line = " " * INDENT + f"{arrow} " + _head(head, INDENT + len(arrow) + 1, 1, INDENT) + "."
-    return "\n".join([opening, *_lines(body, ""), arrow_line])
+    lines = [opening, *_lines(body, "" if head else ".")] if opening else _lines(body, "", 0)
+    if head is not None:
+        lines.append(" " * INDENT + f"{arrow} " + _head(head, INDENT + len(arrow) + 1, 1, INDENT))
+        lines[-1] += "."
+    return "\n".join(lines)
 
 
-def _indicator(t: ast.Term) -> bool:
-    return (
-        _is_op(t, frozenset({"/"}))
-        and isinstance(t.args[0], ast.Atom)
-        and isinstance(t.args[1], ast.Number)
-        and type(t.args[1].value) is int
-        and t.args[1].value >= 0
-    )
+def _indicator(t: ast.Term) -> str | None:
+    """``name/arity`` as a directive writes it, if ``t`` is one."""
+    if not _is_op(t, frozenset({"/"})):
+        return None
+    name, arity = t.args  # type: ignore[union-attr]
+    if not isinstance(name, ast.Atom) or not isinstance(arity, ast.Number):
+        return None
+    if type(arity.value) is not int or arity.value < 0:
+        return None
+    return f"{_functor(name.name) if name.name == '[]' else quote(name.name)}/{arity.value}"
 
 
 def _directive(it: ast.Directive) -> str:
-    if len(it.body) == 1 and isinstance(it.body[0], ast.Call):
-        goal = it.body[0].term
-        if isinstance(goal, ast.Compound) and goal.functor in ("dynamic", "discontiguous"):
-            if all(_indicator(a) for a in goal.args):  # `:- dynamic p/1, q/2.`
-                names = [a.args[0].name for a in goal.args]  # type: ignore[union-attr]
-                specs = [f"{_functor(n) if n == '[]' else quote(n)}/{a.args[1].value}"  # type: ignore[union-attr]
-                         for n, a in zip(names, goal.args)]  # fmt: skip
-                return f":- {goal.functor} " + ", ".join(specs) + "."
+    goal = it.body[0].term if len(it.body) == 1 and isinstance(it.body[0], ast.Call) else None
+    if isinstance(goal, ast.Compound) and goal.functor in ("dynamic", "discontiguous"):
+        specs = [_indicator(a) for a in goal.args]
+        if all(specs):  # `:- dynamic p/1, q/2.`
+            return f":- {goal.functor} " + ", ".join(specs) + "."  # type: ignore[arg-type]
     return _with_body(":-", it.body, "", None)
 
 
@@ -389,18 +363,8 @@ def item(it: ast.Item) -> str:
         opening = _opening("rule", ast.Atom(it.name or ""), it.meta, ":")
         return _with_body(opening, it.body, "=>", it.head)
     if it.style == "prolog":
-        flat = f"{_flat(_first(it.head))} :- " + ", ".join(literal(b) for b in it.body) + "."
-        if len(flat) <= WIDTH:
-            return flat
-        return "\n".join([_head(it.head, 0, 3) + " :-", *_lines(it.body, ".")])
-    # A paper rule: `b1, b2 => h.`; broken, the first literal keeps column 0.
-    flat = ", ".join(literal(b) for b in it.body) + f" {it.arrow} {_flat(_first(it.head))}."
-    if len(flat) <= WIDTH:
-        return flat
-    arrow_line = (
-        " " * INDENT + f"{it.arrow} " + _head(it.head, INDENT + len(it.arrow) + 1, 1, INDENT)
-    )
-    return "\n".join([*_lines(it.body, "", first=0), arrow_line + "."])
+        return _with_body(_head(it.head, 0, 3) + " :-", it.body, "", None)
+    return _with_body("", it.body, it.arrow, it.head)  # a paper rule: `b1, b2 => h.`
 
 
 # --- comments and blank lines ------------------------------------------------------------
@@ -409,37 +373,26 @@ def item(it: ast.Item) -> str:
 def format_source(source: Source) -> str:
     """The canonical text of ``source``; raises SourceError if it does not parse."""
     tree, comments = parse_source_with_comments(source)
-    notes = sorted(comments)
-    out: list[str] = []
-    last: int | None = None  # the source line where the previous output block ended
-
-    def emit(first: int, end: int, text: str) -> None:
-        nonlocal last
-        if last is not None and first > last + 1:
-            out.append("")  # the source had blank lines here: keep one
-        out.append(text)
-        last = end
-
-    def ends(note: tuple[int, int, str]) -> int:
-        return note[0] + note[2].count("\n")
-
+    # (line, column, text, last line) of each comment, in source order.
+    notes = sorted((ln, col, text, ln + text.count("\n")) for ln, col, text in comments)
+    blocks: list[tuple[int, int, str]] = []  # (first source line, last source line, text)
     items = tree.items
     for n, it in enumerate(items):
-        sp = it.span
+        sp, nxt = it.span, items[n + 1].span if n + 1 < len(items) else None
         start, stop = (sp.line, sp.column), (sp.end_line, sp.end_column)
-        upto = (items[n + 1].span.line, items[n + 1].span.column) if n + 1 < len(items) else None
+        upto = (nxt.line, nxt.column) if nxt else (math.inf, 0)
         lead = [c for c in notes if c[:2] < start]
         inner = [c for c in notes if start <= c[:2] < stop]
-        after = [c for c in notes if c[:2] >= stop and c[0] == sp.end_line]
-        after = [c for c in after if upto is None or c[:2] < upto]
+        after = [c for c in notes if stop <= c[:2] < upto and c[0] == sp.end_line]
         notes = [c for c in notes if c not in lead + inner + after]
-        for c in lead:
-            emit(c[0], ends(c), c[2])
-        text = item(it)
-        if after:  # comments after the full stop stay on its line
-            text += "  " + " ".join(c[2] for c in after)
+        blocks += [(c[0], c[3], c[2]) for c in lead]
+        text = item(it) + ("  " + " ".join(c[2] for c in after) if after else "")
         text = "\n".join([*(c[2] for c in inner), text])  # inside comments go before it
-        emit(sp.line, max([sp.end_line, *map(ends, after)]), text)
-    for c in notes:
-        emit(c[0], ends(c), c[2])
-    return "\n".join(out) + "\n" if out else ""
+        blocks.append((sp.line, max([sp.end_line, *(c[3] for c in after)]), text))
+    blocks += [(c[0], c[3], c[2]) for c in notes]
+    out: list[str] = []
+    for i, (first, _, text) in enumerate(blocks):
+        if i and first > blocks[i - 1][1] + 1:
+            out.append("")  # the source had blank lines here: keep one
+        out.append(text)
+    return "".join(line + "\n" for line in out)

@@ -232,7 +232,7 @@ class ToAst(Transformer):
         return tuple(c)
 
     def meta(self, c: list[Any]) -> tuple[ast.MetaItem, ...]:
-        return tuple(c[1:])
+        return tuple(c[1:-1])
 
     def meta_item(self, c: list[Any]) -> ast.MetaItem:
         return _MetaItem(str(c[0]), c[2], join(c[0], c[2]))
@@ -306,7 +306,7 @@ class ToAst(Transformer):
         return _String(_unquote(str(c[0])), token_span(c[0]))
 
     def paren(self, c: list[Any]) -> ast.Term:
-        items = c[1:]
+        items = c[1:-1]
         term = items[-1]
         for item in reversed(items[:-1]):
             term = _Compound(",", (item, term), join(item, term))
@@ -316,23 +316,22 @@ class ToAst(Transformer):
         functor = str(c[0])
         if functor.startswith("'"):
             functor = _unquote(functor)
-        args = tuple(c[2:])
-        return _Compound(functor, args, join(c[0], args[-1]))
+        args = tuple(c[2:-1])
+        return _Compound(functor, args, join(c[0], c[-1]))
 
     def typed(self, c: list[Any]) -> ast.Typed:
         return _Typed(c[0], c[1], join(c[0], c[1]))
 
     def empty_list(self, c: list[Token]) -> ast.Atom:
-        return _Atom("[]", token_span(c[0]))
+        return _Atom("[]", join(c[0], c[1]))
 
     def list(self, c: list[Any]) -> ast.ListTerm:
         tail = None
-        items = c[1:]
+        items = c[1:-1]
         if len(items) >= 2 and isinstance(items[-2], Token) and items[-2].type == "BAR":
             tail = items[-1]
             items = items[:-2]
-        last = tail if tail is not None else items[-1]
-        return _ListTerm(tuple(items), tail, join(c[0], last))
+        return _ListTerm(tuple(items), tail, join(c[0], c[-1]))
 
     def path(self, c: list[Token]) -> ast.PartPath:
         owner_tok, _, part_tok = c

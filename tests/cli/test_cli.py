@@ -203,7 +203,6 @@ def test_version(capsys):
     assert capsys.readouterr().out == f"posplan {__version__}\n"
 
 
-@pytest.mark.xfail(strict=True, reason="bug: a compound's span stops before its `)`")
 def test_caret_marks_the_whole_term(write, capsys):
     path = write("bad.rules", BAD)
     _, _, err = run(capsys, "check", path)

@@ -420,7 +420,6 @@ def test_negated_conjunction_makes_an_auxiliary_clause():
     assert [c.id for c in p.clauses] == [0, 1, 2, 3]
 
 
-@pytest.mark.xfail(strict=True, reason="bug: `\\+ (A, B)` in a task body loses its clause")
 def test_negated_conjunction_in_a_task():
     p = compile_("no prelude.\np(1).\nq(2).\ntask t(X): p(X), \\+ (q(X), p(X)).\n")
     called = p.tasks["t/1"].body[1].term

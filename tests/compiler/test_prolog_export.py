@@ -219,14 +219,7 @@ def test_cli_prolog_output_is_the_same_text(tmp_path, capsys):
         pytest.param(
             "power(X) :- X is 2 ** 3.\n",
             "power(X)",
-            marks=pytest.mark.xfail(strict=True, reason="bug: `**` does not lex as one operator"),
             id="power",
-        ),
-        pytest.param(
-            "nil('[]').\nnil([]).\nsame :- nil(X), X == [].\n",
-            "nil(X), X == []",
-            marks=pytest.mark.xfail(strict=True, reason="bug: the atom '[]' is read as []"),
-            id="quoted-nil",
         ),
     ],
 )
@@ -237,3 +230,12 @@ def test_known_differences(text, goal, swipl, tmp_path):
     export.write_text(compile_rules([original], use_cache=False).to_prolog(), encoding="utf-8")
     expected = run_swipl(swipl, original, [goal], tmp_path)
     assert run_swipl(swipl, export, [goal], tmp_path) == expected
+
+
+def test_quoted_nil_is_the_empty_list():
+    # posplan reads '[]' as [] (traditional and ISO Prolog); SWI-Prolog 7 keeps them apart,
+    # so a program relying on that difference is exported with it lost (docs/language.md).
+    program = compile_rules(texts=[("nil.rules", "no prelude.\nnil('[]').\nnil([]).\n")],
+                            use_cache=False)  # fmt: skip
+    assert [c.head.args[0] for c in program.clauses] == ["[]", "[]"]
+    assert "nil([])." in program.to_prolog()

@@ -149,11 +149,6 @@ def test_arithmetic(text, expected):
     assert lit.right == expected
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="grammar.lark: MULOP (`*`, max width 3 with `mod`) is tried before POWOP (`**`), "
-    "so `**` lexes as two `*` tokens",
-)
 def test_power_operator_is_right_associative():
     (lit,) = body("X is 2 ** 3 ** 2")
     assert lit.right == C("**", N(2), C("**", N(3), N(2)))
@@ -337,11 +332,6 @@ def test_parse_goal_reports_syntax_errors_with_position():
     assert (diag.line, diag.column) == (1, 6)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="transform.py: compound and list spans end at their last argument, not at the "
-    "closing bracket (Lark filters the anonymous `)` and `]` tokens out)",
-)
 def test_compound_and_list_spans_include_the_closing_bracket():
     node = term("f(a, b)")
     assert (node.span.end_line, node.span.end_column) == (1, 10)
