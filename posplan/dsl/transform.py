@@ -37,6 +37,7 @@ DECLARATION_KEYWORDS = (
 
 _ESCAPES = {"n": "\n", "t": "\t", "\\": "\\", "'": "'", '"': '"', "0": "\0", "r": "\r"}
 _ESCAPE_RE = re.compile(r"\\(.)|''")
+_ESCAPE_ONLY_RE = re.compile(r"\\(.)")
 
 
 def fast_constructor(cls: type) -> Any:
@@ -120,13 +121,30 @@ def join(first: Any, last: Any) -> Span:
     return _Span(line, column, b.end_line, b.end_column)
 
 
-def _unquote(text: str) -> str:
+def _unquote(text: str, span: Span | None = None) -> str:
+    """The text inside quotes. In a quoted atom a doubled ``''`` stands for one quote; in
+    both atoms and strings the escapes of :data:`_ESCAPES` apply, and any other escape is an
+    error (as in SWI-Prolog) rather than a silent change of the text.
+    """
     body = text[1:-1]
     if "\\" not in body and "''" not in body:
         return body
-    return _ESCAPE_RE.sub(
-        lambda m: "'" if m.group(0) == "''" else _ESCAPES.get(m.group(1), m.group(1)), body
-    )
+
+    def replace(m: re.Match[str]) -> str:
+        if m.group(0) == "''":
+            return "'"
+        char = m.group(1)
+        if char not in _ESCAPES:
+            raise ShapeError(
+                f"unknown escape `\\{char}` in a quoted text",
+                span or Span(0, 0, 0, 0),
+                hint=r"the escapes are \n \t \r \0 \\ \' and \"; write \\ for a backslash",
+                code="bad-escape",
+            )
+        return _ESCAPES[char]
+
+    pattern = _ESCAPE_RE if text[0] == "'" else _ESCAPE_ONLY_RE
+    return pattern.sub(replace, body)
 
 
 class _DeclBody:
@@ -293,7 +311,7 @@ class ToAst(Transformer):
         return _Atom(str(t), _Span(t.line, t.column, t.end_line, t.end_column))
 
     def qatom(self, c: list[Token]) -> ast.Atom:
-        return _Atom(_unquote(str(c[0])), token_span(c[0]))
+        return _Atom(_unquote(str(c[0]), token_span(c[0])), token_span(c[0]))
 
     def integer(self, c: list[Token]) -> ast.Number:
         t = c[0]
@@ -303,7 +321,7 @@ class ToAst(Transformer):
         return _Number(float(c[0]), token_span(c[0]))
 
     def string(self, c: list[Token]) -> ast.String:
-        return _String(_unquote(str(c[0])), token_span(c[0]))
+        return _String(_unquote(str(c[0]), token_span(c[0])), token_span(c[0]))
 
     def paren(self, c: list[Any]) -> ast.Term:
         items = c[1:-1]
@@ -315,7 +333,7 @@ class ToAst(Transformer):
     def compound(self, c: list[Any]) -> ast.Compound:
         functor = str(c[0])
         if functor.startswith("'"):
-            functor = _unquote(functor)
+            functor = _unquote(functor, token_span(c[0]))
         args = tuple(c[2:-1])
         return _Compound(functor, args, join(c[0], c[-1]))
 
@@ -357,7 +375,7 @@ def subject_node(node: Any) -> ast.Term:
     if node.type == "VAR":
         return _Var(str(node), token_span(node))
     if node.type == "STRING":
-        return _String(_unquote(str(node)), token_span(node))
+        return _String(_unquote(str(node), token_span(node)), token_span(node))
     if node.type == "QATOM":
-        return _Atom(_unquote(str(node)), token_span(node))
+        return _Atom(_unquote(str(node), token_span(node)), token_span(node))
     return _Atom(str(node), token_span(node))

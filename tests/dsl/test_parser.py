@@ -337,3 +337,18 @@ def test_compound_and_list_spans_include_the_closing_bracket():
     assert (node.span.end_line, node.span.end_column) == (1, 10)
     lst = term("[a, b]")
     assert (lst.span.end_line, lst.span.end_column) == (1, 9)
+
+
+def test_doubled_quote_only_inside_quoted_atoms():
+    (atom, string) = term("f('it''s', \"it''s\")").args
+    assert atom == A("it's")
+    assert string == ast.String("it''s")
+
+
+def test_unknown_escape_is_an_error_with_its_place():
+    with pytest.raises(SourceError) as info:
+        parse_text("p(x).\nq('a\\qb').\n", "t.rules")
+    (diag,) = info.value.diagnostics
+    assert diag.code == "bad-escape"
+    assert "`\\q`" in diag.message
+    assert (diag.line, diag.column) == (2, 3)
