@@ -417,6 +417,19 @@ def sloppy_files(draw) -> tuple[tuple[ast.Item, ...], str, list[str]]:
     return tree, text, writer.marks
 
 
+@FEW
+@given(sloppy_files())
+def test_sloppy_text_formats_to_the_same_tree_and_keeps_comments(case) -> None:
+    # The writer brackets every operator term, so `a mod b` never starts a literal.
+    tree, text, marks = case
+    assert parse_text(text, "t.rules").items == tree, text  # the writer itself is right
+    out = fmt(text)
+    assert parse_text(out, "t.rules").items == tree, out
+    assert fmt(out) == out
+    for mark in marks:
+        assert out.count(mark) == 1, (mark, out)
+
+
 LONG = ["within-comfortable-reach", "forward-axis-of", "collision-free", "GoalPosition"]
 long_leaves = st.sampled_from(LONG).map(lambda n: ast.Var(n) if n[0].isupper() else ast.Atom(n))
 big_terms = st.recursive(leaves | long_leaves, _compound, max_leaves=30)
