@@ -5,7 +5,9 @@ Prolog facts and rules, the paper's named rules (§2.3, Tables 3–4) with part 
 intervals, queries, negations and comparisons, all of which compile without errors — and
 prints JSON: for each size the file's size in kB, and kB/s and lines/s for parsing alone and
 for the whole ``check_rules`` pipeline with the cache off (median of a few runs); then the
-start-up cost of compiling the prelude and the paper's rules with a cold and a warm cache.
+start-up cost of compiling the prelude and the paper's rules with a cold and a warm cache;
+and, on the same texts in the same run, posplan beside Lark's own parser on its grammar and
+SWI-Prolog consulting the Prolog part, with the ratios.
 
 Run it with ``python benchmarks/parse_compile.py`` (``--sizes 2000`` for a quick look). It
 measures speed only: it is never part of the test run's pass or fail.
@@ -17,10 +19,13 @@ import argparse
 import gc
 import json
 import os
+import shutil
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from importlib import resources
 from pathlib import Path
 
 #: One block of rules (12 lines); ``{i}`` makes every predicate and rule name distinct.
@@ -98,6 +103,87 @@ def bench_size(folder: Path, lines: int, runs: int) -> dict[str, object]:
     }
 
 
+PROLOG_BLOCK_LINES = 6  # the first lines of BLOCK are plain Prolog that SWI-Prolog reads too
+
+
+def make_prolog(lines: int) -> str:
+    """About ``lines`` lines of the Prolog part of :data:`BLOCK` only."""
+    body = "".join(BLOCK.splitlines(keepends=True)[:PROLOG_BLOCK_LINES])
+    blocks = max(1, (lines - 2) // PROLOG_BLOCK_LINES)
+    return HEADER.format(lines=lines) + "".join(body.format(i=i) for i in range(blocks))
+
+
+def _swipl_consult_s(path: Path, runs: int) -> float | None:
+    """Median CPU seconds SWI-Prolog takes to consult ``path`` (None without swipl)."""
+    swipl = shutil.which("swipl")
+    if swipl is None:
+        return None
+    goal = (
+        "statistics(cputime, T0), consult(F), statistics(cputime, T1), "
+        "T is T1 - T0, format('~w~n', [T]), halt"
+    )
+    times = []
+    for _ in range(runs):
+        out = subprocess.run(
+            [swipl, "-q", "-g", f"F = '{path}', {goal}", "-t", "halt(1)"],
+            capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        times.append(float(out.stdout.strip().splitlines()[-1]))
+    return statistics.median(times)
+
+
+def bench_side_by_side(folder: Path, lines: int, runs: int) -> dict[str, object]:
+    """Measure posplan beside its references, on the same text in the same run.
+
+    The references: Lark's own LALR parser on posplan's grammar (building a tree, and with
+    posplan's inline transformer), and SWI-Prolog consulting the Prolog part.
+    """
+    from lark import Lark
+
+    from posplan.compiler.compile import check_rules
+    from posplan.dsl.parser import parse_file
+    from posplan.dsl.transform import ToAst
+
+    grammar = resources.files("posplan.dsl").joinpath("grammar.lark").read_text("utf-8")
+    tree_parser = Lark(grammar, parser="lalr", maybe_placeholders=False)
+    inline_parser = Lark(grammar, parser="lalr", maybe_placeholders=False, transformer=ToAst())
+    mixed = folder / f"side_{lines}.rules"
+    mixed.write_text(make_rules(lines), encoding="utf-8")
+    prolog = folder / f"side_{lines}.pl"
+    prolog.write_text(make_prolog(lines), encoding="utf-8")
+    out: dict[str, object] = {}
+    for name, path in (("mixed", mixed), ("prolog_only", prolog)):
+        text = path.read_text(encoding="utf-8")
+        kb = len(text.encode()) / 1000
+        n = text.count("\n")
+        timings = {
+            "lark_tree": _median_time(lambda t=text: tree_parser.parse(t), runs),
+            "lark_inline_transformer": _median_time(lambda t=text: inline_parser.parse(t), runs),
+            "posplan_parse": _median_time(lambda p=path: parse_file(p), runs),
+            "posplan_parse_compile": _median_time(
+                lambda p=path: check_rules([p], use_cache=False), runs
+            ),
+        }
+        if name == "prolog_only":
+            swipl = _swipl_consult_s(path, runs)
+            if swipl is not None:
+                timings["swipl_consult"] = swipl
+        rates = {k: round(kb / v, 1) for k, v in timings.items()}
+        out[name] = {
+            "lines": n,
+            "kB": round(kb, 1),
+            "kB_per_s": rates,
+            "posplan_parse_compile_vs_lark_tree": round(
+                rates["posplan_parse_compile"] / rates["lark_tree"], 2
+            ),
+        }
+        if "swipl_consult" in rates:
+            out[name]["swipl_vs_posplan_parse_compile"] = round(
+                rates["swipl_consult"] / rates["posplan_parse_compile"], 2
+            )
+    return out
+
+
 def bench_startup(folder: Path, runs: int) -> dict[str, object]:
     """Compiling the prelude and the paper's rules, as a command's start-up does."""
     from posplan.compiler.compile import check_rules
@@ -138,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
                 "python": sys.version.split()[0],
                 "grammar_load_s": round(setup_s, 3),
                 "sizes": [bench_size(folder, n, args.runs) for n in args.sizes],
+                "side_by_side": bench_side_by_side(folder, args.sizes[0], args.runs),
                 "startup": bench_startup(folder, max(args.runs, 5)),
             }
     finally:
