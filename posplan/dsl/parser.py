@@ -149,7 +149,7 @@ def parse_goal(text: str, path: str = "<goal>") -> ast.Term:
     """
     stripped = text.rstrip()
     if not stripped.endswith("."):
-        stripped += " ."
+        stripped += "."
     source = Source(path, stripped)
     rule_file = parse_source(source)
     if len(rule_file.items) != 1 or not isinstance(rule_file.items[0], ast.Clause):

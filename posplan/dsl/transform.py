@@ -219,7 +219,8 @@ class ToAst(Transformer):
             if body.head is None:
                 raise ShapeError(
                     f"rule `{subject.name}` has no head: end its body with `=> head`",
-                    span,
+                    join(keyword, subject),
+                    hint="a named rule reads `rule name: conditions => goal.`",
                     code="missing-head",
                 )
             for lit in body.literals:
