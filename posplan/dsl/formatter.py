@@ -139,11 +139,8 @@ def _token(t: ast.Term) -> str:
         return t.name
     if isinstance(t, ast.Atom):
         return quote(t.name)
-    if isinstance(t, ast.Number):  # `1e999` (too big for a float) reads back as infinity
-        v = t.value
-        return (
-            ("-1e999" if v < 0 else "1e999") if isinstance(v, float) and math.isinf(v) else repr(v)
-        )
+    if isinstance(t, ast.Number):  # the parser refuses infinities, so repr always reads back
+        return repr(t.value)
     if isinstance(t, ast.String):
         return _escape(t.value, '"')
     if isinstance(t, ast.PartPath):

@@ -40,6 +40,8 @@ _TERMINAL_NAMES = {
     "PLUS": "`+`",
     "MINUS": "`-`",
     "MULOP": "an operator",
+    "MOD": "`mod`",
+    "REM": "`rem`",
     "POWOP": "`**`",
     "PATHDOT": "`.` before a part name",
     "VAR": "a variable",
@@ -57,7 +59,9 @@ _ORDER = list(_TERMINAL_NAMES)
 # Terms can begin with any of these; listing them one by one would only be noise.
 _TERM_START = {"VAR", "ATOM", "QATOM", "FUNCTOR", "INT", "FLOAT", "STRING", "LSQB", "LPAR"}
 # Infix operators: after a complete term almost all are possible, so they are one entry.
-_OPERATORS = {"COMPARE", "EQUALS", "IS", "PLUS", "MINUS", "MULOP", "POWOP", "SLASH"}
+_OPERATORS = {
+    "COMPARE", "EQUALS", "IS", "PLUS", "MINUS", "MULOP", "MOD", "REM", "POWOP", "SLASH",
+}  # fmt: skip
 
 _UNSUPPORTED = {
     "!": (

@@ -37,6 +37,9 @@ DECLARATION_KEYWORDS = (
 
 _ESCAPES = {"n": "\n", "t": "\t", "\\": "\\", "'": "'", '"': '"', "0": "\0", "r": "\r"}
 _ESCAPE_RE = re.compile(r"\\(.)|''")
+# Python refuses to convert longer digit strings (sys.get_int_max_str_digits); say so first.
+_MAX_DIGITS = 4000
+_INF = float("inf")
 _ESCAPE_ONLY_RE = re.compile(r"\\(.)")
 
 
@@ -316,10 +319,24 @@ class ToAst(Transformer):
 
     def integer(self, c: list[Token]) -> ast.Number:
         t = c[0]
-        return _Number(int(t), _Span(t.line, t.column, t.end_line, t.end_column))
+        span = _Span(t.line, t.column, t.end_line, t.end_column)
+        if len(t) > _MAX_DIGITS:
+            raise ShapeError(
+                f"this integer has {len(t)} digits; posplan reads at most {_MAX_DIGITS}",
+                span,
+                code="bad-number",
+            )
+        return _Number(int(t), span)
 
     def float(self, c: list[Token]) -> ast.Number:
-        return _Number(float(c[0]), token_span(c[0]))
+        value = float(c[0])
+        if value == _INF:
+            raise ShapeError(
+                f"`{c[0]}` is too large for a floating-point number (about 1.8e308 at most)",
+                token_span(c[0]),
+                code="bad-number",
+            )
+        return _Number(value, token_span(c[0]))
 
     def string(self, c: list[Token]) -> ast.String:
         return _String(_unquote(str(c[0]), token_span(c[0])), token_span(c[0]))

@@ -115,11 +115,14 @@ def test_long_prolog_rule_puts_one_literal_a_line() -> None:
 
 
 def test_long_paper_rule_keeps_its_first_literal_at_column_zero() -> None:
-    text = "holdat(a_long_condition(X), T1), achieve(Ag, another_long_goal(X, Y), [T1, T2]) => done(X, Y)."
+    text = (
+        "holdat(a_long_condition(X), T1), achieve(Ag, another_long_goal(X, Y), [T1, T2]) "
+        "=> reached_the_goal(X, Y)."
+    )
     assert fmt(text) == (
         "holdat(a_long_condition(X), T1),\n"
         "    achieve(Ag, another_long_goal(X, Y), [T1, T2])\n"
-        "    => done(X, Y).\n"
+        "    => reached_the_goal(X, Y).\n"
     )
 
 
@@ -144,7 +147,7 @@ def test_long_metadata_moves_to_its_own_line() -> None:
 def test_only_a_token_longer_than_the_width_overflows() -> None:
     doc = "y" * 120
     out = fmt(f'p(a, "{doc}", b).')
-    assert out == f'p(a,\n  "{doc}",\n  b).\n'
+    assert out == f'p(a, "{doc}",\n  b).\n'
 
 
 def test_a_far_right_bracket_hangs_its_arguments() -> None:
@@ -172,12 +175,17 @@ def test_a_far_right_bracket_hangs_its_arguments() -> None:
         ("X = -(-(a))", "X = - -a"),
         ("X = a - (b - c)", "X = a - (b - c)"),
         ("X = (a - b) - c", "X = a - b - c"),
-        ("X = a-b-c", "X = a - b - c"),
+        ("X = A-B-C", "X = A - B - C"),
+        ("X = a-b-c", "X = a-b-c"),  # one atom: a hyphen before a letter joins words
+        ("X = N-1", "X = N - 1"),
         ("X = a * (b + c)", "X = a * (b + c)"),
         ("X = (a + b) * c", "X = (a + b) * c"),
         ("X = a + b * c", "X = a + b * c"),
         ("X = a / (b * c)", "X = a / (b * c)"),
         ("X = a mod (b // c)", "X = a mod (b // c)"),
+        ("X = 2 ** (3 ** 2)", "X = 2 ** 3 ** 2"),  # right-associative
+        ("X = (2 ** 3) ** 2", "X = (2 ** 3) ** 2"),
+        ("X = 2**3", "X = 2 ** 3"),
         ("X = 2 ^ (3 ^ 2)", "X = 2 ^ 3 ^ 2"),
         ("X = (2 ^ 3) ^ 2", "X = (2 ^ 3) ^ 2"),
         ("X = -a ^ 2", "X = -a ^ 2"),
@@ -199,25 +207,12 @@ def test_a_far_right_bracket_hangs_its_arguments() -> None:
         ("N1 is N-1", "N1 is N - 1"),
         ("X = f('-'(a, b, c))", "X = f('-'(a, b, c))"),
         ("X = '-'(Y: t)", "X = '-'(Y: t)"),
-        ("X = 1e999", "X = 1e999"),
     ],
 )
 def test_operators_are_bracketed_only_where_needed(source: str, expected: str) -> None:
     out = fmt(f"p :- {source}.")
     assert out == f"p :- {expected}.\n"
     assert parse_text(out).items == parse_text(f"p :- {source}.").items
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="grammar.lark: MULOP (max width 3) is tried before POWOP, so `**` lexes as two `*`",
-)
-@pytest.mark.parametrize(
-    ("source", "expected"),
-    [("X = 2 ** (3 ** 2)", "X = 2 ** 3 ** 2"), ("X = (2 ** 3) ** 2", "X = (2 ** 3) ** 2")],
-)
-def test_power_operator(source: str, expected: str) -> None:
-    assert fmt(f"p :- {source}.") == f"p :- {expected}.\n"
 
 
 def test_a_head_beginning_with_an_atom_and_mod_is_bracketed() -> None:

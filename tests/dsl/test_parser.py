@@ -352,3 +352,27 @@ def test_unknown_escape_is_an_error_with_its_place():
     assert diag.code == "bad-escape"
     assert "`\\q`" in diag.message
     assert (diag.line, diag.column) == (2, 3)
+
+
+@pytest.mark.parametrize(
+    ("text", "message", "column"),
+    [
+        ("p(" + "1" * 5000 + ").", "this integer has 5000 digits", 3),
+        ("p(X) :- X = 1e999.", "`1e999` is too large for a floating-point number", 13),
+    ],
+)
+def test_numbers_out_of_range_are_diagnostics(text, message, column):
+    with pytest.raises(SourceError) as info:
+        parse_text(text, "t.rules")
+    (diag,) = info.value.diagnostics
+    assert diag.code == "bad-number"
+    assert message in diag.message
+    assert (diag.line, diag.column) == (1, column)
+
+
+def test_mod_and_rem_are_operators_only_where_one_may_stand():
+    clause = one("a mod X.")
+    assert clause.head == C("mod", A("a"), V("X"))
+    (cmp,) = body("Y is X mod 2 rem 3")
+    assert cmp.right == C("rem", C("mod", V("X"), N(2)), N(3))
+    assert term("mod") == A("mod")

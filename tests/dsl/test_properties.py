@@ -9,7 +9,6 @@ text that parses to the same tree.
 
 from __future__ import annotations
 
-import math
 import os
 import re
 from pathlib import Path
@@ -177,7 +176,7 @@ PLAIN = ["a", "foo", "within-view-of", "b2", "x_Y", "a-b-c", *KEYWORDS]
 QUOTED = ["hello world", "[]", "it's", "A", "_x", "", "back\\slash", "new\nline", "tab\t",
           "cr\r", "%", "#", ".", "-", "+", ",", "=", "é", "1", "a-B", "a-", "a--b"]  # fmt: skip
 VARS = ["X", "Y", "T1", "_", "_G", "Ag", "Hand"]
-BINARY = ["+", "-", "*", "/", "//", "mod", "rem", "^"]  # `**`: see test_formatter
+BINARY = ["+", "-", "*", "/", "//", "mod", "rem", "**", "^"]
 COMPARE = ["=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=", "@<", "@>",
            "@=<", "@>="]  # fmt: skip
 
@@ -186,8 +185,8 @@ plain = st.sampled_from(PLAIN)
 variables = st.sampled_from(VARS).map(ast.Var)
 numbers = st.one_of(
     st.integers(-(10**20), 10**20),
-    st.floats(allow_nan=False, allow_infinity=True),
-    st.sampled_from([0, -1, 1.5, -0.5, 1e-7, 1e16, 2.0]),
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.sampled_from([0, -1, 1.5, -0.5, 1e-7, 1e16, 2.0, 10**400]),
 ).map(ast.Number)
 leaves = st.one_of(
     variables,
@@ -317,8 +316,7 @@ class Sloppy:
         if isinstance(t, ast.Atom):
             return self.name(t.name)
         if isinstance(t, ast.Number):
-            v = t.value
-            return ("-1e999" if v < 0 else "1e999") if math.isinf(v) else repr(v)
+            return repr(t.value)
         if isinstance(t, ast.String):
             return '"' + t.value.replace("\\", "\\\\").replace('"', '\\"').replace(
                 "\n", "\\n").replace("\r", "\\r") + '"'  # fmt: skip
@@ -449,3 +447,7 @@ def test_long_items_break_over_lines_and_read_back(it: ast.Item) -> None:
     text = item(it)
     assert parse_text(text, "t.rules").items == (it,), text
     assert fmt(text) == text + "\n"
+
+
+def test_an_enormous_integer_is_a_diagnostic_not_a_crash() -> None:
+    assert_total("p(" + "1" * 5000 + ").")
