@@ -23,6 +23,15 @@ from posplan.dsl.parser import read_source
 from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError
 
 
+def _mode_for(path: Path) -> int:
+    try:
+        return path.stat().st_mode & 0o777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def write_atomically(*outputs: tuple[Path, str]) -> None:
     """Write each ``(path, text)`` through a temporary file beside it, renaming only once
     every file is written, so that a failure leaves no output behind (DESIGN.md §10).
@@ -40,6 +49,8 @@ def write_atomically(*outputs: tuple[Path, str]) -> None:
                 temps.append((tmp, path))
                 with os.fdopen(fd, "w", encoding="utf-8") as f:
                     f.write(text)
+                # mkstemp makes the file private; give it the mode a new file would get.
+                os.chmod(tmp, _mode_for(path))
             except OSError as exc:
                 raise UsageError(f"{path}: cannot be written: {exc.strerror}") from None
         for tmp, path in temps:

@@ -322,3 +322,16 @@ def test_python_dash_m(write, tmp_path):
     assert "Traceback" not in done.stderr
     done = posplan()
     assert done.returncode == 2 and done.stderr.startswith("usage: posplan")
+
+
+def test_written_files_get_the_usual_mode(tmp_path, capsys):
+    out = tmp_path / "program.json"
+    old = os.umask(0o022)
+    try:
+        assert main(["compile", str(PAPER), "-o", str(out)]) == 0
+    finally:
+        os.umask(old)
+    assert out.stat().st_mode & 0o777 == 0o644
+    out.chmod(0o600)
+    assert main(["compile", str(PAPER), "-o", str(out)]) == 0
+    assert out.stat().st_mode & 0o777 == 0o600  # an existing file keeps its mode
