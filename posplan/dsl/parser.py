@@ -25,24 +25,18 @@ from posplan.dsl.syntax_errors import describe_syntax_error
 from posplan.dsl.transform import ShapeError, ToAst
 from posplan.errors import SourceError, UsageError
 
-_COMMENTS: list[tuple[int, int, str]] = []
-
-
-def _keep_comment(token) -> None:
-    _COMMENTS.append((token.line, token.column, str(token).rstrip()))
+_COMMENT_TYPES = frozenset({"COMMENT", "BLOCK_COMMENT"})
 
 
 @functools.cache
-def _parser(with_comments: bool = False) -> Lark:
+def _parser() -> Lark:
     grammar = resources.files("posplan.dsl").joinpath("grammar.lark").read_text("utf-8")
-    callbacks = {"COMMENT": _keep_comment, "BLOCK_COMMENT": _keep_comment} if with_comments else {}
     return Lark(
         grammar,
         parser="lalr",
         lexer="contextual",
         transformer=ToAst(),
         maybe_placeholders=False,
-        lexer_callbacks=callbacks,
     )
 
 
@@ -102,20 +96,16 @@ def parse_source_with_comments(
     source: Source,
 ) -> tuple[ast.RuleFile, list[tuple[int, int, str]]]:
     """Parse ``source`` and also return its comments as ``(line, column, text)``, for the
-    formatter. (Parsing is single-threaded: the comment list is filled during the call.)
+    formatter. The comments come from a second pass of Lark's lexer that keeps what the
+    parser ignores; the text has parsed, so that pass cannot fail.
     """
-    _COMMENTS.clear()
-    try:
-        items = _parser(True).parse(source.text)
-    except ShapeError as exc:
-        raise SourceError(
-            [source.diagnostic("error", exc.code, exc.message, exc.span, hint=exc.hint)]
-        ) from None
-    except (UnexpectedInput, UnexpectedEOF) as exc:
-        raise SourceError([describe_syntax_error(source, exc)]) from None
-    comments = list(_COMMENTS)
-    _COMMENTS.clear()
-    return ast.RuleFile(source.path, items), comments
+    tree = parse_source(source)
+    comments = [
+        (tok.line, tok.column, str(tok).rstrip())
+        for tok in _parser().lex(source.text, dont_ignore=True)
+        if tok.type in _COMMENT_TYPES
+    ]
+    return tree, comments
 
 
 def parse_text(text: str, path: str = "<text>") -> ast.RuleFile:

@@ -3,34 +3,13 @@ and declarations. The index and profiles are in test_program_index.py."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
+from helpers.compiled import PAPER, compile_, kinds, part
 
-from posplan.compiler.compile import compile_rules, compile_text
+from posplan.compiler.compile import compile_rules
 from posplan.compiler.program import LITERAL_KINDS, goal_key
-from posplan.compiler.terms import NIL, PART, Str, Struct, Var, make_list
+from posplan.compiler.terms import NIL, Str, Struct, Var, make_list
 from posplan.errors import SourceError
-
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "examples" / "paper_rules" / "paper.rules"
-
-
-@pytest.fixture(autouse=True)
-def _no_cache(monkeypatch):
-    monkeypatch.setenv("POSPLAN_NO_CACHE", "1")
-
-
-def compile_(text: str):
-    return compile_text(text, "t.rules", use_cache=False)
-
-
-def kinds(clause):
-    return [lit.kind for lit in clause.body]
-
-
-def part(owner, name):
-    return Struct(PART, (owner, name))
 
 
 @pytest.fixture(scope="module")

@@ -3,35 +3,13 @@ rule 6), and agent profiles that change that order (§4)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
+from helpers.compiled import compile_, part
 
-from posplan.compiler.compile import check_rules, compile_text
+from posplan.compiler.compile import check_rules
 from posplan.compiler.program import Adjustment
-from posplan.compiler.terms import NIL, PART, Str, Struct, Var, make_list
+from posplan.compiler.terms import NIL, Str, Struct, Var, make_list
 from posplan.errors import UsageError
-
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = ROOT / "examples" / "paper_rules" / "paper.rules"
-
-
-@pytest.fixture(autouse=True)
-def _no_cache(monkeypatch):
-    monkeypatch.setenv("POSPLAN_NO_CACHE", "1")
-
-
-def compile_(text: str):
-    return compile_text(text, "t.rules", use_cache=False)
-
-
-def kinds(clause):
-    return [lit.kind for lit in clause.body]
-
-
-def part(owner, name):
-    return Struct(PART, (owner, name))
-
 
 # --- the index -----------------------------------------------------------------------------
 
