@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections import Counter
 
 from posplan.compiler.declarations import meta_pairs
-from posplan.compiler.literals import BodyCompiler, interval_vars, time_variables
+from posplan.compiler.literals import BodyCompiler, interval_vars, time_variables_in
 from posplan.compiler.lower import ClauseScope, literal_terms, walk
 from posplan.compiler.program import Clause, Literal, goal_key
 from posplan.compiler.symbols import BUILTINS, SymbolTable
@@ -36,22 +36,22 @@ def evident_type(node: ast.Term, evidence: dict[str, list[tuple[int, str]]], own
     return None
 
 
-def find_swaps(terms: list[ast.Term], table: SymbolTable, scope: ClauseScope, body: BodyCompiler):
-    """Record in ``scope.swaps`` the argument order of each compound whose arguments are
-    evidently swapped against its declared types, and warn about it.
+def find_swaps(nodes: list[ast.Term], table: SymbolTable, scope: ClauseScope, body: BodyCompiler):
+    """Record in ``scope.swaps`` the argument order of each compound (among the clause's
+    subterms ``nodes``) whose arguments are evidently swapped against its declared types,
+    and warn about it.
     """
     typed: list[tuple[ast.Compound, tuple]] = []
     evidence: dict[str, list[tuple[int, str]]] = {}
-    for term in terms:
-        for t in walk(term):
-            if isinstance(t, ast.Compound):
-                sig = table.signature(f"{t.functor}/{len(t.args)}")
-                if sig is None or sum(p.type is not None for p in sig.params) < 2:
-                    continue
-                typed.append((t, sig))
-                for arg, param in zip(t.args, sig.params):
-                    if isinstance(arg, ast.Var) and param.type:
-                        evidence.setdefault(arg.name, []).append((id(t), param.type))
+    for t in nodes:
+        if isinstance(t, ast.Compound):
+            sig = table.signature(f"{t.functor}/{len(t.args)}")
+            if sig is None or sum(p.type is not None for p in sig.params) < 2:
+                continue
+            typed.append((t, sig))
+            for arg, param in zip(t.args, sig.params):
+                if isinstance(arg, ast.Var) and param.type:
+                    evidence.setdefault(arg.name, []).append((id(t), param.type))
     for t, sig in typed:
         have = [evident_type(a, evidence, id(t)) for a in t.args]
         want = [p.type for p in sig.params]
@@ -77,13 +77,6 @@ def find_swaps(terms: list[ast.Term], table: SymbolTable, scope: ClauseScope, bo
                     )
 
 
-def var_occurrences(head: ast.Term | None, body: tuple[ast.Literal, ...]) -> list[ast.Var]:
-    terms = [head] if head is not None else []
-    for lit in body:
-        terms.extend(literal_terms(lit))
-    return [t for term in terms for t in walk(term) if isinstance(t, ast.Var)]
-
-
 def warn_singletons(occurrences: list[ast.Var], body: BodyCompiler) -> set[str]:
     counts = Counter(v.name for v in occurrences)
     singles = set()
@@ -100,12 +93,15 @@ def warn_singletons(occurrences: list[ast.Var], body: BodyCompiler) -> set[str]:
 
 
 def warn_unrelated_times(
-    head: ast.Term, literals: tuple[ast.Literal, ...], times: set[str], singles: set[str],
-    body: BodyCompiler,
+    head_nodes: list[ast.Term], literals: list[tuple[ast.Literal, list[ast.Term]]],
+    times: set[str], singles: set[str], body: BodyCompiler,
 ) -> None:  # fmt: skip
-    """Warn about time variables that no interval or ordering connects to the head's."""
+    """Warn about time variables that no interval or ordering connects to the head's.
+
+    ``head_nodes`` are the head's subterms, ``literals`` each body literal with its own.
+    """
     head_times = [
-        v.name for t in walk(head) if isinstance(t, ast.Compound)
+        v.name for t in head_nodes if isinstance(t, ast.Compound)
         and t.functor in ("achieve", "happen") and len(t.args) in (2, 3)
         for v in interval_vars(t.args[-1])
     ]  # fmt: skip
@@ -125,15 +121,14 @@ def warn_unrelated_times(
             parent[find(a)] = find(b)
 
     first_seen: dict[str, ast.Var] = {}
-    for lit in literals:
-        for term in literal_terms(lit):
-            for t in walk(term):
-                if isinstance(t, ast.Var) and t.name in times:
-                    first_seen.setdefault(t.name, t)
-                if isinstance(t, ast.Compound) and t.functor in ("achieve", "happen", "holdat"):
-                    link([v.name for v in interval_vars(t.args[-1])])
+    for lit, nodes in literals:
+        for t in nodes:
+            if isinstance(t, ast.Var) and t.name in times:
+                first_seen.setdefault(t.name, t)
+            if isinstance(t, ast.Compound) and t.functor in ("achieve", "happen", "holdat"):
+                link([v.name for v in interval_vars(t.args[-1])])
         if isinstance(lit, ast.Comparison):
-            link([t.name for s in (lit.left, lit.right) for t in walk(s) if isinstance(t, ast.Var)])
+            link([t.name for t in nodes if isinstance(t, ast.Var)])
     link(head_times)
     root = find(head_times[0])
     for name in sorted(times):
@@ -186,27 +181,36 @@ def compile_clause(
         rep.error("redefined-builtin", f"`{head_ind}` is built in and cannot be redefined",
                   clause.head.span, hint="give your predicate another name")  # fmt: skip
         return None
+    # One walk over the clause's terms serves every check below.
+    head_nodes = walk(clause.head)
+    per_literal = [(lit, [n for t in literal_terms(lit) for n in walk(t)]) for lit in clause.body]
+    all_nodes = head_nodes + [n for _, nodes in per_literal for n in nodes]
     scope = ClauseScope()
-    find_swaps([clause.head, *[t for lit in clause.body for t in literal_terms(lit)]],
-               table, scope, body)  # fmt: skip
-    body.check_parts(clause.head)
+    find_swaps(all_nodes, table, scope, body)
+    body.check_part_nodes(all_nodes)
     head = scope.term(clause.head)
-    times = time_variables(list(clause.body), clause.head)
+    times = time_variables_in(head_nodes + [
+        n for lit, nodes in per_literal if isinstance(lit, (ast.Call, ast.Query)) for n in nodes
+    ])  # fmt: skip
     literals: list[Literal] = []
     ok = True
-    for lit in clause.body:
-        compiled = body.literal(lit, scope, times)
-        if compiled is None:
-            ok = False
-        else:
-            literals.append(compiled)
-    singles = warn_singletons(var_occurrences(clause.head, clause.body), body)
-    warn_unrelated_times(clause.head, clause.body, times, singles, body)
+    body.parts_checked = True
+    try:
+        for lit in clause.body:
+            compiled = body.literal(lit, scope, times)
+            if compiled is None:
+                ok = False
+            else:
+                literals.append(compiled)
+    finally:
+        body.parts_checked = False
+    singles = warn_singletons([n for n in all_nodes if isinstance(n, ast.Var)], body)
+    warn_unrelated_times(head_nodes, per_literal, times, singles, body)
     comfort, tags = rule_meta(clause, body)
     if not ok:
         return None
     pure = all(lit.kind in ("goal", "builtin") for lit in literals) and not any(
-        isinstance(t, ast.PartPath) for t in walk(clause.head)
+        isinstance(t, ast.PartPath) for t in head_nodes
     )
     return Clause(
         id=clause_id,

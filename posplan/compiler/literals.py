@@ -37,20 +37,22 @@ def interval_vars(term: ast.Term) -> list[ast.Var]:
 
 def time_variables(literals: list[ast.Literal], head: ast.Term | None) -> set[str]:
     """Names of variables used as time points: in the intervals of ``achieve`` and
-    ``happen`` and the time of ``holdat``, anywhere in the clause.
+    ``happen`` and the time of ``holdat``, anywhere in the clause's head, calls and queries.
     """
-    out: set[str] = set()
     terms = [head] if head is not None else []
-    for lit in literals:
-        if isinstance(lit, (ast.Call, ast.Query)):
-            terms.append(lit.term)
-    for term in terms:
-        for t in walk(term):
-            if isinstance(t, ast.Compound):
-                if t.functor in ("achieve", "happen") and len(t.args) in (2, 3):
-                    out.update(v.name for v in interval_vars(t.args[-1]))
-                elif t.functor == "holdat" and len(t.args) == 2:
-                    out.update(v.name for v in interval_vars(t.args[1]))
+    terms.extend(lit.term for lit in literals if isinstance(lit, (ast.Call, ast.Query)))
+    return time_variables_in([n for term in terms for n in walk(term)])
+
+
+def time_variables_in(nodes: list[ast.Term]) -> set[str]:
+    """:func:`time_variables` over subterms already collected by ``walk``."""
+    out: set[str] = set()
+    for t in nodes:
+        if isinstance(t, ast.Compound):
+            if t.functor in ("achieve", "happen") and len(t.args) in (2, 3):
+                out.update(v.name for v in interval_vars(t.args[-1]))
+            elif t.functor == "holdat" and len(t.args) == 2:
+                out.update(v.name for v in interval_vars(t.args[1]))
     out.discard("_")
     return out
 
@@ -66,6 +68,8 @@ class BodyCompiler:
         self._achievable = table.achievable()
         self.aux_clauses: list[tuple[ast.Atom | ast.Compound, tuple[ast.Literal, ...]]] = []
         self._aux_count = 0
+        # Set while compiling a clause whose parts were checked in one pass beforehand.
+        self.parts_checked = False
 
     # --- name checks ---------------------------------------------------------------------
 
@@ -106,9 +110,14 @@ class BodyCompiler:
         return ind
 
     def check_parts(self, term: ast.Term) -> None:
+        if self.table.parts and not self.parts_checked:
+            self.check_part_nodes(walk(term))
+
+    def check_part_nodes(self, nodes: list[ast.Term]) -> None:
+        """Report part paths naming parts that no ``part`` declaration knows."""
         if not self.table.parts:
             return
-        for t in walk(term):
+        for t in nodes:
             if isinstance(t, ast.PartPath) and isinstance(t.part, ast.Atom):
                 if t.part.name not in self.table.parts:
                     self.rep.error(
