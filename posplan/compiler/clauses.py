@@ -77,6 +77,28 @@ def find_swaps(nodes: list[ast.Term], table: SymbolTable, scope: ClauseScope, bo
                     )
 
 
+def warn_misspelt_functions(nodes: list[ast.Term], table: SymbolTable, body: BodyCompiler):
+    """Warn about a compound inside a plug-in's arguments whose name nothing declares but
+    which is close to a declared function, relation or constraint: in
+    ``maximum(parallel(forward-axis-off(Ag.pelvis), ...))`` that is a typo, since a term that
+    no plug-in knows would only be data to the solver. Names far from every declared one are
+    left alone (they are data, as in Prolog).
+    """
+    for t in nodes:
+        if not isinstance(t, ast.Compound) or table.signature(f"{t.functor}/{len(t.args)}") is None:
+            continue
+        for arg in t.args:
+            if isinstance(arg, ast.Compound):
+                hint = body.misspelling_hint(arg.functor)
+                if hint:
+                    body.rep.warning(
+                        "unknown-function",
+                        f"`{arg.functor}/{len(arg.args)}` is not declared",
+                        arg.span,
+                        hint=hint,
+                    )
+
+
 def warn_singletons(occurrences: list[ast.Var], body: BodyCompiler) -> set[str]:
     counts = Counter(v.name for v in occurrences)
     singles = set()
@@ -188,6 +210,7 @@ def compile_clause(
     scope = ClauseScope()
     find_swaps(all_nodes, table, scope, body)
     body.check_part_nodes(all_nodes)
+    warn_misspelt_functions(all_nodes, table, body)
     head = scope.term(clause.head)
     times = time_variables_in(head_nodes + [
         n for lit, nodes in per_literal if isinstance(lit, (ast.Call, ast.Query)) for n in nodes

@@ -70,6 +70,23 @@ class BodyCompiler:
         self._aux_count = 0
         # Set while compiling a clause whose parts were checked in one pass beforehand.
         self.parts_checked = False
+        self._known_names = {k.rsplit("/", 1)[0].split(":")[-1] for k in
+                             self._callable | self._fluents | self._achievable}  # fmt: skip
+        self._known_names |= {k.rsplit("/", 1)[0] for k in table.primitives}
+        self._known_names |= {sig.name for sig in table.signatures.values()}
+        self._hints: dict[str, str | None] = {}
+
+    def misspelling_hint(self, name: str) -> str | None:
+        """A "did you mean" for a name nothing declares that is close to a plug-in's name.
+
+        None for a known name or one far from all of them; remembered per name.
+        """
+        if name in self._known_names:
+            return None
+        if name not in self._hints:
+            plugin_names = {s.name for s in self.table.signatures.values()}
+            self._hints[name] = did_you_mean(name, plugin_names)
+        return self._hints[name]
 
     # --- name checks ---------------------------------------------------------------------
 

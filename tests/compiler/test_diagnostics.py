@@ -370,3 +370,20 @@ def test_mutated_paper_rules_give_positioned_diagnostics(insert):
             assert diag.code and diag.message
             assert diag.source_line == mutated.splitlines()[diag.line - 1]
             assert 1 <= diag.column <= len(diag.source_line) + 1
+
+
+def test_misspelt_function_inside_a_constraint_is_a_warning():
+    text = (
+        "rule r:\n"
+        "    achieve(Ag, maximum(parallel(forward-axis-off(Ag.pelvis), direction-of(A, B))),"
+        " [T1, T2])\n"
+        "    => achieve(Ag, goal(A, B), [T1, T2]).\n"
+        "data(X) :- ?within-view-of(point(1, 2), X.eyes).\n"
+    )
+    result = check_rules(texts=[("t.rules", text)], use_cache=False)
+    assert result.program is not None
+    (warning,) = result.warnings  # `point(1, 2)` is far from every name: plain data
+    assert warning.code == "unknown-function"
+    assert "`forward-axis-off/1` is not declared" in warning.message
+    assert warning.hint == "did you mean `forward-axis-of`?"
+    assert (warning.line, warning.column) == (2, 34)
