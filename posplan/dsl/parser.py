@@ -19,11 +19,16 @@ from pathlib import Path
 from lark import Lark
 from lark.exceptions import UnexpectedEOF, UnexpectedInput
 
-from posplan.dsl import ast, lalr_driver
+from posplan.dsl import ast
 from posplan.dsl.source import Source
 from posplan.dsl.syntax_errors import describe_syntax_error
 from posplan.dsl.transform import ShapeError, ToAst
 from posplan.errors import SourceError, UsageError
+
+try:  # the fast driver reads CPython's regular-expression internals; without them, Lark alone
+    from posplan.dsl import lalr_driver
+except ImportError:  # pragma: no cover - only on a Python whose `re` internals moved
+    lalr_driver = None  # type: ignore[assignment]
 
 _COMMENT_TYPES = frozenset({"COMMENT", "BLOCK_COMMENT"})
 
@@ -42,6 +47,8 @@ def _parser() -> Lark:
 
 @functools.cache
 def _tables() -> lalr_driver.Tables | None:
+    if lalr_driver is None:
+        return None
     parser = _parser()
     try:
         return lalr_driver.Tables(parser, parser.options.transformer)
