@@ -185,6 +185,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PosplanError as exc:
         print(exc.render(), file=sys.stderr)
         return exc.exit_code
+    except RecursionError:  # a safety net: the compiler reports deep terms where it can
+        print("error: a term is nested too deeply for posplan", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -101,8 +101,8 @@ def _write(folder: Path, entry: Path, value: Any) -> None:
             pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
         os.replace(tmp, entry)
         tmp = None
-    except (OSError, pickle.PicklingError, TypeError, AttributeError):
-        pass
+    except (OSError, pickle.PicklingError, TypeError, AttributeError, RecursionError):
+        pass  # a value that cannot be stored (a very deep term, say) is simply not cached
     finally:
         if tmp is not None:
             with contextlib.suppress(OSError):

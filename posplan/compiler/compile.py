@@ -6,7 +6,8 @@ table), compile (pass 2: clauses, primitives, deductions, profiles, tasks), inde
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -59,58 +60,106 @@ def _plugin_signatures(table: SymbolTable) -> None:
                                               Origin("<plugin>", 0, 0))  # fmt: skip
 
 
+class _Linker:
+    """Pass 2 over every item, collecting the pieces of the Program."""
+
+    def __init__(self, table: SymbolTable, rep: Reporter) -> None:
+        self.table = table
+        self.rep = rep
+        self.body = BodyCompiler(table, rep)
+        self.clauses: list = []
+        self.deductions: list = []
+        self.primitives: dict = {}
+        self.tasks: dict = {}
+        self.profiles: dict = {}
+        self.pending_profiles: list = []
+
+    def item(self, item: ast.Item, source: Source) -> None:
+        body, table = self.body, self.table
+        if isinstance(item, ast.Clause):
+            compiled = compile_clause(item, len(self.clauses), table, body)
+            if compiled is not None:
+                self.clauses.append(compiled)
+        elif isinstance(item, ast.Declaration):
+            kw = item.keyword
+            if kw == "primitive":
+                prim = compile_primitive(item, body)
+                if prim is not None:
+                    self.primitives[prim.indicator] = prim
+            elif kw == "deduction" and item.head is not None:
+                ded = compile_deduction(item, len(self.deductions), table, body)
+                if ded is not None:
+                    self.deductions.append(ded)
+            elif kw == "profile" and isinstance(item.subject, ast.Atom):
+                self.pending_profiles.append((source, item))
+            elif kw == "task" and item.body:
+                self._task(item)
+        # Conjunctions under a negation anywhere in the item (a rule, a task, an effect's
+        # conditions) become clauses of their own.
+        self.clauses.extend(_aux(body, table, len(self.clauses), item))
+
+    def _task(self, item: ast.Declaration) -> None:
+        task = compile_task(item, self.body)
+        if task is None:
+            return
+        key = f"{task.name}/{_arity(task.pattern)}"
+        earlier = self.tasks.get(key)
+        if earlier is not None:
+            self.rep.error("duplicate-task", f"task `{key}` is already defined at {earlier.origin}",
+                           item.subject.span, hint="give each task its own name")  # fmt: skip
+            return
+        self.tasks[key] = task
+
+    def finish_profiles(self) -> None:
+        # Profiles name rules and tags, so they are read once every rule is known.
+        for source, item in self.pending_profiles:
+            self.rep.source = source
+            prof = compile_profile(item, self.table, self.body)
+            self.profiles[prof.name] = prof
+
+
+@contextmanager
+def _depth_guard(item: ast.Item, rep: Reporter, failed: set[int]) -> Iterator[None]:
+    """Turn Python's recursion limit, hit by a term nested hundreds of levels deep, into a
+    diagnostic at the item instead of a traceback; ``failed`` remembers the item (by id) so
+    that it is reported once.
+    """
+    try:
+        yield
+    except RecursionError:
+        failed.add(id(item))
+        rep.error("too-deep", "this item nests terms too deeply for posplan to compile",
+                  item.span, hint="build a long term with a rule, or split it")  # fmt: skip
+
+
 def link(files: Sequence[LoadedFile], rep: Reporter) -> Program | None:
     """Declare, then compile, every item of ``files`` (already in load order)."""
     table = SymbolTable()
     _plugin_signatures(table)
+    too_deep: set[int] = set()
     for f in files:
         rep.source = f.source
         for item in f.tree.items:
-            declare(item, table, rep)
-    body = BodyCompiler(table, rep)
-    clauses, deductions = [], []
-    primitives, profiles, tasks = {}, {}, {}
-    pending_profiles = []
+            with _depth_guard(item, rep, too_deep):
+                declare(item, table, rep)
+    linker = _Linker(table, rep)
     for f in files:
         rep.source = f.source
         for item in f.tree.items:
-            if isinstance(item, ast.Clause):
-                compiled = compile_clause(item, len(clauses), table, body)
-                if compiled is not None:
-                    clauses.append(compiled)
-            elif isinstance(item, ast.Declaration):
-                kw = item.keyword
-                if kw == "primitive":
-                    prim = compile_primitive(item, body)
-                    if prim is not None:
-                        primitives[f"{prim.indicator}"] = prim
-                elif kw == "deduction" and item.head is not None:
-                    ded = compile_deduction(item, len(deductions), table, body)
-                    if ded is not None:
-                        deductions.append(ded)
-                elif kw == "profile" and isinstance(item.subject, ast.Atom):
-                    pending_profiles.append((f.source, item))
-                elif kw == "task" and item.body:
-                    task = compile_task(item, body)
-                    if task is not None:
-                        tasks[f"{task.name}/{_arity(task.pattern)}"] = task
-            # Negated conjunctions anywhere in the item (a rule, a task, an effect's
-            # conditions) become clauses of their own.
-            clauses.extend(_aux(body, table, len(clauses), item))
-    for source, item in pending_profiles:
-        rep.source = source
-        prof = compile_profile(item, table, body)
-        profiles[prof.name] = prof
+            if id(item) not in too_deep:
+                with _depth_guard(item, rep, too_deep):
+                    linker.item(item, f.source)
+    linker.finish_profiles()
     if rep.failed:
         return None
     return Program(
-        clauses=tuple(clauses),
-        deductions=tuple(deductions),
-        primitives=MappingProxyType(primitives),
+        clauses=tuple(linker.clauses),
+        deductions=tuple(linker.deductions),
+        primitives=MappingProxyType(linker.primitives),
         signatures=MappingProxyType(dict(table.signatures)),
         parts=MappingProxyType(dict(table.parts)),
-        profiles=MappingProxyType(profiles),
-        tasks=MappingProxyType(tasks),
+        profiles=MappingProxyType(linker.profiles),
+        tasks=MappingProxyType(linker.tasks),
         dynamic=frozenset(table.dynamic),
         sources=tuple((f.source.path, _digest(f.source.text)) for f in files),
     )

@@ -2,7 +2,8 @@
 
 Terms are written so that every kind stays distinct: an atom is a JSON string, an integer or
 a float a JSON number (floats always carry a fraction or exponent), a variable
-``{"var": slot}``, a string ``{"str": text}`` and a compound ``{"f": name, "args": [...]}``.
+``{"var": slot}``, a string ``{"str": text}``, a list ``{"list": [items...], "tail": T}``
+(``T`` is ``"[]"`` for a proper list) and any other compound ``{"f": name, "args": [...]}``.
 The top level carries ``"format": "posplan.program/1"``.
 """
 
@@ -27,7 +28,7 @@ from posplan.compiler.program import (
     Signature,
     Task,
 )
-from posplan.compiler.terms import Str, Struct, Term, Var
+from posplan.compiler.terms import CONS, Str, Struct, Term, Var, list_items, make_list
 from posplan.errors import PosplanError
 
 FORMAT = "posplan.program/1"
@@ -39,6 +40,10 @@ class ProgramFormatError(PosplanError):
 
 def term_to_json(t: Term) -> Any:
     if isinstance(t, Struct):
+        if t.name == CONS and len(t.args) == 2:
+            # A list is written flat, so a long list is not a deeply nested document.
+            items, tail = list_items(t)
+            return {"list": [term_to_json(i) for i in items], "tail": term_to_json(tail)}
         return {"f": t.name, "args": [term_to_json(a) for a in t.args]}
     if isinstance(t, Var):
         return {"var": t.slot}
@@ -51,6 +56,11 @@ def term_from_json(d: Any) -> Term:
     if isinstance(d, dict):
         if "f" in d:
             return Struct(d["f"], tuple(term_from_json(a) for a in d["args"]))
+        if "list" in d:
+            items = [term_from_json(i) for i in d["list"]]
+            if not items:
+                raise ProgramFormatError(f"not a term: {d!r}")
+            return make_list(items, term_from_json(d["tail"]))
         if "var" in d:
             return Var(d["var"])
         if "str" in d:

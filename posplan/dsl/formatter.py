@@ -21,6 +21,7 @@ from typing import Union
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_source_with_comments
 from posplan.dsl.source import Source
+from posplan.errors import SourceError
 
 WIDTH = 100
 INDENT = 4
@@ -383,7 +384,12 @@ def format_source(source: Source) -> str:
         after = [c for c in notes if stop <= c[:2] < upto and c[0] == sp.end_line]
         notes = [c for c in notes if c not in lead + inner + after]
         blocks += [(c[0], c[3], c[2]) for c in lead]
-        text = item(it) + ("  " + " ".join(c[2] for c in after) if after else "")
+        try:
+            text = item(it) + ("  " + " ".join(c[2] for c in after) if after else "")
+        except RecursionError:  # a term nested hundreds of levels deep
+            raise SourceError([source.diagnostic(
+                "error", "too-deep", "this item nests terms too deeply to format", it.span)
+            ]) from None  # fmt: skip
         text = "\n".join([*(c[2] for c in inner), text])  # inside comments go before it
         blocks.append((sp.line, max([sp.end_line, *(c[3] for c in after)]), text))
     blocks += [(c[0], c[3], c[2]) for c in notes]

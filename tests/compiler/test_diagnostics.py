@@ -387,3 +387,32 @@ def test_misspelt_function_inside_a_constraint_is_a_warning():
     assert "`forward-axis-off/1` is not declared" in warning.message
     assert warning.hint == "did you mean `forward-axis-of`?"
     assert (warning.line, warning.column) == (2, 34)
+
+
+def test_a_term_nested_too_deeply_is_a_diagnostic_reported_once():
+    deep = "f(" * 600 + "a" + ")" * 600
+    result = check_rules(texts=[("t.rules", f"no prelude.\np({deep}).\nq(1).\n")],
+                         use_cache=False)  # fmt: skip
+    (error,) = result.errors
+    assert error.code == "too-deep"
+    assert (error.line, error.column) == (2, 1)
+
+
+def test_a_long_list_compiles_and_round_trips_through_json(tmp_path):
+    items = ", ".join(str(i) for i in range(3000))
+    path = tmp_path / "long.rules"
+    path.write_text(f"no prelude.\nbig([{items}]).\n", encoding="utf-8")
+    out = tmp_path / "long.json"
+    assert main(["compile", str(path), "-o", str(out)]) == 0
+    data = json.loads(out.read_text(encoding="utf-8"))
+    (clause,) = data["clauses"]
+    assert len(clause["head"]["args"][0]["list"]) == 3000
+    assert clause["head"]["args"][0]["tail"] == "[]"
+
+
+def test_a_duplicate_task_is_an_error():
+    text = "task t(A): ?goal-position-of(A, _P).\ntask t(B): ?goal-position-of(B, _Q).\n"
+    (error,) = check_rules(texts=[("t.rules", text)], use_cache=False).errors
+    assert error.code == "duplicate-task"
+    assert "already defined at t.rules:1:1" in error.message
+    assert (error.line, error.column) == (2, 6)
