@@ -39,6 +39,8 @@ def write_atomically(*outputs: tuple[Path, str]) -> None:
     temps: list[tuple[str, Path]] = []
     try:
         for path, text in outputs:
+            if path.is_symlink():  # rewrite the file the link points to, keep the link
+                path = path.resolve()
             folder = path.parent if str(path.parent) else Path(".")
             if path.is_dir():
                 raise UsageError(f"{path}: is a folder; name a file to write")

@@ -50,10 +50,17 @@ def cache_dir() -> Path | None:
 
 @functools.cache
 def _salt() -> bytes:
+    """What every key depends on besides the text: the format, posplan's version, and its
+    own code and grammar, so that a changed posplan never reads an entry of an older one.
+    """
     from posplan import __version__
 
-    grammar = resources.files("posplan.dsl").joinpath("grammar.lark").read_bytes()
-    return hashlib.sha256(_FORMAT.encode() + __version__.encode() + grammar).digest()
+    h = hashlib.sha256(_FORMAT.encode() + __version__.encode())
+    package = Path(str(resources.files("posplan")))
+    for path in sorted(package.rglob("*")):
+        if path.suffix in (".py", ".lark"):
+            h.update(str(path.relative_to(package)).encode() + b"\0" + path.read_bytes())
+    return h.digest()
 
 
 def content_key(source: Source) -> str:

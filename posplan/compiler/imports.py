@@ -19,7 +19,7 @@ from pathlib import Path
 from posplan.dsl import ast
 from posplan.dsl.parser import read_source
 from posplan.dsl.source import Source
-from posplan.errors import Diagnostic, SourceError
+from posplan.errors import Diagnostic, SourceError, UsageError
 
 STDLIB_LABEL = "<stdlib>"
 PRELUDE = "prelude"
@@ -115,6 +115,8 @@ class Loader:
             self.load(found)
         except SourceError as exc:
             self.diagnostics.extend(exc.diagnostics)
+        except UsageError as exc:  # unreadable: say so at the import that wanted it
+            self._error(source, subject.span, "unreadable-import", str(exc))
 
     def _resolve(self, wanted: str, folder: Path) -> Path | None:
         candidate = Path(wanted)

@@ -97,7 +97,10 @@ def pure_predicates(program: Program) -> set[str]:
     while changed:
         changed = False
         for k in list(pure):
-            if any(d not in pure and d not in program.dynamic for d in called.get(k, ())):
+            # A dynamic predicate with no clauses is simply empty in Prolog too; one with
+            # impure clauses makes its callers impure like any other.
+            if any(d not in pure and (d in keys or d not in program.dynamic)
+                   for d in called.get(k, ())):  # fmt: skip
                 pure.discard(k)
                 changed = True
     return pure

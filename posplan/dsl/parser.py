@@ -123,7 +123,8 @@ def parse_text(text: str, path: str = "<text>") -> ast.RuleFile:
 def read_source(path: str | Path) -> Source:
     """Read a ``.rules`` file as UTF-8; an unreadable file is a :class:`UsageError`."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        # utf-8-sig: a byte-order mark, as some editors write, is not part of the text.
+        text = Path(path).read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise UsageError(f"{path}: no such file") from None
     except IsADirectoryError:

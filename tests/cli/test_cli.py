@@ -335,3 +335,13 @@ def test_written_files_get_the_usual_mode(tmp_path, capsys):
     out.chmod(0o600)
     assert main(["compile", str(PAPER), "-o", str(out)]) == 0
     assert out.stat().st_mode & 0o777 == 0o600  # an existing file keeps its mode
+
+
+def test_fmt_write_through_a_symlink_keeps_the_link(tmp_path):
+    real = tmp_path / "real.rules"
+    real.write_text("p(a)  :-   q( a ).\nq(a).\n", encoding="utf-8")
+    link = tmp_path / "link.rules"
+    link.symlink_to(real)
+    assert main(["fmt", "--write", str(link)]) == 0
+    assert link.is_symlink()
+    assert real.read_text(encoding="utf-8") == "p(a) :- q(a).\nq(a).\n"

@@ -416,3 +416,21 @@ def test_a_duplicate_task_is_an_error():
     assert error.code == "duplicate-task"
     assert "already defined at t.rules:1:1" in error.message
     assert (error.line, error.column) == (2, 6)
+
+
+def test_an_unreadable_import_is_reported_at_the_import(tmp_path):
+    (tmp_path / "bad.rules").write_bytes(b"p(\xff).\n")
+    main_file = tmp_path / "main.rules"
+    main_file.write_text('no prelude.\nimport "./bad.rules".\n', encoding="utf-8")
+    result = check_rules([main_file], use_cache=False)
+    (error,) = result.errors
+    assert error.code == "unreadable-import"
+    assert "not UTF-8 text" in error.message
+    assert (error.line, error.column) == (2, 8)
+
+
+def test_a_byte_order_mark_is_not_part_of_the_text(tmp_path):
+    path = tmp_path / "bom.rules"
+    path.write_bytes(b"\xef\xbb\xbfno prelude.\np(a).\n")
+    program = compile_rules([path], use_cache=False)
+    assert [c.head for c in program.clauses] == [Struct("p", ("a",))]

@@ -239,3 +239,17 @@ def test_quoted_nil_is_the_empty_list():
                             use_cache=False)  # fmt: skip
     assert [c.head.args[0] for c in program.clauses] == ["[]", "[]"]
     assert "nil([])." in program.to_prolog()
+
+
+def test_a_dynamic_predicate_with_impure_clauses_keeps_its_callers_out():
+    text = (
+        ":- dynamic q/1.\n"
+        "q(X) :- ?within-view-of(X, agent.eyes).\n"
+        "q(2).\n"
+        "p(X) :- q(X).\n"
+        "r(X) :- visited(X).\n"
+        ":- dynamic visited/1.\n"
+    )
+    exported = compile_rules(texts=[("t.rules", text)], use_cache=False).to_prolog()
+    assert "p(" not in exported  # p calls the world through q: not pure Horn
+    assert "r(X) :-" in exported  # visited/1 is dynamic with no clauses: empty, as in Prolog
