@@ -376,3 +376,9 @@ def test_mod_and_rem_are_operators_only_where_one_may_stand():
     (cmp,) = body("Y is X mod 2 rem 3")
     assert cmp.right == C("rem", C("mod", V("X"), N(2)), N(3))
     assert term("mod") == A("mod")
+
+
+def test_comparisons_may_be_arguments():
+    (call,) = body("not(X = 2)")
+    assert call == Call(C("not", C("=", V("X"), N(2))))
+    assert term("[A == B, C is 1]") == L(C("==", V("A"), V("B")), C("is", V("C"), N(1)))
