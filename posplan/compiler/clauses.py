@@ -55,26 +55,38 @@ def find_swaps(nodes: list[ast.Term], table: SymbolTable, scope: ClauseScope, bo
     for t, sig in typed:
         have = [evident_type(a, evidence, id(t)) for a in t.args]
         want = [p.type for p in sig.params]
-        for i in range(len(want)):
-            for j in range(i + 1, len(want)):
-                if (
-                    want[i] != want[j]
-                    and have[i] == want[j]
-                    and have[j] == want[i]
-                    and None not in (want[i], want[j])
-                ):
-                    order = list(range(len(want)))
-                    order[i], order[j] = j, i
-                    scope.swaps[id(t)] = tuple(order)
-                    declared = ", ".join(f"{p.name}: {p.type}" for p in sig.params)
-                    body.rep.warning(
-                        "swapped-arguments",
-                        f"the arguments of `{sig.indicator}` look swapped: argument {i + 1} "
-                        f"is a {have[i]} where a {want[i]} is declared; read as if written in "
-                        "the declared order",
-                        t.span,
-                        hint=f"declared as {sig.name}({declared}) at {sig.origin}",
-                    )
+        pairs = [
+            (i, j)
+            for i in range(len(want))
+            for j in range(i + 1, len(want))
+            if want[i] != want[j] and None not in (want[i], want[j])
+            and have[i] == want[j] and have[j] == want[i]
+        ]  # fmt: skip
+        if not pairs:
+            continue
+        declared = ", ".join(f"{p.name}: {p.type}" for p in sig.params)
+        hint = f"declared as {sig.name}({declared}) at {sig.origin}"
+        if len(pairs) > 1:
+            # Several exchanges would fit: guessing one could make it worse, so say so only.
+            body.rep.warning(
+                "swapped-arguments",
+                f"the arguments of `{sig.indicator}` do not match their declared types; "
+                "left as written",
+                t.span,
+                hint=hint,
+            )
+            continue
+        ((i, j),) = pairs
+        order = list(range(len(want)))
+        order[i], order[j] = j, i
+        scope.swaps[id(t)] = tuple(order)
+        body.rep.warning(
+            "swapped-arguments",
+            f"the arguments of `{sig.indicator}` look swapped: argument {i + 1} is a {have[i]} "
+            f"where a {want[i]} is declared; read as if written in the declared order",
+            t.span,
+            hint=hint,
+        )
 
 
 def warn_misspelt_functions(nodes: list[ast.Term], table: SymbolTable, body: BodyCompiler):

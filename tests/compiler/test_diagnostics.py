@@ -11,7 +11,7 @@ import pytest
 
 from posplan.cli import main
 from posplan.compiler.compile import check_rules, compile_rules
-from posplan.compiler.terms import Struct
+from posplan.compiler.terms import Struct, Var
 from posplan.errors import Diagnostic, SourceError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -434,3 +434,19 @@ def test_a_byte_order_mark_is_not_part_of_the_text(tmp_path):
     path.write_bytes(b"\xef\xbb\xbfno prelude.\np(a).\n")
     program = compile_rules([path], use_cache=False)
     assert [c.head for c in program.clauses] == [Struct("p", ("a",))]
+
+
+def test_several_possible_swaps_are_reported_but_not_guessed():
+    text = (
+        "relation f4(A: part, B: position, C: part, D: position).\n"
+        "p(Ag, P, Q) :- ?f4(P, Ag.left_hand, Q, Ag.right_hand),\n"
+        "    ?within-view-of(P, Ag.eyes), ?within-view-of(Q, Ag.eyes).\n"
+    )
+    result = check_rules(texts=[("t.rules", text)], use_cache=False)
+    (warning,) = result.warnings
+    assert warning.code == "swapped-arguments"
+    assert "do not match their declared types; left as written" in warning.message
+    (query, _, _) = result.program.clauses[0].body
+    ag = Var(0)
+    assert query.term.args[1] == Struct("$part", (ag, "left_hand"))  # as written
+    assert query.term.args[3] == Struct("$part", (ag, "right_hand"))
