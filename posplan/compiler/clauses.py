@@ -215,6 +215,10 @@ def compile_clause(
         rep.error("redefined-builtin", f"`{head_ind}` is built in and cannot be redefined",
                   clause.head.span, hint="give your predicate another name")  # fmt: skip
         return None
+    if head_ind.startswith("$") and style != "auxiliary":
+        rep.error("reserved-name", f"`{head_ind}`: names that begin with `$` are posplan's own",
+                  clause.head.span, hint="give the predicate a name without `$`")  # fmt: skip
+        return None
     # One walk over the clause's terms serves every check below.
     head_nodes = walk(clause.head)
     per_literal = [(lit, [n for t in literal_terms(lit) for n in walk(t)]) for lit in clause.body]

@@ -122,7 +122,12 @@ class BodyCompiler:
             return None
         ind = indicator_of(term)
         if ind is None:
-            self.rep.error("not-callable", "a number, string or list is not a goal", span)
+            what = "a part path" if isinstance(term, ast.PartPath) else "a number, string or list"
+            self.rep.error("not-callable", f"{what} is not a goal", span)
+            return None
+        if ind.startswith("$"):
+            self.rep.error("reserved-name", f"`{ind}`: names that begin with `$` are posplan's own",
+                           span, hint="give the predicate a name without `$`")  # fmt: skip
             return None
         return ind
 

@@ -450,3 +450,19 @@ def test_several_possible_swaps_are_reported_but_not_guessed():
     ag = Var(0)
     assert query.term.args[1] == Struct("$part", (ag, "left_hand"))  # as written
     assert query.term.args[3] == Struct("$part", (ag, "right_hand"))
+
+
+@pytest.mark.parametrize(
+    ("text", "column"),
+    [("'$neg1'.\np :- \\+ (a, b).\na.\nb.\n", 1), ("p :- '$neg1'.\n", 6)],
+)
+def test_dollar_names_are_reserved(text, column):
+    (error,) = check_rules(texts=[("t.rules", "no prelude.\n" + text)], use_cache=False).errors
+    assert error.code == "reserved-name"
+    assert "names that begin with `$` are posplan's own" in error.message
+    assert (error.line, error.column) == (2, column)
+
+
+def test_a_part_path_is_not_a_goal():
+    (error,) = check_rules(texts=[("t.rules", "q(Ag) :- Ag.eyes.\n")], use_cache=False).errors
+    assert (error.code, error.message) == ("not-callable", "a part path is not a goal")
