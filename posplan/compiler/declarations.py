@@ -63,6 +63,10 @@ def read_params(subject: ast.Term, rep: Reporter) -> tuple[Param, ...] | None:
                 arg.span,
             )
             return None
+        if arg.name != "_" and any(p.name == arg.name for p in params):
+            rep.error("duplicate-parameter", f"the parameter `{arg.name}` is named twice",
+                      arg.span, hint="give each parameter its own name")  # fmt: skip
+            return None
         params.append(Param(arg.name, type_name, mode))
     return tuple(params)
 
@@ -169,14 +173,34 @@ def _rule_name_span(clause: ast.Clause, rep: Reporter) -> ast.Span:
     return ast.Span(clause.span.line, start, clause.span.line, start + len(found.group(1)))
 
 
+_BODILESS = (*PLUGIN_KINDS, "part", "import", "no")
+
+
+def _check_shape(item: ast.Clause | ast.Declaration, rep: Reporter) -> None:
+    """What the grammar lets through but no declaration means: a body where none belongs,
+    a metadata key given twice.
+    """
+    seen: set[str] = set()
+    for m in item.meta:
+        if m.key in seen:
+            rep.error("duplicate-meta", f"`{m.key}` is given twice", m.span,
+                      hint="keep one value")  # fmt: skip
+        seen.add(m.key)
+    if isinstance(item, ast.Declaration) and item.keyword in _BODILESS and item.body:
+        rep.error("unexpected-body", f"a `{item.keyword}` declaration has no body",
+                  item.body[0].span, hint="end the declaration before the `:`")  # fmt: skip
+
+
 def declare(item: ast.Item, table: SymbolTable, rep: Reporter) -> None:
     """Enter one item's names into ``table`` (pass 1)."""
     if isinstance(item, ast.Clause):
+        _check_shape(item, rep)
         declare_clause(item, table, rep)
         return
     if isinstance(item, ast.Directive):
         _declare_directive(item, table, rep)
         return
+    _check_shape(item, rep)
     kw = item.keyword
     if kw in PLUGIN_KINDS:
         declare_signature(item, table, rep)

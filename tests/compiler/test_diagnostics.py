@@ -466,3 +466,20 @@ def test_dollar_names_are_reserved(text, column):
 def test_a_part_path_is_not_a_goal():
     (error,) = check_rules(texts=[("t.rules", "q(Ag) :- Ag.eyes.\n")], use_cache=False).errors
     assert (error.code, error.message) == ("not-callable", "a part path is not a goal")
+
+
+@pytest.mark.parametrize(
+    ("text", "code", "message", "column"),
+    [
+        ("relation f(X: agent): a => b.", "unexpected-body", "`relation` declaration has no body",
+         23),
+        ("rule r [comfort = 1, comfort = 2]: a => b.\na.", "duplicate-meta",
+         "`comfort` is given twice", 22),
+        ("relation g(X: agent, X: agent).", "duplicate-parameter",
+         "the parameter `X` is named twice", 22),
+    ],
+)  # fmt: skip
+def test_what_the_grammar_allows_but_a_declaration_does_not_mean(text, code, message, column):
+    (error,) = check_rules(texts=[("t.rules", text)], use_cache=False).errors
+    assert (error.code, error.line, error.column) == (code, 1, column)
+    assert message in error.message
