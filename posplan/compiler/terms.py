@@ -70,20 +70,6 @@ def list_items(term: Term) -> tuple[list[Term], Term]:
     return items, term
 
 
-def variables(term: Term) -> list[int]:
-    """Slots of the variables in ``term``, in order of first occurrence."""
-    seen: list[int] = []
-    stack = [term]
-    while stack:
-        t = stack.pop()
-        if isinstance(t, Var):
-            if t.slot not in seen:
-                seen.append(t.slot)
-        elif isinstance(t, Struct):
-            stack.extend(reversed(t.args))
-    return seen
-
-
 def first_arg_key(term: Term) -> str | None:
     """The first-argument index key of a call or head: ``a:name`` for an atom, ``n:3`` for a
     number, ``s:text`` for a string, ``f:name/2`` for a compound; None for a variable or when
