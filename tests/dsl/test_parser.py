@@ -382,3 +382,11 @@ def test_comparisons_may_be_arguments():
     (call,) = body("not(X = 2)")
     assert call == Call(C("not", C("=", V("X"), N(2))))
     assert term("[A == B, C is 1]") == L(C("==", V("A"), V("B")), C("is", V("C"), N(1)))
+
+
+def test_a_block_comment_may_follow_the_full_stop():
+    assert items("p./* c */ q.\nr.") == (
+        Clause(A("p"), (), "fact"),
+        Clause(A("q"), (), "fact"),
+        Clause(A("r"), (), "fact"),
+    )
