@@ -14,7 +14,6 @@ tree (spans aside).
 from __future__ import annotations
 
 import itertools
-import math
 import re
 from typing import Union
 
@@ -378,7 +377,7 @@ def format_source(source: Source) -> str:
     for n, it in enumerate(items):
         sp, nxt = it.span, items[n + 1].span if n + 1 < len(items) else None
         start, stop = (sp.line, sp.column), (sp.end_line, sp.end_column)
-        upto = (nxt.line, nxt.column) if nxt else (math.inf, 0)
+        upto = (nxt.line, nxt.column) if nxt else (float("inf"), 0)
         lead = [c for c in notes if c[:2] < start]
         inner = [c for c in notes if start <= c[:2] < stop]
         after = [c for c in notes if stop <= c[:2] < upto and c[0] == sp.end_line]

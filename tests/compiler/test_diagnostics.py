@@ -8,10 +8,11 @@ import json
 from pathlib import Path
 
 import pytest
+from helpers.rendering import assert_renders
 
 from posplan.cli import main
 from posplan.compiler.compile import check_rules, compile_rules
-from posplan.compiler.terms import Struct, Var
+from posplan.compiler.terms import Struct
 from posplan.errors import Diagnostic, SourceError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -113,20 +114,6 @@ def only_error(path: Path) -> Diagnostic:
     return result.errors[0]
 
 
-def assert_renders(diag: Diagnostic, path: Path) -> None:
-    """The header names the place; the source line is shown with a caret under the column."""
-    header, shown, caret, *rest = diag.render().splitlines()
-    assert header == f"{diag.path}:{diag.line}:{diag.column}: {diag.severity}: {diag.message}"
-    line_text = path.read_text(encoding="utf-8").splitlines()[diag.line - 1]
-    assert diag.source_line == line_text
-    assert shown == f"{diag.line:>5} | {line_text}"
-    gutter = len(f"{diag.line:>5} | ")
-    assert caret.index("^") == gutter + diag.column - 1
-    assert set(caret[gutter:].strip()) <= {"^", "~"}
-    if diag.hint:
-        assert rest[-1] == f"      = help: {diag.hint}"
-
-
 @pytest.mark.parametrize(
     ("name", "code", "message", "hint", "line", "column"), CASES, ids=[c[0] for c in CASES]
 )
@@ -205,82 +192,6 @@ def test_syntax_error_in_an_imported_file_names_that_file(tmp_path):
     assert diag.code == "unterminated-clause"
     assert diag.path == str(tmp_path / "lib.rules")
     assert (diag.line, diag.column) == (1, 5)
-
-
-# --- warnings ----------------------------------------------------------------------------
-
-
-def test_singleton_warnings_with_positions(broken_dir):
-    path = broken_dir / "warn_singleton.rules"
-    result = check_rules([path], use_cache=False)
-    assert result.program is not None
-    assert [(d.code, d.line, d.column) for d in result.warnings] == [
-        ("singleton", 2, 7),
-        ("singleton", 2, 26),
-    ]
-    first = result.warnings[0]
-    assert first.severity == "warning"
-    assert "singleton variable `X`" in first.message
-    assert first.hint == "if that is intended, call it `_X`"
-    assert_renders(first, path)
-
-
-def test_underscore_variables_are_not_singletons():
-    result = check_rules(texts=[("m.rules", "q(a).\np(_X, _) :- q(_Y).\n")], use_cache=False)
-    assert result.program is not None
-    assert result.diagnostics == ()
-
-
-def test_unrelated_time_variables(broken_dir):
-    path = broken_dir / "warn_unrelated_time.rules"
-    result = check_rules([path], use_cache=False)
-    assert result.program is not None
-    assert [(d.code, d.line, d.column) for d in result.warnings] == [
-        ("unrelated-time", 3, 53),
-        ("unrelated-time", 3, 57),
-    ]
-    first = result.warnings[0]
-    assert "time variable `T5` is not related to the head's interval" in first.message
-    assert "`T1 =< T5`" in first.hint
-    assert_renders(first, path)
-
-
-def test_an_ordering_relates_the_time_variables(broken_dir):
-    text = (broken_dir / "warn_unrelated_time.rules").read_text(encoding="utf-8")
-    text = text.replace("[T5, T6])\n    =>", "[T5, T6]),\n    T2 =< T5, T6 =< T2\n    =>")
-    result = check_rules(texts=[("fixed.rules", text)], use_cache=False)
-    assert result.program is not None
-    assert result.diagnostics == ()
-
-
-def test_paper_rule_2_has_exactly_one_swapped_arguments_warning():
-    result = check_rules([PAPER], use_cache=False)
-    assert result.program is not None
-    assert result.errors == ()
-    (warning,) = result.diagnostics
-    assert warning.severity == "warning"
-    assert warning.code == "swapped-arguments"
-    assert (warning.line, warning.column) == (20, 20)
-    assert "the arguments of `within-horizontal-reach/2` look swapped" in warning.message
-    assert "declared as within-horizontal-reach(Position: position, Part: part)" in warning.hint
-    assert_renders(warning, PAPER)
-
-
-def test_swapped_arguments_are_compiled_in_declared_order():
-    program = check_rules([PAPER], use_cache=False).program
-    (clause,) = [c for c in program.clauses if c.name == "horizontal_reach"]
-    achieve = clause.head
-    assert isinstance(achieve, Struct) and achieve.name == "achieve"
-    reach = achieve.args[1]
-    assert reach.name == "within-horizontal-reach"
-    position, part = reach.args
-    assert clause.var_names[position.slot] == "GoalPos"
-    assert isinstance(part, Struct) and part.name == "$part"
-    assert [clause.var_names[v.slot] for v in part.args] == ["Ag", "Hand"]
-    # Rule 1 writes the same relation in the declared order and is left alone.
-    (rule1,) = [c for c in program.clauses if c.name == "reach_far"]
-    reach1 = rule1.body[2].term.args[1]
-    assert rule1.var_names[reach1.args[0].slot] == "GoalPos"
 
 
 # --- through the command line ------------------------------------------------------------
@@ -372,23 +283,6 @@ def test_mutated_paper_rules_give_positioned_diagnostics(insert):
             assert 1 <= diag.column <= len(diag.source_line) + 1
 
 
-def test_misspelt_function_inside_a_constraint_is_a_warning():
-    text = (
-        "rule r:\n"
-        "    achieve(Ag, maximum(parallel(forward-axis-off(Ag.pelvis), direction-of(A, B))),"
-        " [T1, T2])\n"
-        "    => achieve(Ag, goal(A, B), [T1, T2]).\n"
-        "data(X) :- ?within-view-of(point(1, 2), X.eyes).\n"
-    )
-    result = check_rules(texts=[("t.rules", text)], use_cache=False)
-    assert result.program is not None
-    (warning,) = result.warnings  # `point(1, 2)` is far from every name: plain data
-    assert warning.code == "unknown-function"
-    assert "`forward-axis-off/1` is not declared" in warning.message
-    assert warning.hint == "did you mean `forward-axis-of`?"
-    assert (warning.line, warning.column) == (2, 34)
-
-
 def test_a_term_nested_too_deeply_is_a_diagnostic_reported_once():
     deep = "f(" * 600 + "a" + ")" * 600
     result = check_rules(texts=[("t.rules", f"no prelude.\np({deep}).\nq(1).\n")],
@@ -434,22 +328,6 @@ def test_a_byte_order_mark_is_not_part_of_the_text(tmp_path):
     path.write_bytes(b"\xef\xbb\xbfno prelude.\np(a).\n")
     program = compile_rules([path], use_cache=False)
     assert [c.head for c in program.clauses] == [Struct("p", ("a",))]
-
-
-def test_several_possible_swaps_are_reported_but_not_guessed():
-    text = (
-        "relation f4(A: part, B: position, C: part, D: position).\n"
-        "p(Ag, P, Q) :- ?f4(P, Ag.left_hand, Q, Ag.right_hand),\n"
-        "    ?within-view-of(P, Ag.eyes), ?within-view-of(Q, Ag.eyes).\n"
-    )
-    result = check_rules(texts=[("t.rules", text)], use_cache=False)
-    (warning,) = result.warnings
-    assert warning.code == "swapped-arguments"
-    assert "do not match their declared types; left as written" in warning.message
-    (query, _, _) = result.program.clauses[0].body
-    ag = Var(0)
-    assert query.term.args[1] == Struct("$part", (ag, "left_hand"))  # as written
-    assert query.term.args[3] == Struct("$part", (ag, "right_hand"))
 
 
 @pytest.mark.parametrize(
