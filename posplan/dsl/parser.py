@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import functools
 import gc
+import re
 from contextlib import contextmanager
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 
@@ -23,7 +25,7 @@ from posplan.dsl import ast
 from posplan.dsl.source import Source
 from posplan.dsl.syntax_errors import describe_syntax_error
 from posplan.dsl.transform import ShapeError, ToAst
-from posplan.errors import SourceError, UsageError
+from posplan.errors import Diagnostic, SourceError, UsageError
 
 try:  # the fast driver reads CPython's regular-expression internals; without them, Lark alone
     from posplan.dsl import lalr_driver
@@ -83,20 +85,56 @@ def _parse_items(text: str) -> tuple[ast.Item, ...]:
         return _parser().parse(text)
 
 
+#: How many syntax errors one file reports before the parser gives up on it.
+MAX_SYNTAX_ERRORS = 20
+_CLAUSE_END = re.compile(r"\.(?=[\s%#]|/\*|\Z)")
+_SYNTAX_ERRORS = (ShapeError, UnexpectedInput, UnexpectedEOF)
+
+
+def _diagnose(source: Source, exc: Exception) -> Diagnostic:
+    if isinstance(exc, ShapeError):
+        return source.diagnostic("error", exc.code, exc.message, exc.span, hint=exc.hint)
+    return describe_syntax_error(source, exc)
+
+
+def _offset(text: str, line: int, column: int) -> int:
+    start = 0
+    for _ in range(line - 1):
+        start = text.index("\n", start) + 1
+    return start + column - 1
+
+
 def parse_source(source: Source) -> ast.RuleFile:
     """Parse one source text into a :class:`~posplan.dsl.ast.RuleFile`.
 
-    Raises :class:`SourceError` with one diagnostic at the first syntax error.
+    On a syntax error it does what Prolog systems do: note the error, skip to the end of
+    that clause (the next full stop), and read on, so that one run reports every clause in
+    error (up to :data:`MAX_SYNTAX_ERRORS`); then raises :class:`SourceError` with them all.
+    The skipped text is blanked, not cut, so every later position stays exact.
     """
     try:
-        items = _parse_items(source.text)
-    except ShapeError as exc:
-        raise SourceError(
-            [source.diagnostic("error", exc.code, exc.message, exc.span, hint=exc.hint)]
-        ) from None
-    except (UnexpectedInput, UnexpectedEOF) as exc:
-        raise SourceError([describe_syntax_error(source, exc)]) from None
-    return ast.RuleFile(source.path, items)
+        return ast.RuleFile(source.path, _parse_items(source.text))
+    except _SYNTAX_ERRORS as exc:
+        diagnostics = [_diagnose(source, exc)]
+    text = source.text
+    while len(diagnostics) < MAX_SYNTAX_ERRORS:
+        last = diagnostics[-1]
+        try:
+            at = _offset(text, last.line, last.column)
+        except ValueError:  # the error is at the very end
+            break
+        end = _CLAUSE_END.search(text, at)
+        if end is None:
+            break
+        text = re.sub(r"[^\n]", " ", text[: end.end()]) + text[end.end() :]
+        try:
+            _parse_items(text)
+            break
+        except _SYNTAX_ERRORS as exc:
+            found = _diagnose(Source(source.path, text), exc)
+            # Show the line as the writer wrote it, not with the skipped part blanked.
+            diagnostics.append(replace(found, source_line=source.line(found.line)))
+    raise SourceError(diagnostics)
 
 
 def parse_source_with_comments(

@@ -259,10 +259,10 @@ def test_every_prefix_of_the_paper_rules_gives_a_diagnostic_not_a_crash():
         try:
             parse_text(text[:end] + "\n(", "cut.rules")
         except SourceError as exc:
-            (diag,) = exc.diagnostics
-            assert 1 <= diag.line <= len(lines) + 1
-            assert diag.column >= 1
-            assert diag.render().startswith(f"cut.rules:{diag.line}:{diag.column}: error: ")
+            for diag in exc.diagnostics:  # the parser reads on after an error
+                assert 1 <= diag.line <= len(lines) + 1
+                assert diag.column >= 1
+                assert diag.render().startswith(f"cut.rules:{diag.line}:{diag.column}: error: ")
         else:
             raise AssertionError(f"parsed although broken at {end}")
 
@@ -277,10 +277,10 @@ def test_mutated_paper_rules_give_positioned_diagnostics(insert):
         try:
             parse_text(mutated, "m.rules")
         except SourceError as exc:
-            (diag,) = exc.diagnostics
-            assert diag.code and diag.message
-            assert diag.source_line == mutated.splitlines()[diag.line - 1]
-            assert 1 <= diag.column <= len(diag.source_line) + 1
+            for diag in exc.diagnostics:
+                assert diag.code and diag.message
+                assert diag.source_line == mutated.splitlines()[diag.line - 1]
+                assert 1 <= diag.column <= len(diag.source_line) + 1
 
 
 def test_a_term_nested_too_deeply_is_a_diagnostic_reported_once():
@@ -361,3 +361,22 @@ def test_what_the_grammar_allows_but_a_declaration_does_not_mean(text, code, mes
     (error,) = check_rules(texts=[("t.rules", text)], use_cache=False).errors
     assert (error.code, error.line, error.column) == (code, 1, column)
     assert message in error.message
+
+
+def test_the_parser_reads_on_after_a_syntax_error():
+    from posplan.dsl.parser import parse_text
+
+    text = "p(a.\nq(b) :- .\nok(1).\nr(c\ns(d) :- !.\nt(e).\n"
+    with pytest.raises(SourceError) as info:
+        parse_text(text, "m.rules")
+    found = [(d.code, d.line, d.column) for d in info.value.diagnostics]
+    assert found == [("unclosed-bracket", 1, 2), ("syntax", 2, 9), ("syntax", 5, 1)]
+    assert info.value.diagnostics[1].source_line == "q(b) :- ."
+
+
+def test_syntax_errors_stop_at_the_limit():
+    from posplan.dsl.parser import MAX_SYNTAX_ERRORS, parse_text
+
+    with pytest.raises(SourceError) as info:
+        parse_text("p(.\n" * (MAX_SYNTAX_ERRORS + 5), "m.rules")
+    assert len(info.value.diagnostics) == MAX_SYNTAX_ERRORS
