@@ -26,6 +26,7 @@ def compile_primitive(decl: ast.Declaration, body: BodyCompiler) -> Primitive | 
             a.term if isinstance(a, ast.Typed) else a for a in decl.subject.args
         )))  # fmt: skip
     for item in decl.meta:
+        body.check_parts(item.value)  # `part = Ag.right_hand` names a declared part
         if item.key == "duration" and not (
             isinstance(item.value, (ast.Number, ast.Var)) and _non_negative(item.value)
         ):

@@ -380,3 +380,10 @@ def test_syntax_errors_stop_at_the_limit():
     with pytest.raises(SourceError) as info:
         parse_text("p(.\n" * (MAX_SYNTAX_ERRORS + 5), "m.rules")
     assert len(info.value.diagnostics) == MAX_SYNTAX_ERRORS
+
+
+def test_an_unknown_part_in_a_primitive_property_is_an_error():
+    text = "primitive poke(Ag: agent) [part = Ag.fingr]: initiates poked(Ag).\n"
+    (error,) = check_rules(texts=[("t.rules", text)], use_cache=False).errors
+    assert error.code == "unknown-part"
+    assert (error.line, error.column) == (1, 38)
