@@ -11,7 +11,12 @@ from __future__ import annotations
 from collections import Counter
 
 from posplan.compiler.declarations import meta_pairs
-from posplan.compiler.literals import BodyCompiler, interval_vars, time_variables_in
+from posplan.compiler.literals import (
+    BodyCompiler,
+    indicator_of,
+    interval_vars,
+    time_variables_in,
+)
 from posplan.compiler.lower import ClauseScope, literal_terms, walk
 from posplan.compiler.program import Clause, Literal, goal_key
 from posplan.compiler.symbols import BUILTINS, SymbolTable
@@ -209,8 +214,7 @@ def compile_clause(
 ) -> Clause | None:  # fmt: skip
     """Compile one clause; None if it has errors (they are reported)."""
     rep = body.rep
-    head_ind = f"{clause.head.functor}/{len(clause.head.args)}" if isinstance(
-        clause.head, ast.Compound) else f"{clause.head.name}/0"  # fmt: skip
+    head_ind = indicator_of(clause.head)
     if head_ind in BUILTINS or head_ind in ("holdat/2", "happen/2"):
         rep.error("redefined-builtin", f"`{head_ind}` is built in and cannot be redefined",
                   clause.head.span, hint="give your predicate another name")  # fmt: skip

@@ -22,7 +22,7 @@ from posplan.compiler.decl_bodies import (
 )
 from posplan.compiler.declarations import declare
 from posplan.compiler.imports import LoadedFile, Loader
-from posplan.compiler.literals import BodyCompiler
+from posplan.compiler.literals import BodyCompiler, head_key
 from posplan.compiler.program import Origin, Param, Program, Signature
 from posplan.compiler.reporter import Reporter
 from posplan.compiler.symbols import SymbolTable
@@ -171,12 +171,7 @@ def _aux(body: BodyCompiler, table: SymbolTable, first_id: int, item: ast.Item) 
     while body.aux_clauses:
         head, lits = body.aux_clauses.pop(0)
         aux = ast.Clause(head, lits, "prolog", arrow=":-", span=item.span)
-        key = (
-            f"{head.functor}/{len(head.args)}"
-            if isinstance(head, ast.Compound)
-            else f"{head.name}/0"
-        )
-        table.heads.setdefault(key, body.rep.origin(item.span))
+        table.heads.setdefault(head_key(head), body.rep.origin(item.span))
         compiled = compile_clause(aux, first_id + len(out), table, body, style="auxiliary")
         if compiled is not None:
             out.append(compiled)

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import re
 
+from posplan.compiler.literals import head_key
 from posplan.compiler.lower import ClauseScope
-from posplan.compiler.program import Param, Signature, goal_key
+from posplan.compiler.program import Param, Signature
 from posplan.compiler.reporter import Reporter
 from posplan.compiler.symbols import PrimitiveInfo, SymbolTable
 from posplan.compiler.terms import Term
@@ -134,7 +135,7 @@ def declare_primitive(decl: ast.Declaration, table: SymbolTable, rep: Reporter) 
 
 
 def declare_clause(clause: ast.Clause, table: SymbolTable, rep: Reporter) -> None:
-    key = goal_key(ClauseScope().term(clause.head))
+    key = head_key(clause.head)
     table.heads.setdefault(key, rep.origin(clause.span))
     if clause.name is not None:
         earlier = table.rule_names.get(clause.name)
@@ -221,7 +222,7 @@ def declare(item: ast.Item, table: SymbolTable, rep: Reporter) -> None:
                 item.span,
             )
             return
-        key = goal_key(ClauseScope().term(item.head))
+        key = head_key(item.head)
         table.deduction_heads.setdefault(key, rep.origin(item.span))
     elif kw == "profile":
         if not isinstance(item.subject, ast.Atom):

@@ -28,6 +28,17 @@ def indicator_of(term: ast.Term) -> str | None:
     return None
 
 
+def head_key(head: ast.Term) -> str:
+    """:func:`~posplan.compiler.program.goal_key` of a head, read off the AST (pass 1 needs
+    only the key, not the lowered head).
+    """
+    if isinstance(head, ast.Compound) and head.functor == "achieve" and len(head.args) == 3:
+        inner = indicator_of(head.args[1])
+        if inner is not None:
+            return f"achieve:{inner}"
+    return indicator_of(head) or f"{head}/0"
+
+
 def interval_vars(term: ast.Term) -> list[ast.Var]:
     """The variables of an interval ``[T1, T2]`` or a time point ``T``."""
     if isinstance(term, ast.ListTerm):

@@ -269,3 +269,17 @@ def test_no_prelude_removes_its_declarations():
     assert (err.line, err.column) == (2, 16)
     # With the prelude the same rule compiles (with singleton warnings only).
     assert compile_(text.replace("no prelude.\n", "")).clauses[0].body[0].kind == "action"
+
+
+@pytest.mark.parametrize(
+    "head",
+    ["p", "p(a, B)", "achieve(Ag, positioned-at(Ag.pelvis, P), [T1, T2])",
+     "achieve(Ag, done, [T1, T2])", "achieve(Ag, G, [T1, T2])", "'hello world'(x)"],
+)  # fmt: skip
+def test_the_key_read_off_the_ast_is_the_key_of_the_compiled_head(head):
+    from posplan.compiler.literals import head_key
+    from posplan.compiler.lower import ClauseScope
+    from posplan.dsl.parser import parse_goal
+
+    node = parse_goal(head)
+    assert head_key(node) == goal_key(ClauseScope().term(node))
