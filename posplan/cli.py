@@ -20,7 +20,7 @@ from posplan.compiler import check_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.dsl.formatter import format_source
 from posplan.dsl.parser import read_source
-from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError
+from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError, render_all
 
 
 def _mode_for(path: Path) -> int:
@@ -79,8 +79,8 @@ def _report(diagnostics: Sequence[Diagnostic], as_json: bool) -> None:
     if as_json:
         print(json.dumps([d.to_json() for d in diagnostics], indent=2))
         return
-    for d in sorted(diagnostics, key=lambda d: d.severity != "error"):
-        print(d.render(), file=sys.stderr)
+    if diagnostics:
+        print(render_all(diagnostics), file=sys.stderr)
 
 
 def cmd_check(args: argparse.Namespace) -> int:

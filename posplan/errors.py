@@ -97,5 +97,10 @@ class SourceError(PosplanError):
         return tuple(d for d in self.diagnostics if d.severity == "error")
 
     def render(self) -> str:
-        ordered = sorted(self.diagnostics, key=lambda d: d.severity != "error")
-        return "\n".join(d.render() for d in ordered)
+        return render_all(self.diagnostics)
+
+
+def render_all(diagnostics: tuple[Diagnostic, ...] | list[Diagnostic]) -> str:
+    """Diagnostics as text, errors first, each in file order."""
+    ordered = sorted(diagnostics, key=lambda d: d.severity != "error")
+    return "\n".join(d.render() for d in ordered)
