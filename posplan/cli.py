@@ -1,8 +1,9 @@
-"""The ``posplan`` command: ``check``, ``compile`` and ``fmt`` for rule files.
+"""The ``posplan`` command: ``check``, ``compile``, ``query`` and ``fmt``.
 
 Exit codes (DESIGN.md §10): 0 success (warnings allowed), 1 "no" (``fmt --check`` found a
-file to reformat), 2 bad input or usage. Every problem prints as a message, never as a
-traceback; output files are written atomically, so a failure leaves none behind.
+file to reformat, ``query`` found no solution), 2 bad input, usage or an exhausted budget.
+Every problem prints as a message, never as a traceback; output files are written
+atomically, so a failure leaves none behind.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from posplan import __version__
+from posplan.cli_query import add_query_command
 from posplan.compiler import check_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.dsl.formatter import format_source
@@ -165,6 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="apply an agent profile to the comfort order (repeatable)")  # fmt: skip
     p.add_argument("--compact", action="store_true", help="no indentation in the JSON")
     p.set_defaults(run=cmd_compile)
+
+    add_query_command(sub)
 
     p = sub.add_parser("fmt", help="print rule files in canonical layout")
     p.add_argument("files", nargs="+", metavar="FILE")

@@ -1,0 +1,89 @@
+"""``posplan query FILE... GOAL``: the solutions of a pure Horn goal, in Prolog's order
+(paper §2.3: rules are Horn clauses; §3.1: queries are answered against them).
+
+Text output is one line per solution (``X = [1,2], Y = a``, or ``true``) and ``false`` when
+there is none; ``--json`` prints one JSON object per solution mapping each variable of the
+goal to its value as Prolog text. Exit 0 with a solution, 1 without, 2 for bad input or an
+exhausted budget. This is also how other programs embed the engine from the shell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from posplan.compiler import check_rules
+from posplan.errors import SourceError, UsageError
+from posplan.planner.deep import run_deep
+from posplan.planner.engine import Budgets, Engine
+from posplan.planner.query import compile_goal
+from posplan.planner.writer import answer_texts
+
+
+def add_query_command(sub: argparse._SubParsersAction) -> None:
+    help_text = "enumerate the solutions of a pure Horn goal over rule files"
+    p = sub.add_parser("query", help=help_text, description=help_text)
+    p.add_argument("items", nargs="+", metavar="FILE... GOAL",
+                   help=".rules (or Prolog) files, then a goal: 'app(X, Y, [1,2])'")  # fmt: skip
+    p.add_argument("--max", type=_positive, metavar="N", help="stop after N solutions")
+    p.add_argument("--json", action="store_true", help="one JSON object per solution")
+    p.add_argument("--path", action="append", default=[], metavar="DIR",
+                   help="another folder to search for imports (repeatable)")  # fmt: skip
+    p.add_argument("--max-steps", type=_positive, default=Budgets.steps, metavar="N",
+                   help=f"inference budget (default {Budgets.steps:,})")  # fmt: skip
+    p.add_argument("--max-depth", type=_positive, default=Budgets.depth, metavar="N",
+                   help=f"nesting budget (default {Budgets.depth:,})")  # fmt: skip
+    p.add_argument("--timeout", type=float, default=Budgets.seconds, metavar="S",
+                   help=f"wall-time budget in seconds (default {Budgets.seconds:g})")  # fmt: skip
+    p.set_defaults(run=cmd_query)
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text} must be at least 1")
+    return value
+
+
+def cmd_query(args: argparse.Namespace) -> int:
+    *files, goal = args.items
+    for name in files:
+        if not Path(name).is_file():
+            hint = " (the goal comes last)" if "(" in name or " " in name else ""
+            raise UsageError(f"{name}: no such file{hint}")
+    if args.timeout <= 0:
+        raise UsageError("--timeout must be more than 0 seconds")
+    result = check_rules(files, search_path=args.path)
+    if result.program is None:
+        raise SourceError(result.diagnostics)
+    warnings = [d for d in result.diagnostics if d.severity != "error"]
+    if warnings:
+        print(f"{len(warnings)} warning(s) in the rules; `posplan check` shows them",
+              file=sys.stderr)  # fmt: skip
+    program = result.program
+    compiled = compile_goal(program, goal)
+    budgets = Budgets(args.max_steps, args.max_depth, args.timeout)
+    return run_deep(lambda: _enumerate(Engine(program, budgets), compiled, args))
+
+
+def _enumerate(engine: Engine, compiled, args: argparse.Namespace) -> int:
+    count = 0
+    out = sys.stdout
+    for values in engine.solve(compiled):
+        answer = answer_texts(compiled.clause, values)
+        if args.json:
+            out.write(json.dumps(answer) + "\n")
+        else:
+            out.write((", ".join(f"{k} = {v}" for k, v in answer.items()) or "true") + "\n")
+        out.flush()
+        count += 1
+        if args.max is not None and count >= args.max:
+            break
+    if count == 0 and not args.json:
+        out.write("false\n")
+    return 0 if count else 1

@@ -1,0 +1,208 @@
+"""Arithmetic for ``is/2`` and the comparisons, with SWI-Prolog's semantics (paper §2.3:
+orderings and physical constraints compare numbers; the Horn part computes with them).
+
+Integers are unbounded, ``//`` truncates toward zero, ``mod`` takes the divisor's sign and
+``rem`` the dividend's, ``/`` of two integers is an integer when exact; an unbound operand
+or a non-number is an :class:`EvalError` that names the culprit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from posplan.planner.runtime import Ref, deref
+
+
+class EvalError(Exception):
+    """An arithmetic error; ``kind`` is Prolog's error term name (``instantiation_error``,
+    ``type_error``, ``evaluation_error``), ``message`` says what to fix.
+    """
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+        self.message = message
+
+
+def _int_div(a: int, b: int) -> int:
+    q = abs(a) // abs(b)
+    return q if (a >= 0) == (b >= 0) else -q
+
+
+def _divide(a: Any, b: Any) -> Any:
+    if b == 0:
+        raise EvalError("evaluation_error", "division by zero")
+    if type(a) is int and type(b) is int:
+        if a % b == 0:
+            return _int_div(a, b)
+    return a / b
+
+
+def _need_ints(name: str, a: Any, b: Any) -> None:
+    if type(a) is not int or type(b) is not int:
+        raise EvalError("type_error", f"`{name}` needs integers, got {a!r} and {b!r}")
+
+
+def _mod(a: Any, b: Any) -> int:
+    _need_ints("mod", a, b)
+    if b == 0:
+        raise EvalError("evaluation_error", "division by zero in `mod`")
+    return a % b
+
+
+def _rem(a: Any, b: Any) -> int:
+    _need_ints("rem", a, b)
+    if b == 0:
+        raise EvalError("evaluation_error", "division by zero in `rem`")
+    return a - _int_div(a, b) * b
+
+
+def _floordiv(a: Any, b: Any) -> int:
+    _need_ints("//", a, b)
+    if b == 0:
+        raise EvalError("evaluation_error", "division by zero in `//`")
+    return _int_div(a, b)
+
+
+def _power_caret(a: Any, b: Any) -> Any:
+    if type(a) is int and type(b) is int:
+        if b < 0:
+            if a in (1, -1):
+                return a**b if a == 1 else (1 if b % 2 == 0 else -1)
+            raise EvalError("type_error", f"`{a} ^ {b}`: a negative integer power is not an int")
+        return a**b
+    return float(a) ** float(b)
+
+
+def _power_star(a: Any, b: Any) -> Any:
+    if type(a) is int and type(b) is int:
+        return a**b if b >= 0 else float(a) ** b
+    return float(a) ** float(b)
+
+
+def _checked_float(x: float) -> float:
+    if math.isinf(x) or math.isnan(x):
+        raise EvalError("evaluation_error", "float overflow or undefined result")
+    return x
+
+
+BINARY = {
+    "+": lambda a, b: a + b,
+    "-": lambda a, b: a - b,
+    "*": lambda a, b: a * b,
+    "/": _divide,
+    "//": _floordiv,
+    "mod": _mod,
+    "rem": _rem,
+    "min": lambda a, b: a if (a < b or (a == b and type(a) is int)) else b,
+    "max": lambda a, b: a if (a > b or (a == b and type(a) is float)) else b,
+    "^": _power_caret,
+    "**": _power_star,
+    ">>": lambda a, b: _shift(a, b, right=True),
+    "<<": lambda a, b: _shift(a, b, right=False),
+    "/\\": lambda a, b: _bits(a, b, "/\\") & b,
+    "\\/": lambda a, b: _bits(a, b, "\\/") | b,
+    "xor": lambda a, b: _bits(a, b, "xor") ^ b,
+    "atan2": lambda a, b: math.atan2(a, b),
+    "atan": lambda a, b: math.atan2(a, b),
+}
+
+UNARY = {
+    "-": lambda a: -a,
+    "+": lambda a: a,
+    "abs": abs,
+    "sign": lambda a: (a > 0) - (a < 0) if type(a) is int else math.copysign(1.0, a) * (a != 0),
+    "sqrt": lambda a: _real(math.sqrt, a),
+    "sin": math.sin,
+    "cos": math.cos,
+    "tan": math.tan,
+    "asin": lambda a: _real(math.asin, a),
+    "acos": lambda a: _real(math.acos, a),
+    "atan": math.atan,
+    "exp": math.exp,
+    "log": lambda a: _real(math.log, a),
+    "float": float,
+    "integer": lambda a: a if type(a) is int else int(math.floor(a + 0.5)),
+    "float_integer_part": lambda a: float(math.trunc(a)),
+    "float_fractional_part": lambda a: a - math.trunc(a),
+    "truncate": lambda a: math.trunc(a),
+    "floor": lambda a: math.floor(a),
+    "ceiling": lambda a: math.ceil(a),
+    "round": lambda a: a if type(a) is int else int(math.copysign(math.floor(abs(a) + 0.5), a)),
+    "\\": lambda a: ~_bits(a, 0, "\\"),
+}
+
+CONSTANTS = {
+    "pi": math.pi,
+    "e": math.e,
+    "inf": math.inf,
+    "nan": math.nan,
+    "max_tagged_integer": (1 << 60) - 1,
+}
+
+
+def _real(fn, a: Any) -> float:
+    try:
+        return fn(a)
+    except ValueError:
+        raise EvalError("evaluation_error", f"undefined: {fn.__name__}({a!r})") from None
+
+
+def _bits(a: Any, b: Any, name: str) -> int:
+    _need_ints(name, a, b)
+    return a
+
+
+def _shift(a: Any, b: Any, right: bool) -> int:
+    _need_ints(">>" if right else "<<", a, b)
+    return a >> b if right else a << b
+
+
+def evaluate(t: Any) -> int | float:
+    """The value of arithmetic expression ``t`` (a run-time term)."""
+    t = deref(t)
+    tt = type(t)
+    if tt is int or tt is float:
+        return t
+    if tt is tuple:
+        name = t[0]
+        if len(t) == 3:
+            fn = BINARY.get(name)
+            if fn is not None:
+                result = fn(evaluate(t[1]), evaluate(t[2]))
+                return _checked_float(result) if type(result) is float else result
+        elif len(t) == 2:
+            fn = UNARY.get(name)
+            if fn is not None:
+                result = fn(evaluate(t[1]))
+                return _checked_float(result) if type(result) is float else result
+        raise EvalError("type_error", f"`{name}/{len(t) - 1}` is not an arithmetic function")
+    if tt is Ref:
+        raise EvalError(
+            "instantiation_error",
+            "an unbound variable in an arithmetic expression",
+        )
+    if tt is str:
+        if t in CONSTANTS:
+            return CONSTANTS[t]
+        if t == "[]":
+            raise EvalError("type_error", "`[]` is not a number")
+        raise EvalError("type_error", f"`{t}` is not a number or an arithmetic constant")
+    raise EvalError("type_error", f"{t!r} is not a number")
+
+
+def compare_numbers(op: str, a: Any, b: Any) -> bool:
+    """``a op b`` for the arithmetic comparisons ``< =< > >= =:= =\\=``."""
+    x, y = evaluate(a), evaluate(b)
+    if op == "<":
+        return x < y
+    if op == "=<":
+        return x <= y
+    if op == ">":
+        return x > y
+    if op == ">=":
+        return x >= y
+    if op == "=:=":
+        return x == y
+    return x != y

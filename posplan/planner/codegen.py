@@ -1,0 +1,394 @@
+"""Compiling the pure Horn part of a program into specialised Python (paper §3.1: goal
+reduction is resolution; this makes it fast enough to run inside the planner).
+
+Each predicate becomes one generator function that yields once per solution. Its clauses
+are inlined in comfort order, dispatched on the first argument; a head is matched by
+straight-line code (a variable's first occurrence is a plain assignment, a structure is taken
+apart or, against an unbound argument, built), body goals are nested ``for`` loops and the
+last goal is a ``yield from``. Bindings go on the trail; each clause undoes the previous
+clause's bindings before it tries its head. The source is generated only from the
+:class:`~posplan.compiler.program.Program`'s data: atoms and numbers appear as ``repr``
+literals or as entries of a constant table, never as user text spliced into code.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from posplan.compiler.program import Clause, Literal
+from posplan.compiler.terms import Str, Struct, Term, Var, term_key
+
+#: More first-argument keys than this and a predicate dispatches through a dict of
+#: per-clause functions instead of an ``if`` chain.
+INLINE_KEYS = 8
+
+COMPARE_OPS = {"<": "<", "=<": "<=", ">": ">", ">=": ">=", "=:=": "==", "=\\=": "!="}
+ORDER_OPS = {"==": "== 0", "\\==": "!= 0", "@<": "< 0", "@>": "> 0", "@=<": "<= 0", "@>=": ">= 0"}
+INLINE_ARITH = {"+": "+", "-": "-", "*": "*"}
+
+
+@dataclass
+class Emitter:
+    """Collects the generated lines and the constants they refer to."""
+
+    prefix: str = "K"
+    lines: list[str] = field(default_factory=list)
+    consts: dict[object, str] = field(default_factory=dict)
+    counter: int = 0
+    #: ``(first line, clause id)`` of each clause's code, 1-based lines: an error's
+    #: traceback line tells which clause was running, at no cost while nothing fails.
+    clause_lines: list[tuple[int, int]] = field(default_factory=list)
+
+    def fresh(self, stem: str) -> str:
+        self.counter += 1
+        return f"{stem}{self.counter}"
+
+    def const(self, value: object) -> str:
+        """A Python expression for an atomic constant. Atoms and numbers are written as
+        their ``repr``; strings (``Str``) go into the constant table.
+        """
+        if type(value) in (int, float, str):
+            return repr(value)
+        key = (type(value), value)
+        name = self.consts.get(key)
+        if name is None:
+            name = self.consts[key] = f"{self.prefix}{len(self.consts)}"
+        return name
+
+    def add(self, indent: int, text: str) -> None:
+        self.lines.append("    " * indent + text)
+
+
+def function_name(key: str, number: int) -> str:
+    return f"p{number}_" + re.sub(r"\W", "_", key)[:40]
+
+
+class ClauseCompiler:
+    """Generates the code of one clause inside its predicate's generator."""
+
+    def __init__(self, em: Emitter, names: dict[str, str], clause: Clause, args: list[str]):
+        self.em = em
+        self.names = names
+        self.clause = clause
+        self.args = args
+        self.seen: set[int] = set()
+
+    # --- head -----------------------------------------------------------------------
+
+    def match(
+        self, indent: int, expr: str, pat: Term, derefed: bool = False, known: bool = False
+    ) -> None:
+        """Lines that unify run-time term ``expr`` with head pattern ``pat``; failure is a
+        ``break`` out of the clause's ``while True``. ``known``: the first-argument
+        dispatch has already found ``expr`` bound, with ``pat``'s principal functor.
+        """
+        em = self.em
+        if known and not isinstance(pat, Var):
+            if isinstance(pat, Struct):
+                for i, arg in enumerate(pat.args, 1):
+                    self.match(indent, f"{expr}[{i}]", arg)
+            return
+        if isinstance(pat, Var):
+            if pat.slot in self.seen:
+                em.add(indent, f"if not unify(v{pat.slot}, {expr}): break")
+            else:
+                self.seen.add(pat.slot)
+                em.add(indent, f"v{pat.slot} = {expr}")
+            return
+        x = expr if derefed else self.deref(indent, expr)
+        if isinstance(pat, Struct):
+            n = len(pat.args)
+            em.add(indent, f"if type({x}) is Ref:")
+            saved = set(self.seen)
+            em.add(indent + 1, f"{x}.val = {self.build(pat)}; push({x})")
+            self.seen = saved
+            em.add(
+                indent,
+                f"elif type({x}) is tuple and len({x}) == {n + 1} and {x}[0] == {pat.name!r}:",
+            )
+            for i, arg in enumerate(pat.args, 1):
+                self.match(indent + 1, f"{x}[{i}]", arg)
+            em.add(indent, "else: break")
+            # Both branches bind the same variables; the write branch's walruses count.
+            self.seen |= _vars_of(pat)
+            return
+        c = self.em.const(pat)
+        em.add(indent, f"if type({x}) is Ref: {x}.val = {c}; push({x})")
+        em.add(indent, f"elif type({x}) is not {type(pat).__name__} or {x} != {c}: break")
+
+    def deref(self, indent: int, expr: str) -> str:
+        x = self.em.fresh("x")
+        self.em.add(indent, f"{x} = {expr}")
+        self.em.add(indent, f"while type({x}) is Ref and {x}.val is not None: {x} = {x}.val")
+        return x
+
+    # --- building terms -------------------------------------------------------------
+
+    def build(self, t: Term) -> str:
+        """A Python expression that builds run-time term ``t`` (first occurrences of
+        variables become fresh Refs through ``:=``).
+        """
+        if isinstance(t, Var):
+            if t.slot in self.seen:
+                return f"v{t.slot}"
+            self.seen.add(t.slot)
+            return f"(v{t.slot} := Ref())"
+        if isinstance(t, Struct):
+            # Lists are built tail-last; deep literals stay expressions, not recursion.
+            parts = [repr(t.name)] + [self.build(a) for a in t.args]
+            return "(" + ", ".join(parts) + ")"
+        return self.em.const(t)
+
+    # --- body -----------------------------------------------------------------------
+
+    def body(self, indent: int, literals: tuple[Literal, ...]) -> None:
+        """Nested loops and conditions for the body; the innermost level yields."""
+        em = self.em
+        for pos, lit in enumerate(literals):
+            last = pos == len(literals) - 1
+            if lit.negated:
+                self.negation(indent, lit)
+                indent += 1
+                continue
+            term = lit.term
+            if lit.kind == "goal":
+                call = self.call_expr(term)
+                if last:
+                    em.add(indent, f"yield from {call}")
+                    return
+                em.add(indent, f"for _ in {call}:")
+                indent += 1
+                continue
+            cond = self.builtin(indent, term)
+            if cond is False:
+                em.add(indent, "pass  # fail: the clause has no solutions past here")
+                return
+            if cond is not True:
+                em.add(indent, f"if {cond}:")
+                indent += 1
+        em.add(indent, "yield")
+
+    def call_expr(self, term: Term) -> str:
+        if isinstance(term, Struct):
+            key = f"{term.name}/{len(term.args)}"
+            args = [self.build(a) for a in term.args]
+        else:
+            key, args = f"{term}/0", []
+        return f"{self.names[key]}({', '.join([*args, 'd + 1'])})"
+
+    def negation(self, indent: int, lit: Literal) -> None:
+        """Negation as failure: the goal is tried once, its bindings undone either way."""
+        em = self.em
+        flag, mark = em.fresh("ok"), em.fresh("m")
+        em.add(indent, f"{mark} = len(TR)")
+        if lit.kind == "goal":
+            # Variables first seen inside the negation stay local to it.
+            saved = set(self.seen)
+            em.add(indent, f"{flag} = True")
+            em.add(indent, f"for _ in {self.call_expr(lit.term)}: {flag} = False; break")
+            self.seen = saved
+        else:
+            saved = set(self.seen)
+            cond = self.builtin(indent, lit.term)
+            self.seen = saved
+            em.add(indent, f"{flag} = not ({cond})")
+        em.add(indent, f"while len(TR) > {mark}: TR.pop().val = None")
+        em.add(indent, f"if {flag}:")
+
+    def builtin(self, indent: int, term: Term) -> str | bool:
+        """A condition expression for a built-in (True when it always succeeds, False
+        when it always fails); lines it needs first are emitted at ``indent``.
+        """
+        if term == "true":
+            return True
+        if term in ("fail", "false"):
+            return False
+        assert isinstance(term, Struct) and len(term.args) == 2, term
+        op, (a, b) = term.name, term.args
+        if op == "=":
+            if isinstance(a, Var) and a.slot not in self.seen:
+                self.em.add(indent, f"v{a.slot} = {self.build(b)}")
+                self.seen.add(a.slot)
+                return True
+            return f"unify({self.build(a)}, {self.build(b)})"
+        if op == "\\=":
+            m = self.em.fresh("m")
+            r = self.em.fresh("r")
+            self.em.add(indent, f"{m} = len(TR); {r} = not unify({self.build(a)}, {self.build(b)})")
+            self.em.add(indent, f"while len(TR) > {m}: TR.pop().val = None")
+            return r
+        if op == "is":
+            value = self.arith(b)
+            if isinstance(a, Var) and a.slot not in self.seen:
+                self.em.add(indent, f"v{a.slot} = {value}")
+                self.seen.add(a.slot)
+                return True
+            return f"unify({self.build(a)}, {value})"
+        if op in COMPARE_OPS:
+            return f"{self.arith(a)} {COMPARE_OPS[op]} {self.arith(b)}"
+        if op in ORDER_OPS:
+            return f"compare({self.build(a)}, {self.build(b)}) {ORDER_OPS[op]}"
+        raise ValueError(f"no code for the built-in {op}/2")
+
+    def arith(self, t: Term) -> str:
+        """A Python expression evaluating arithmetic term ``t`` the way ``is/2`` does."""
+        if isinstance(t, bool) or not isinstance(t, (int, float, Var, Struct)):
+            return f"ev({self.build(t)})"
+        if isinstance(t, (int, float)):
+            return repr(t)
+        if isinstance(t, Var):
+            return f"ev({self.build(t)})"
+        if len(t.args) == 2 and t.name in INLINE_ARITH:
+            left, right = self.arith(t.args[0]), self.arith(t.args[1])
+            return f"({left} {INLINE_ARITH[t.name]} {right})"
+        return f"ev({self.build(t)})"
+
+
+def _vars_of(t: Term) -> set[int]:
+    out: set[int] = set()
+    stack = [t]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, Var):
+            out.add(x.slot)
+        elif isinstance(x, Struct):
+            stack.extend(x.args)
+    return out
+
+
+def first_key(clause: Clause) -> str | None:
+    head = clause.head
+    if isinstance(head, Struct) and head.args:
+        return term_key(head.args[0])
+    return None
+
+
+def dispatch_test(x: str, key: str, em: Emitter, sample: Term) -> str:
+    """The condition that dereferenced first argument ``x`` has index key ``key``."""
+    if isinstance(sample, Struct):
+        n = len(sample.args) + 1
+        return f"type({x}) is tuple and len({x}) == {n} and {x}[0] == {sample.name!r}"
+    if isinstance(sample, Str):
+        return f"type({x}) is Str and {x} == {em.const(sample)}"
+    return f"type({x}) is {type(sample).__name__} and {x} == {em.const(sample)}"
+
+
+def clause_block(
+    em: Emitter,
+    names: dict[str, str],
+    clause: Clause,
+    indent: int,
+    args: list[str],
+    first_derefed: str | None,
+    known: bool = False,
+) -> None:
+    """One clause: ``while True:`` around head matching (failure breaks out) and body."""
+    cc = ClauseCompiler(em, names, clause, args)
+    em.clause_lines.append((len(em.lines) + 1, clause.id))
+    em.add(indent, "while True:")
+    head = clause.head
+    if isinstance(head, Struct):
+        for i, pat in enumerate(head.args):
+            if i == 0 and first_derefed is not None:
+                cc.match(indent + 1, first_derefed, pat, derefed=True, known=known)
+            else:
+                cc.match(indent + 1, args[i], pat)
+    cc.body(indent + 1, clause.body)
+    em.add(indent + 1, "break")
+
+
+def clause_sequence(
+    em: Emitter,
+    names: dict[str, str],
+    clauses: list[Clause],
+    indent: int,
+    args: list[str],
+    first_derefed: str | None,
+    known: bool = False,
+) -> None:
+    """The clauses in order, each after undoing the bindings of the one before."""
+    if not clauses:
+        em.add(indent, "pass")
+    for n, clause in enumerate(clauses):
+        if n:
+            em.add(indent, "while len(TR) > mark: TR.pop().val = None")
+        clause_block(em, names, clause, indent, args, first_derefed, known)
+
+
+def predicate_source(
+    em: Emitter, names: dict[str, str], key: str, arity: int, clauses: list[Clause]
+) -> None:
+    """The generator function for predicate ``key``: budgets, dispatch, clauses."""
+    fname = names[key]
+    args = [f"a{i}" for i in range(arity)]
+    params = ", ".join([*args, "d"])
+    tup = "(" + "".join(f"{a}, " for a in args) + ")"
+    em.add(0, f"def {fname}({params}):")
+    em.clause_lines.append((len(em.lines), -1))  # before any clause: the head's call
+    em.add(1, "global STEPS")
+    em.add(1, "STEPS += 1")
+    em.add(1, f"if STEPS > LIMIT or d > MAXDEPTH: tick({key!r}, {tup}, d)")
+    # No try/except here: it would cost a fifth of the speed. An error's frames are read
+    # back from its traceback instead (see Engine.frames_of).
+    em.add(1, "mark = len(TR)")
+    keys: dict[str, Term] = {}
+    for c in clauses:
+        k = first_key(c)
+        if k is not None and k not in keys:
+            keys[k] = c.head.args[0]  # type: ignore[union-attr]
+    if not arity or not keys or len(clauses) == 1:
+        clause_sequence(em, names, clauses, 1, args, None)
+    elif len(keys) <= INLINE_KEYS:
+        em.add(1, "x0 = a0")
+        em.add(1, "while type(x0) is Ref and x0.val is not None: x0 = x0.val")
+        em.add(1, "if type(x0) is Ref:")
+        clause_sequence(em, names, clauses, 2, args, "x0")
+        for k, sample in keys.items():
+            em.add(1, f"elif {dispatch_test('x0', k, em, sample)}:")
+            own = [c for c in clauses if first_key(c) in (k, None)]
+            clause_sequence(em, names, own, 2, args, "x0", known=True)
+        em.add(1, "else:")
+        clause_sequence(em, names, [c for c in clauses if first_key(c) is None], 2, args, "x0")
+    else:
+        table_dispatch(em, fname, clauses, args)
+    # A generator even when no clause can yield (every one ends in `fail`).
+    em.add(1, "return")
+    em.add(1, "yield")
+    em.add(0, "")
+
+
+def table_dispatch(em: Emitter, fname: str, clauses: list[Clause], args: list[str]) -> None:
+    """Many distinct first arguments (a table of facts): one function per clause, chosen
+    through a dict from the first argument's key (built by the engine, see
+    :func:`dispatch_key`), so a call costs O(1) whatever the table's size.
+    """
+    em.add(1, "x0 = a0")
+    em.add(1, "while type(x0) is Ref and x0.val is not None: x0 = x0.val")
+    em.add(1, f"if type(x0) is Ref: cands = {fname}_ALL")
+    em.add(1, f"elif type(x0) is tuple: cands = {fname}_BY.get((x0[0], len(x0)), {fname}_VAR)")
+    em.add(1, f"else: cands = {fname}_BY.get((type(x0), x0), {fname}_VAR)")
+    em.add(1, "for c in cands:")
+    em.add(2, f"yield from c({', '.join([*args, 'd'])})")
+    em.add(2, "while len(TR) > mark: TR.pop().val = None")
+
+
+def clause_function(
+    em: Emitter, names: dict[str, str], fname: str, clause: Clause, arity: int
+) -> str:
+    """A clause of a table-dispatched predicate as a generator of its own."""
+    args = [f"a{i}" for i in range(arity)]
+    cname = f"{fname}_c{clause.id}"
+    em.add(0, f"def {cname}({', '.join([*args, 'd'])}):")
+    clause_block(em, names, clause, 1, args, None)
+    em.add(1, "return")
+    em.add(1, "yield")
+    em.add(0, "")
+    return cname
+
+
+def dispatch_key(sample: Term) -> tuple[object, object]:
+    """The dict key :func:`table_dispatch` computes for a first argument like ``sample``."""
+    if isinstance(sample, Struct):
+        return (sample.name, len(sample.args) + 1)
+    return (type(sample), sample)

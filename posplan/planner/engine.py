@@ -1,0 +1,368 @@
+"""The Horn engine: solving pure Horn goals over a compiled program (paper §3.1: queries
+against the rules, and the resolution that goal reduction is built on).
+
+:class:`Engine` compiles the program's pure predicates once into Python generators
+(:mod:`posplan.planner.codegen`) and then answers goals in the order Prolog would, with step,
+depth and wall-time budgets whose exhaustion is a :class:`BudgetExceeded` naming the goal
+and the chain of predicates that led to it.
+"""
+
+from __future__ import annotations
+
+import bisect
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from posplan.compiler.program import Clause, Origin, Program
+from posplan.compiler.prolog import pure_predicates
+from posplan.compiler.terms import Str, Struct, Term, Var, indicator
+from posplan.errors import PosplanError
+from posplan.planner import codegen
+from posplan.planner.arith import EvalError, evaluate
+from posplan.planner.deep import depth_allowed
+from posplan.planner.query import CompiledGoal, compile_goal
+from posplan.planner.runtime import Ref, compare, make_unify, resolve
+from posplan.planner.writer import answer_texts
+
+#: How many frames of the predicate chain an error shows (innermost first).
+KEPT_FRAMES = 12
+
+
+@dataclass(frozen=True)
+class Budgets:
+    """Search limits: inference steps, proof depth (nested calls) and wall time (s)."""
+
+    steps: int = 50_000_000
+    depth: int = 100_000
+    seconds: float = 120.0
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One call on the chain that led to an error: the predicate, the clause that was
+    running (None if its head was still being matched) and the call's arguments.
+    """
+
+    key: str
+    clause: Clause | None
+    args: tuple[Term, ...]
+
+    def __str__(self) -> str:
+        goal = _goal_text(self.key, self.args)
+        where = f" (clause at {self.clause.origin})" if self.clause is not None else ""
+        return f"{goal}{where}"
+
+
+class EngineError(PosplanError):
+    """A goal could not be answered: a budget ran out or arithmetic failed. ``frames`` is
+    the predicate chain, innermost first; ``dropped`` counts the frames left out.
+    """
+
+    def __init__(self, message: str, hint: str = "") -> None:
+        super().__init__(message)
+        self.message = message
+        self.hint = hint
+        self.frames: list[Frame] = []
+        self.dropped = 0
+
+    def render(self) -> str:
+        lines = [f"error: {self.message}"]
+        shown = [str(f) for f in self.frames if not f.key.startswith("posplan_goal")]
+        n = 0
+        while n < len(shown):
+            run = 1  # a recursive rule repeats one frame: say it once, with a count
+            while n + run < len(shown) and shown[n + run] == shown[n]:
+                run += 1
+            times = f" (x{run})" if run > 1 else ""
+            lines.append(f"  {'in' if n == 0 else 'called from'} {shown[n]}{times}")
+            n += run
+        if self.dropped:
+            lines.append(f"  ... and {self.dropped} more calls")
+        if self.hint:
+            lines.append(f"  = help: {self.hint}")
+        return "\n".join(lines)
+
+
+class BudgetExceeded(EngineError):
+    """The step, depth or time budget ran out; ``kind`` says which."""
+
+    HINTS = {
+        "steps": "raise it with --max-steps, or look for a rule that calls itself "
+        "without getting closer to a base case",
+        "depth": "raise it with --max-depth, or look for left recursion "
+        "(a rule whose first goal calls the rule itself)",
+        "seconds": "raise it with --timeout",
+    }
+
+    def __init__(self, kind: str, limit: float, goal: str) -> None:
+        unit = {"steps": "steps", "depth": "nested calls", "seconds": "s"}[kind]
+        super().__init__(
+            f"the {kind} budget ({limit:g} {unit}) ran out while solving {goal}",
+            self.HINTS[kind],
+        )
+        self.kind = kind
+        self.limit = limit
+        self.goal = goal
+
+
+class EvaluationError(EngineError):
+    """``is/2`` or a comparison met something that is not a number."""
+
+
+class NotHornError(EngineError):
+    """A goal calls a predicate outside the pure Horn part of the program."""
+
+    def __init__(self, key: str, origin: Origin) -> None:
+        super().__init__(
+            f"{origin}: `{key}` is not part of the pure Horn program: it plans or queries "
+            "the world, so the engine cannot run it",
+            "use `posplan plan` for planning goals",
+        )
+        self.key = key
+
+
+class Engine:
+    """A compiled program's pure Horn part, ready to answer goals.
+
+    >>> from posplan.compiler.compile import compile_text
+    >>> engine = Engine(compile_text("no prelude. app([], L, L). "
+    ...     "app([H|T], L, [H|R]) :- app(T, L, R)."))
+    >>> [s["X"] for s in engine.solve_text("app(X, Y, [1, 2])")][:2]
+    ['[]', '[1]']
+    """
+
+    def __init__(self, program: Program, budgets: Budgets | None = None) -> None:
+        self.program = program
+        self.budgets = budgets or Budgets()
+        self.pure = pure_predicates(program)
+        self.trail: list[Ref] = []
+        self.steps = 0
+        self._deadline = 0.0
+        self.ns: dict[str, Any] = {}
+        self.names: dict[str, str] = {}
+        self._queries = 0
+        # Per generated file: where each clause's code starts, and function -> predicate.
+        self._lines: dict[str, list[tuple[int, int]]] = {}
+        self._functions: dict[str, tuple[str, dict[int, Clause]]] = {}
+        self._compile()
+
+    # --- compilation ---------------------------------------------------------------
+
+    def _compile(self) -> None:
+        program = self.program
+        keys = [k for k in program.index if k in self.pure]
+        for ind in program.dynamic:  # declared dynamic, no clauses: simply empty
+            if ind not in program.index:
+                keys.append(ind)
+        self.names = {k: codegen.function_name(k, n) for n, k in enumerate(keys)}
+        em = codegen.Emitter()
+        tables: list[tuple[str, list[Clause]]] = []
+        for key in keys:
+            entry = program.index.get(key)
+            clauses = [program.clauses[i] for i in entry.clauses] if entry else []
+            arity = int(key.rsplit("/", 1)[1])
+            codegen.predicate_source(em, self.names, key, arity, clauses)
+            if (
+                arity
+                and len({codegen.first_key(c) for c in clauses} - {None}) > codegen.INLINE_KEYS
+            ):
+                fname = self.names[key]
+                for c in clauses:
+                    codegen.clause_function(em, self.names, fname, c, arity)
+                tables.append((fname, clauses))
+        self.ns = self._namespace(em)
+        self._exec(em, "<posplan engine>", self.names)
+        for fname, clauses in tables:
+            self._fill_table(fname, clauses)
+
+    def _namespace(self, em: codegen.Emitter) -> dict[str, Any]:
+        trail = self.trail
+        ns: dict[str, Any] = {
+            "Ref": Ref,
+            "Str": Str,
+            "TR": trail,
+            "push": trail.append,
+            "unify": make_unify(trail),
+            "compare": compare,
+            "ev": evaluate,
+            "STEPS": 0,
+            "LIMIT": 0,
+            "MAXDEPTH": self.budgets.depth,
+            "tick": self._tick,
+        }
+        for (_, value), name in em.consts.items():
+            ns[name] = value
+        return ns
+
+    def _fill_table(self, fname: str, clauses: list[Clause]) -> None:
+        """The dispatch tables of a table-dispatched predicate: clause functions by
+        first-argument key, each key's list merged in order with the variable-first ones.
+        """
+        by: dict[tuple, list] = {}
+        for c in clauses:
+            if codegen.first_key(c) is not None:
+                by.setdefault(codegen.dispatch_key(c.head.args[0]), [])  # type: ignore[union-attr]
+        var: list = []
+        for c in clauses:
+            fn = self.ns[f"{fname}_c{c.id}"]
+            if codegen.first_key(c) is None:
+                var.append(fn)
+                for lst in by.values():
+                    lst.append(fn)
+            else:
+                by[codegen.dispatch_key(c.head.args[0])].append(fn)  # type: ignore[union-attr]
+        self.ns[f"{fname}_ALL"] = tuple(self.ns[f"{fname}_c{c.id}"] for c in clauses)
+        self.ns[f"{fname}_BY"] = {k: tuple(v) for k, v in by.items()}
+        self.ns[f"{fname}_VAR"] = tuple(var)
+
+    def _tick(self, key: str, args: tuple, depth: int) -> None:
+        """Called when a budget check trips: raise, or schedule the next time check."""
+        ns = self.ns
+        steps = ns["STEPS"]
+        if depth > ns["MAXDEPTH"]:
+            raise BudgetExceeded("depth", ns["MAXDEPTH"], _goal_text(key, args))
+        if steps > self.budgets.steps:
+            raise BudgetExceeded("steps", self.budgets.steps, _goal_text(key, args))
+        if time.perf_counter() > self._deadline:
+            raise BudgetExceeded("seconds", self.budgets.seconds, _goal_text(key, args))
+        ns["LIMIT"] = min(self.budgets.steps, steps + 20_000)
+
+    # --- solving ---------------------------------------------------------------------
+
+    def compile_goal(self, goal: CompiledGoal) -> Any:
+        """A generator function for a compiled goal (and its auxiliary clauses), taking
+        one argument per variable of the goal and the depth.
+        """
+        self._queries += 1
+        em = codegen.Emitter(prefix=f"Q{self._queries}_")
+        names = dict(self.names)
+        for c in goal.aux:  # the goal's own `$negN`, not the program's of the same name
+            names[c.key] = codegen.function_name(c.key, self._queries) + "_q"
+        names[goal.clause.key] = f"posplan_goal_{self._queries}"
+        for c in (goal.clause, *goal.aux):
+            for lit in c.body:
+                if lit.kind != "goal":
+                    continue
+                key = indicator(lit.term)
+                if key not in names:
+                    raise NotHornError(key or "?", lit.origin)
+        for c in (goal.clause, *goal.aux):
+            arity = len(c.head.args) if isinstance(c.head, Struct) else 0
+            codegen.predicate_source(em, names, c.key, arity, [c])
+        for (_, value), name in em.consts.items():
+            self.ns[name] = value
+        local = {c.key: names[c.key] for c in (goal.clause, *goal.aux)}
+        self._exec(em, f"<posplan goal {self._queries}>", local, (goal.clause, *goal.aux))
+        return self.ns[names[goal.clause.key]]
+
+    def _exec(
+        self,
+        em: codegen.Emitter,
+        filename: str,
+        names: dict[str, str],
+        extra: tuple[Clause, ...] = (),
+    ) -> None:
+        exec(compile("\n".join(em.lines), filename, "exec"), self.ns)
+        self._lines[filename] = sorted(em.clause_lines)
+        by_id = {c.id: c for c in self.program.clauses}
+        by_id.update({c.id: c for c in extra})
+        for key, fname in names.items():
+            self._functions[fname] = (key, by_id)
+            self._functions[fname + "_c"] = (key, by_id)
+
+    def solve(self, goal: CompiledGoal) -> Iterator[list[Any]]:
+        """Solutions of a compiled goal: each is the list of its variables' values
+        (run-time terms, valid until the next solution is asked for).
+        """
+        fn = self.compile_goal(goal)
+        refs = [Ref() for _ in range(goal.clause.nvars)]
+        yield from self.run(fn(*refs, 0), refs)
+
+    def run(self, gen: Iterator[None], refs: list[Ref]) -> Iterator[list[Any]]:
+        """Drive a compiled goal under the budgets, undoing its bindings at the end."""
+        trail = self.trail
+        mark = len(trail)
+        self.ns["STEPS"] = 0
+        self.ns["LIMIT"] = min(self.budgets.steps, 20_000)
+        depth = depth_allowed(self.budgets.depth)
+        self.ns["MAXDEPTH"] = depth
+        self._deadline = time.perf_counter() + self.budgets.seconds
+        try:
+            for _ in gen:
+                self.steps = self.ns["STEPS"]
+                yield refs
+        except EngineError as e:
+            self._attach_frames(e, e.__traceback__)
+            raise
+        except EvalError as e:
+            hint = "bind its variables first" if e.kind == "instantiation_error" else ""
+            err = EvaluationError(f"arithmetic: {e.message}", hint)
+            self._attach_frames(err, e.__traceback__)
+            raise err from None
+        except RecursionError as e:
+            err = BudgetExceeded("depth", depth, "a goal nested too deeply for Python")
+            self._attach_frames(err, e.__traceback__)
+            raise err from None
+        finally:
+            self.steps = self.ns["STEPS"]
+            while len(trail) > mark:
+                trail.pop().val = None
+
+    def _attach_frames(self, error: EngineError, tb: Any) -> None:
+        """Read the predicate chain off a traceback through the generated code: each
+        frame's function names its predicate, its line the clause, its locals the call.
+        """
+        frames: list[Frame] = []
+        while tb is not None:
+            code = tb.tb_frame.f_code
+            fname = code.co_name
+            base = (
+                fname.rsplit("_c", 1)[0]
+                if "_c" in fname and fname not in self._functions
+                else fname
+            )
+            info = self._functions.get(base)
+            if info is not None:
+                key, by_id = info
+                arity = int(key.rsplit("/", 1)[1]) if "/" in key else 0
+                local = tb.tb_frame.f_locals
+                args = tuple(resolve(local[f"a{i}"]) for i in range(arity) if f"a{i}" in local)
+                frames.append(
+                    Frame(key, self._clause_at(code.co_filename, tb.tb_lineno, by_id), args)
+                )
+            tb = tb.tb_next
+        frames.reverse()
+        error.frames = frames[:KEPT_FRAMES]
+        error.dropped = max(0, len(frames) - KEPT_FRAMES)
+
+    def _clause_at(self, filename: str, line: int, by_id: dict[int, Clause]) -> Clause | None:
+        starts = self._lines.get(filename, [])
+        i = bisect.bisect_right(starts, (line, 1 << 62)) - 1
+        return by_id.get(starts[i][1]) if i >= 0 else None
+
+    def solve_text(self, goal: str, limit: int | None = None) -> Iterator[dict[str, str]]:
+        """Solutions of a goal written in Prolog syntax, each a dict from variable name
+        to its value written as a Prolog term.
+        """
+        compiled = compile_goal(self.program, goal)
+        for n, values in enumerate(self.solve(compiled)):
+            if limit is not None and n >= limit:
+                return
+            yield answer_texts(compiled.clause, values)
+
+
+def _goal_text(key: str, args: tuple) -> str:
+    from posplan.planner.writer import term_text
+
+    name = key.rsplit("/", 1)[0]
+    if not args:
+        return term_text(name)
+    return term_text(Struct(name, tuple(resolve(a) for a in args)), max_chars=200)
+
+
+def values_of(values: list[Any]) -> list[Term]:
+    """Resolved copies of a solution's values (unbound variables numbered in order)."""
+    names: dict[int, Var] = {}
+    return [resolve(v, names) for v in values]

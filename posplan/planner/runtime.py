@@ -1,0 +1,225 @@
+"""Run-time terms, unification and the trail (paper §3.1: goal reduction by unification).
+
+The compiler's terms (:mod:`posplan.compiler.terms`) are immutable and numbered by clause
+slot; at run time a clause's variables are :class:`Ref` cells, bound by assignment and
+unbound again on backtracking from the :data:`Trail`. Compound terms are plain tuples
+``(name, arg1, ..., argN)``, which Python builds and takes apart faster than any class;
+atoms stay ``str``, numbers ``int``/``float``, strings :class:`~posplan.compiler.terms.Str`.
+A list is ``('[|]', Head, Tail)`` ending in ``'[]'``, as in the compiled program.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var
+
+__all__ = [
+    "CONS",
+    "NIL",
+    "Ref",
+    "Trail",
+    "build",
+    "deref",
+    "resolve",
+    "make_unify",
+    "undo",
+]
+
+
+class Ref:
+    """A logic variable: ``val`` is None while unbound, else the term it is bound to."""
+
+    __slots__ = ("val",)
+
+    def __init__(self) -> None:
+        self.val: Any = None
+
+    def __repr__(self) -> str:
+        return f"Ref({self.val!r})" if self.val is not None else f"_R{id(self) % 100000}"
+
+
+#: The type of the trail: every variable bound since the oldest choice point, in order.
+Trail = list
+
+
+def deref(t: Any) -> Any:
+    """``t`` with bound variables followed to their values."""
+    while type(t) is Ref:
+        v = t.val
+        if v is None:
+            return t
+        t = v
+    return t
+
+
+def make_unify(trail: list) -> Callable[[Any, Any], bool]:
+    """A unifier that records its bindings on ``trail`` (no occurs check, as in Prolog).
+
+    Arguments of compound terms are unified iteratively with an explicit stack, so long
+    lists do not exhaust Python's recursion limit.
+    """
+    push = trail.append
+
+    def unify(a: Any, b: Any) -> bool:
+        stack = None
+        while True:
+            while type(a) is Ref:
+                v = a.val
+                if v is None:
+                    break
+                a = v
+            while type(b) is Ref:
+                v = b.val
+                if v is None:
+                    break
+                b = v
+            if a is not b:
+                ta = type(a)
+                if ta is Ref:
+                    a.val = b
+                    push(a)
+                elif type(b) is Ref:
+                    b.val = a
+                    push(b)
+                elif ta is tuple:
+                    n = len(a)
+                    if type(b) is not tuple or len(b) != n or a[0] != b[0]:
+                        return False
+                    if stack is None:
+                        stack = []
+                    # Unify the last arguments in the loop, the others from the stack:
+                    # a list's tail is then handled without growing the stack.
+                    for i in range(1, n - 1):
+                        stack.append((a[i], b[i]))
+                    a = a[n - 1]
+                    b = b[n - 1]
+                    continue
+                elif ta is not type(b) or a != b:
+                    return False
+            if not stack:
+                return True
+            a, b = stack.pop()
+
+    return unify
+
+
+def undo(trail: list, mark: int) -> None:
+    """Unbind every variable bound since the trail had length ``mark``."""
+    while len(trail) > mark:
+        trail.pop().val = None
+
+
+def build(term: Term, frame: list) -> Any:
+    """The run-time form of a compiled term, its variable slots taken from ``frame`` (a
+    list of Refs or None, filled in with fresh Refs where None).
+    """
+    if isinstance(term, Var):
+        ref = frame[term.slot]
+        if ref is None:
+            ref = frame[term.slot] = Ref()
+        return ref
+    if isinstance(term, Struct):
+        if term.name == CONS and len(term.args) == 2:
+            # Lists iteratively: a long list literal must not recurse once per item.
+            items = []
+            while isinstance(term, Struct) and term.name == CONS and len(term.args) == 2:
+                items.append(build(term.args[0], frame))
+                term = term.args[1]
+            out = build(term, frame)
+            for item in reversed(items):
+                out = (CONS, item, out)
+            return out
+        return (term.name, *[build(a, frame) for a in term.args])
+    return term
+
+
+def resolve(t: Any, names: dict[int, Var] | None = None) -> Term:
+    """A fully dereferenced copy of a run-time term as a compiled term. Unbound variables
+    become :class:`Var` numbered in order of first appearance (shared through ``names``,
+    keyed by ``id`` of the Ref, so several answers can be resolved consistently).
+    """
+    if names is None:
+        names = {}
+    t = deref(t)
+    if type(t) is Ref:
+        var = names.get(id(t))
+        if var is None:
+            var = names[id(t)] = Var(len(names))
+        return var
+    if type(t) is tuple:
+        if t[0] == CONS and len(t) == 3:
+            items = []
+            while type(t) is tuple and t[0] == CONS and len(t) == 3:
+                items.append(resolve(t[1], names))
+                t = deref(t[2])
+            tail = resolve(t, names)
+            out: Term = tail
+            for item in reversed(items):
+                out = Struct(CONS, (item, out))
+            return out
+        return Struct(t[0], tuple(resolve(a, names) for a in t[1:]))
+    return t
+
+
+def is_callable(t: Any) -> bool:
+    return type(t) is str or type(t) is tuple
+
+
+def type_rank(t: Any) -> int:
+    """The standard order of terms as SWI-Prolog 9 has it: Var < Number < String < Atom <
+    Compound (its strings sort before its atoms).
+    """
+    tt = type(t)
+    if tt is Ref:
+        return 0
+    if tt is int or tt is float:
+        return 1
+    if tt is Str:
+        return 2
+    if tt is str:
+        return 3
+    return 5
+
+
+def compare(a: Any, b: Any) -> int:
+    """-1, 0 or 1 as ``a`` is before, equal to or after ``b`` in the standard order.
+
+    Numbers compare by value, an integer before an equal float; variables by age
+    (approximated by identity, stable within one run); compound terms by arity, then
+    name, then arguments left to right.
+    """
+    a = deref(a)
+    b = deref(b)
+    if a is b:
+        return 0
+    ra, rb = type_rank(a), type_rank(b)
+    if ra != rb:
+        return -1 if ra < rb else 1
+    if ra == 0:
+        return -1 if id(a) < id(b) else 1
+    if ra == 1:
+        if a != b:
+            return -1 if a < b else 1
+        if type(a) is type(b):
+            return 0
+        return 1 if type(a) is int else -1  # SWI: 1.0 @< 1
+    if ra == 3:
+        return (a > b) - (a < b)
+    if ra == 2:
+        return (a.value > b.value) - (a.value < b.value)
+    if len(a) != len(b):
+        return -1 if len(a) < len(b) else 1
+    if a[0] != b[0]:
+        return -1 if a[0] < b[0] else 1
+    for x, y in zip(a[1:], b[1:]):
+        c = compare(x, y)
+        if c:
+            return c
+    return 0
+
+
+def variant_equal(a: Any, b: Any) -> bool:
+    """``a == b`` in Prolog's sense: identical terms, the same variables."""
+    return compare(a, b) == 0

@@ -1,0 +1,131 @@
+"""Writing answers as Prolog terms, the way SWI-Prolog's ``writeq`` writes them with
+operators ignored (``write_term(T, [quoted(true), ignore_ops(true)])``), so that an answer
+can be read back by any Prolog and compared with SWI-Prolog's own (paper §2.3: rules are
+Horn clauses "as in Prolog").
+
+Unbound variables are written ``_A``, ``_B``, ... in order of first appearance in an answer,
+so that variables shared between the values of several goal variables keep one name.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from posplan.compiler.program import Clause
+from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var, list_items
+from posplan.planner.runtime import resolve
+
+SYMBOL_CHARS = frozenset("#$&*+-./:<=>?@^~\\")
+SOLO_ATOMS = frozenset({"[]", "!", ";", "{}"})
+
+
+def quote_atom(name: str) -> str:
+    """``name`` as ``writeq`` writes an atom: bare when it reads back as the same atom."""
+    if name in SOLO_ATOMS:
+        return name
+    if (
+        name
+        and name[0].isalpha()
+        and name[0].islower()
+        and all(c.isalnum() or c == "_" for c in name)
+    ):
+        return name
+    if name and name != "." and all(c in SYMBOL_CHARS for c in name):
+        return name
+    return "'" + _escape(name, "'") + "'"
+
+
+def _escape(text: str, quote: str) -> str:
+    out = []
+    for c in text:
+        if c == "\\":
+            out.append("\\\\")
+        elif c == quote:
+            out.append("\\" + quote)
+        elif c == "\n":
+            out.append("\\n")
+        elif c == "\t":
+            out.append("\\t")
+        else:
+            out.append(c)
+    return "".join(out)
+
+
+def float_text(x: float) -> str:
+    """A float as SWI-Prolog writes it: shortest round-trip digits, always with a ``.0``
+    in the mantissa, the exponent without leading zeros (``5.0e-7``, ``1.0e+16``).
+    """
+    if x != x:
+        return "1.5NaN"
+    if x in (float("inf"), float("-inf")):
+        return "1.0Inf" if x > 0 else "-1.0Inf"
+    text = repr(x)
+    if "e" not in text:
+        return text
+    mantissa, exponent = text.split("e")
+    if "." not in mantissa:
+        mantissa += ".0"
+    sign = exponent[0] if exponent[0] in "+-" else ""
+    digits = exponent.lstrip("+-").lstrip("0") or "0"
+    return f"{mantissa}e{sign}{digits}"
+
+
+def var_name(n: int) -> str:
+    letter = chr(ord("A") + n % 26)
+    return f"_{letter}" if n < 26 else f"_{letter}{n // 26}"
+
+
+def term_text(t: Term, max_chars: int | None = None) -> str:
+    """Compiled term ``t`` in canonical Prolog syntax (iterative over list tails)."""
+    out: list[str] = []
+    _write(t, out)
+    text = "".join(out)
+    if max_chars is not None and len(text) > max_chars:
+        return text[: max_chars - 3] + "..."
+    return text
+
+
+def _write(t: Term, out: list[str]) -> None:
+    if isinstance(t, Var):
+        out.append(var_name(t.slot))
+    elif isinstance(t, str):
+        out.append(quote_atom(t))
+    elif isinstance(t, Str):
+        out.append('"' + _escape(t.value, '"') + '"')
+    elif isinstance(t, Struct):
+        if t.name == CONS and len(t.args) == 2:
+            items, tail = list_items(t)
+            out.append("[")
+            for i, item in enumerate(items):
+                if i:
+                    out.append(",")
+                _write(item, out)
+            if tail != NIL:
+                out.append("|")
+                _write(tail, out)
+            out.append("]")
+            return
+        out.append(quote_atom(t.name))
+        out.append("(")
+        for i, arg in enumerate(t.args):
+            if i:
+                out.append(",")
+            _write(arg, out)
+        out.append(")")
+    elif isinstance(t, float):
+        out.append(float_text(t))
+    else:
+        out.append(str(t))
+
+
+def answer_names(clause: Clause) -> list[tuple[int, str]]:
+    """The query clause's variables that an answer reports: ``(slot, name)`` in order of
+    first appearance, without the anonymous ``_``.
+    """
+    return [(i, n) for i, n in enumerate(clause.var_names) if n != "_"]
+
+
+def answer_texts(clause: Clause, values: list[Any]) -> dict[str, str]:
+    """One solution as ``{variable name: value as Prolog text}``."""
+    names: dict[int, Var] = {}
+    return {name: term_text(resolve(values[slot], names)) for slot, name in answer_names(clause)}
