@@ -105,6 +105,9 @@ def _write(t: Term, out: list[str]) -> None:
                 _write(tail, out)
             out.append("]")
             return
+        if t.name == "$t" and len(t.args) == 1:  # a time point of the planner
+            out.append(f"t{t.args[0]}")
+            return
         out.append(quote_atom(t.name))
         out.append("(")
         for i, arg in enumerate(t.args):
@@ -129,3 +132,78 @@ def answer_texts(clause: Clause, values: list[Any]) -> dict[str, str]:
     """One solution as ``{variable name: value as Prolog text}``."""
     names: dict[int, Var] = {}
     return {name: term_text(resolve(values[slot], names)) for slot, name in answer_names(clause)}
+
+
+INFIX = frozenset({"<", "=<", ">", ">=", "=", "=:=", "=\\=", "==", "\\==", "\\=", "is",
+                   "+", "-", "*", "/", "//", "mod", "rem", "^", "**"})  # fmt: skip
+
+
+def _rules_atom(name: str) -> str:
+    """An atom as a ``.rules`` file writes it: hyphenated names (``within-view-of``) bare."""
+    parts = name.split("-")
+    if (
+        name
+        and name[0].islower()
+        and all(p and all(c.isalnum() or c == "_" for c in p) for p in parts)
+    ):
+        return name
+    return quote_atom(name)
+
+
+def pretty(t: Term, max_chars: int | None = None) -> str:
+    """``t`` as posplan's own notation writes it, for reports: operators infix, part
+    paths dotted (``ag.right_hand``), time points ``t3``, hyphenated atoms bare.
+    """
+    out: list[str] = []
+    _pretty(t, out, top=True)
+    text = "".join(out)
+    if max_chars is not None and len(text) > max_chars:
+        return text[: max_chars - 3] + "..."
+    return text
+
+
+def _pretty(t: Term, out: list[str], top: bool = False) -> None:
+    if isinstance(t, Var):
+        out.append(var_name(t.slot))
+    elif isinstance(t, str):
+        out.append(_rules_atom(t))
+    elif isinstance(t, Str):
+        out.append('"' + _escape(t.value, '"') + '"')
+    elif isinstance(t, float):
+        out.append(f"{t:g}" if t == int(t) and abs(t) < 1e15 else repr(t))
+    elif isinstance(t, Struct):
+        if t.name == CONS and len(t.args) == 2:
+            items, tail = list_items(t)
+            out.append("[")
+            for i, item in enumerate(items):
+                if i:
+                    out.append(", ")
+                _pretty(item, out, top=True)
+            if tail != NIL:
+                out.append(" | ")
+                _pretty(tail, out, top=True)
+            out.append("]")
+        elif t.name == "$t" and len(t.args) == 1:
+            out.append(f"t{t.args[0]}")
+        elif t.name == "$part" and len(t.args) == 2:
+            _pretty(t.args[0], out)
+            out.append(".")
+            _pretty(t.args[1], out)
+        elif t.name in INFIX and len(t.args) == 2:
+            if not top:
+                out.append("(")
+            _pretty(t.args[0], out)
+            out.append(f" {t.name} ")
+            _pretty(t.args[1], out)
+            if not top:
+                out.append(")")
+        else:
+            out.append(_rules_atom(t.name))
+            out.append("(")
+            for i, arg in enumerate(t.args):
+                if i:
+                    out.append(", ")
+                _pretty(arg, out, top=True)
+            out.append(")")
+    else:
+        out.append(str(t))

@@ -1,0 +1,177 @@
+"""What a planning run records (paper §3.1: "the current plan is represented as a goal tree
+in which children nodes are subgoals, constraints, or primitive motions", and the chart of
+primitive motions that execution runs).
+
+A success is a :class:`PlanResult` with the goal tree, the chart (actions with concrete
+start and end times in seconds), the protections and the solved constraint groups; a
+failure is an :class:`Explanation`: the deepest goal that failed, the alternatives tried
+for it and why each failed, and the constraint group no solver could satisfy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from posplan.compiler.program import Clause, Origin
+from posplan.compiler.terms import Term
+from posplan.planner.writer import pretty
+
+
+@dataclass(eq=False)
+class GoalNode:
+    """One node of the goal tree. ``how`` says how it was met: ``rule`` (reduced by
+    ``rule``), ``world`` (held in the world, 2.3), ``query``, ``ordering``, ``action``,
+    ``constraint`` (deferred, then ``solved``) or ``builtin``. ``term`` is a run-time term
+    while planning and a compiled one in a finished result.
+    """
+
+    kind: str
+    term: Any
+    origin: Origin | None
+    depth: int
+    how: str = ""
+    rule: Clause | None = None
+    negated: bool = False
+    children: list[GoalNode] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def rule_name(self) -> str | None:
+        if self.rule is None:
+            return None
+        return self.rule.name or f"clause at {self.rule.origin}"
+
+    def to_json(self) -> dict[str, object]:
+        out: dict[str, object] = {
+            "kind": self.kind,
+            "goal": ("\\+ " if self.negated else "") + pretty(self.term),
+            "how": self.how,
+        }
+        if self.rule is not None:
+            out["rule"] = self.rule_name
+        if self.origin is not None:
+            out["origin"] = str(self.origin)
+        if self.notes:
+            out["notes"] = list(self.notes)
+        if self.children:
+            out["children"] = [c.to_json() for c in self.children]
+        return out
+
+    def render(self, indent: int = 0) -> str:
+        rule = f"  [{self.rule_name}]" if self.rule is not None else ""
+        neg = "\\+ " if self.negated else ""
+        lines = [f"{'  ' * indent}{self.kind} {neg}{pretty(self.term)} ({self.how}){rule}"]
+        lines.extend(f"{'  ' * (indent + 1)}- {note}" for note in self.notes)
+        lines.extend(c.render(indent + 1) for c in self.children)
+        return "\n".join(lines)
+
+    def walk(self):
+        yield self
+        for c in self.children:
+            yield from c.walk()
+
+
+@dataclass(frozen=True)
+class ChartEntry:
+    """A primitive motion of the plan with its times [s] (earliest consistent schedule)."""
+
+    action: Term
+    primitive: str
+    start: float
+    end: float
+    origin: Origin | None
+
+    def to_json(self) -> dict[str, object]:
+        return {"action": pretty(self.action), "primitive": self.primitive,
+                "start": self.start, "end": self.end}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ProtectionRecord:
+    """A protected condition: it must hold from ``start`` to ``end`` [s]."""
+
+    condition: Term
+    start: float
+    end: float
+    restored_by: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A successful plan: the bindings of the task's variables, the goal tree, the chart,
+    the protections, the solved constraint groups, and the number of steps taken.
+    """
+
+    bindings: dict[str, Term]
+    tree: GoalNode
+    chart: tuple[ChartEntry, ...]
+    protections: tuple[ProtectionRecord, ...]
+    solved: tuple[tuple[str, str, dict[str, str]], ...]
+    retracted: tuple[str, ...]
+    steps: int
+    facts: tuple[Term, ...] = ()
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "bindings": {k: pretty(v) for k, v in self.bindings.items()},
+            "chart": [e.to_json() for e in self.chart],
+            "protections": [
+                {
+                    "condition": pretty(p.condition),
+                    "start": p.start,
+                    "end": p.end,
+                    "restored_by": list(p.restored_by),
+                }
+                for p in self.protections
+            ],  # fmt: skip
+            "constraints": [{"solver": s, "group": g, "values": v} for s, g, v in self.solved],
+            "retracted": list(self.retracted),
+            "world": [pretty(f) for f in self.facts],
+            "steps": self.steps,
+            "tree": self.tree.to_json(),
+        }
+
+
+@dataclass
+class Failure:
+    """Why a goal failed: ``reason``, and for a goal with alternatives (rules, world
+    conditions, solver candidates) each alternative with the reason it failed.
+    """
+
+    depth: int
+    goal: str
+    reason: str
+    origin: Origin | None = None
+    alternatives: list[tuple[str, str]] = field(default_factory=list)
+    group: str | None = None
+
+    def render(self) -> str:
+        where = f" ({self.origin})" if self.origin else ""
+        lines = [f"the deepest failing goal: {self.goal}{where}", f"  {self.reason}"]
+        for name, why in self.alternatives:
+            lines.append(f"  - {name}: {why}")
+        if self.group:
+            lines.append(f"  the constraint group no solver could satisfy: {self.group}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class Explanation:
+    """A failed plan: the deepest failure, and the number of steps taken."""
+
+    failure: Failure | None
+    steps: int
+
+    def render(self) -> str:
+        if self.failure is None:
+            return "no plan: nothing was tried"
+        return "no plan: " + self.failure.render()
+
+    def to_json(self) -> dict[str, object]:
+        f = self.failure
+        if f is None:
+            return {"steps": self.steps}
+        return {"goal": f.goal, "reason": f.reason, "origin": str(f.origin) if f.origin else None,
+                "alternatives": [{"alternative": a, "reason": r} for a, r in f.alternatives],
+                "constraint_group": f.group, "steps": self.steps}  # fmt: skip

@@ -1,0 +1,356 @@
+"""The planner's state and its bookkeeping (paper §3.1, Table 6: *CurrGoals*, *Protection*,
+*CurrPlan*, *Constraints* and *World*), with the budgets that bound the search.
+
+Everything a step changes can be undone: bindings through the trail, the world and the
+temporal network through their own logs, and the plan's lists by keeping them as tuples
+that a step replaces and :meth:`SearchState.restore` puts back.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from posplan.compiler.lower import ClauseScope
+from posplan.compiler.program import Literal, Origin, Program
+from posplan.compiler.terms import Str, Struct, Term
+from posplan.dsl.parser import parse_goal
+from posplan.errors import PosplanError
+from posplan.planner.engine import Engine
+from posplan.planner.records import (
+    ChartEntry,
+    Explanation,
+    Failure,
+    GoalNode,
+    PlanResult,
+    ProtectionRecord,
+)
+from posplan.planner.runtime import Ref, build, deref, resolve
+from posplan.planner.temporal import Difference, SimpleTemporalNetwork
+from posplan.planner.timing import TIME, Clock, is_time
+from posplan.planner.world import World
+from posplan.planner.writer import pretty
+
+
+@dataclass(frozen=True)
+class PlanBudgets:
+    """Bounds on the search: planning steps, goal-tree depth, wall time [s]."""
+
+    steps: int = 100_000
+    depth: int = 200
+    seconds: float = 60.0
+
+
+class PlanFailed(PosplanError):
+    """No plan: ``explanation`` says which goal failed deepest and why."""
+
+    exit_code = 1
+
+    def __init__(self, explanation: Explanation) -> None:
+        super().__init__(explanation.render())
+        self.explanation = explanation
+
+    def render(self) -> str:
+        return self.explanation.render()
+
+
+class PlanningError(PosplanError):
+    """The search stopped: a budget ran out, or a literal cannot be planned with. The
+    message names the goal being reduced and the rule stack that led to it.
+    """
+
+
+@dataclass(slots=True)
+class Goal:
+    """A goal of the queue: a classified literal as a run-time term, the goal-tree node
+    it belongs under, and the agent of the rule that posed it (for re-achievement).
+    """
+
+    kind: str
+    term: Any
+    negated: bool
+    origin: Origin | None
+    parent: GoalNode
+    depth: int
+    agent: Any = None
+
+
+@dataclass(slots=True)
+class Protected:
+    """A protected condition (Table 6, *Protection*): ``fluent`` must hold from time point
+    ``start`` to ``end``; ``goal`` is what to achieve again if it is retracted.
+    """
+
+    fluent: Any
+    start: Any
+    end: Any
+    goal: Goal
+    agent: Any
+    node: GoalNode
+    restored_by: tuple[str, ...] = ()
+
+
+@dataclass(slots=True)
+class Action:
+    """An action of *CurrPlan*: the primitive's term and its time points."""
+
+    term: Any
+    primitive: str
+    start: Any
+    end: Any
+    origin: Origin | None
+    node: GoalNode
+
+
+def runtime_first_key(t: Any) -> str | None:
+    """:func:`~posplan.compiler.terms.first_arg_key` of a run-time compound term."""
+    if type(t) is not tuple or len(t) < 2:
+        return None
+    a = deref(t[1])
+    ta = type(a)
+    if ta is Ref:
+        return None
+    if ta is str:
+        return "a:" + a
+    if ta is int or ta is float:
+        return f"n:{a!r}"
+    if ta is Str:
+        return "s:" + a.value
+    return f"f:{a[0]}/{len(a) - 1}"
+
+
+class SearchState:
+    """The planner's state; :class:`~posplan.planner.plan.Planner` adds the steps."""
+
+    def __init__(self, program: Program, engine: Engine, world: World, solvers: list,
+                 budgets: PlanBudgets) -> None:  # fmt: skip
+        self.program = program
+        self.engine = engine
+        self.trail = engine.trail
+        self.unify = engine.ns["unify"]
+        self.world = world
+        self.solvers = solvers
+        self.budgets = budgets
+        self.deadline = 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        self.stn = SimpleTemporalNetwork()
+        self.clock = Clock(self.stn, self.trail.append)
+        self.protections: tuple[Protected, ...] = ()
+        self.actions: tuple[Action, ...] = ()
+        self.constraints: tuple = ()
+        self.solved: tuple = ()
+        self.retracted: tuple[str, ...] = ()
+        self.root = GoalNode("task", "task", None, 0, "task")
+        self._node_log: list[GoalNode] = []
+        self.steps = 0
+        self.deepest: Failure | None = None
+        self.last_reason: str | None = None
+        self.bindings_of: list[tuple[str, Any]] = []
+        self.task_names: tuple[str, ...] = ()
+        # id of a rule variable -> (the variable, its name in the rule); the variable is
+        # kept so that its id cannot be reused by another object.
+        self.var_names: dict[int, tuple[Ref, str]] = {}
+
+    # --- undo -------------------------------------------------------------------------
+
+    def save(self) -> tuple:
+        return (len(self.trail), self.world.mark(), self.stn.mark(), self.protections,
+                self.actions, self.constraints, self.solved, self.retracted,
+                len(self._node_log))  # fmt: skip
+
+    def restore(self, mark: tuple) -> None:
+        self.undo_to(mark[0])
+        self.world.undo(mark[1])
+        self.stn.undo(mark[2])
+        (self.protections, self.actions, self.constraints, self.solved,
+         self.retracted) = mark[3:8]  # fmt: skip
+        log = self._node_log
+        while len(log) > mark[8]:
+            log.pop().children.pop()
+
+    def restore_bindings(self, mark: tuple) -> None:
+        self.undo_to(mark[0])
+
+    def undo_to(self, length: int) -> None:
+        trail = self.trail
+        while len(trail) > length:
+            trail.pop().val = None
+
+    # --- recording ------------------------------------------------------------------------
+
+    def open(self, goal: Goal, how: str, rule=None) -> GoalNode:
+        """Add the goal's node to the tree (taken out again on backtracking)."""
+        node = GoalNode(goal.kind, goal.term, goal.origin, goal.depth, how, rule, goal.negated)
+        goal.parent.children.append(node)
+        self._node_log.append(goal.parent)
+        return node
+
+    def fail(self, goal: Goal, reason: str, alternatives=None, group: str | None = None) -> None:
+        """Record a failure; the deepest one is the explanation of a failed plan."""
+        self.last_reason = reason
+        if self.deepest is None or goal.depth >= self.deepest.depth:
+            self.deepest = Failure(goal.depth, self.goal_text(goal), reason, goal.origin,
+                                   list(alternatives or ()), group)  # fmt: skip
+
+    def why(self) -> str:
+        return f"failed: {self.last_reason}" if self.last_reason else "later goals failed"
+
+    def explanation(self, reason: str | None = None) -> Explanation:
+        if reason is not None:
+            return Explanation(Failure(0, "the task", reason), self.steps)
+        return Explanation(self.deepest, self.steps)
+
+    def goal_text(self, goal: Goal) -> str:
+        text = pretty(resolve(goal.term), max_chars=200)
+        return ("\\+ " if goal.negated else "") + text
+
+    # --- budgets ---------------------------------------------------------------------------
+
+    def tick(self, queue: tuple | None) -> None:
+        self.steps += 1
+        if queue is None:
+            return
+        goal = queue[0]
+        if self.steps > self.budgets.steps:
+            raise self.budget_error("steps", self.budgets.steps, goal)
+        if goal.depth > self.budgets.depth:
+            raise self.budget_error("depth", self.budgets.depth, goal)
+        if self.steps % 64 == 0 and time.perf_counter() > self.deadline:
+            raise self.budget_error("seconds", self.budgets.seconds, goal)
+
+    def budget_error(self, kind: str, limit: float, goal: Goal) -> PlanningError:
+        unit = {"steps": "steps", "depth": "levels of the goal tree", "seconds": "s"}[kind]
+        return self.error(goal, f"the planning {kind} budget ({limit:g} {unit}) ran out")
+
+    def error(self, goal: Goal, message: str) -> PlanningError:
+        """A planning error naming the goal and the rules above it, innermost first."""
+        where = f" ({goal.origin})" if goal.origin else ""
+        lines = [f"{message} while reducing {self.goal_text(goal)}{where}"]
+        stack = self.rule_stack(goal.parent)
+        if stack:
+            shown = stack[:8] + ([f"... {len(stack) - 8} more"] if len(stack) > 8 else [])
+            lines.append("  rule stack: " + " <- ".join(shown))
+        return PlanningError("\n".join(lines))
+
+    def rule_stack(self, node: GoalNode) -> list[str]:
+        """The rules from ``node`` up to the task (found by walking the tree's last path)."""
+        path: list[GoalNode] = []
+        self._path_to(self.root, node, path)
+        return [n.rule_name for n in reversed(path) if n.rule is not None]  # type: ignore[misc]
+
+    def _path_to(self, at: GoalNode, target: GoalNode, path: list[GoalNode]) -> bool:
+        # Iterative descent along the last child (where the search is working), then fall
+        # back to a full search: the tree can be as deep as the depth budget.
+        stack = [(at, [at])]
+        while stack:
+            current, trail = stack.pop()
+            if current is target:
+                path.extend(trail)
+                return True
+            for child in current.children:
+                stack.append((child, trail + [child]))
+        return False
+
+    # --- goals -----------------------------------------------------------------------------
+
+    def push_body(self, body, frame: list, parent: GoalNode, rest, agent,
+                  var_names=()) -> tuple | None:  # fmt: skip
+        """Cons the body's literals, in order, onto ``rest`` (the rest is shared, not
+        copied); remember the rule's names for its variables, for reports.
+        """
+        depth = parent.depth + 1
+        queue = rest
+        for lit in reversed(body):
+            queue = (Goal(lit.kind, build(lit.term, frame), lit.negated, lit.origin, parent,
+                          depth, agent), queue)  # fmt: skip
+        for ref, name in zip(frame, var_names):
+            if type(ref) is Ref and name != "_":
+                self.var_names[id(ref)] = (ref, name)
+        return queue
+
+    def parse_task(self, text: str) -> tuple[Any, Term, list[str]]:
+        scope = ClauseScope()
+        term = scope.term(parse_goal(text, "<task>"))
+        key = f"{term.name}/{len(term.args)}" if isinstance(term, Struct) else f"{term}/0"
+        task = self.program.tasks.get(key)
+        if task is None:
+            known = ", ".join(sorted(self.program.tasks)) or "none"
+            raise PlanningError(f"<task>: no task `{key}` is declared (tasks: {known})")
+        return task, term, list(scope.names)
+
+    # --- time ----------------------------------------------------------------------------------
+
+    def interval_points(self, interval: Any) -> tuple[Any, Any] | None:
+        interval = deref(interval)
+        if not (type(interval) is tuple and interval[0] == "[|]"):
+            return None
+        first, tail = interval[1], deref(interval[2])
+        if not (type(tail) is tuple and tail[0] == "[|]" and deref(tail[2]) == "[]"):
+            return None
+        start, end = self.clock.point(first), self.clock.point(tail[1])
+        return start, end
+
+    @staticmethod
+    def interval_term(times: tuple[Any, Any]) -> Any:
+        return ("[|]", times[0], ("[|]", times[1], "[]"))
+
+    @staticmethod
+    def is_bound_time(t: Any) -> bool:
+        return is_time(deref(t))
+
+    def protect(self, fluent: Any, times, goal: Goal, agent: Any, node: GoalNode) -> bool:
+        """Table 6 step 2.3: the matched condition must hold over ``times``."""
+        start, end = times
+        if not self.stn.add(Difference(start[1], end[1], lo=0.0)):
+            return False
+        self.protections = (*self.protections, Protected(fluent, start, end, goal, agent, node))
+        return True
+
+    # --- results -------------------------------------------------------------------------------
+
+    def snapshot(self) -> PlanResult:
+        """The current plan with every term resolved and every time in seconds."""
+        times = self.stn.earliest()
+        at = lambda p: times.get(deref(p)[1], 0.0)  # noqa: E731
+        chart = sorted(
+            (ChartEntry(resolve(a.term), a.primitive, at(a.start), at(a.end), a.origin)
+             for a in self.actions),
+            key=lambda e: (e.start, e.end),
+        )  # fmt: skip
+        protections = tuple(
+            ProtectionRecord(resolve(p.fluent), at(p.start), at(p.end), p.restored_by)
+            for p in self.protections
+        )
+        return PlanResult(
+            {name: resolve(value) for name, value in self.bindings_of},
+            _resolved_tree(self.root, times),
+            tuple(chart),
+            protections,
+            self.solved,
+            self.retracted,
+            self.steps,
+            tuple(self.world.all_facts()),
+        )
+
+
+def _resolved_tree(node: GoalNode, times: dict) -> GoalNode:
+    """A copy of the tree with terms resolved and time points replaced by seconds."""
+    term = _timed(resolve(node.term), times) if node.kind != "task" else "task"
+    out = GoalNode(node.kind, term, node.origin, node.depth, node.how, node.rule,
+                   node.negated, [], list(node.notes))  # fmt: skip
+    out.children = [_resolved_tree(c, times) for c in node.children]
+    return out
+
+
+def _timed(t: Term, times: dict) -> Term:
+    if isinstance(t, Struct):
+        if t.name == TIME and len(t.args) == 1:
+            return times.get(t.args[0], 0.0)
+        return Struct(t.name, tuple(_timed(a, times) for a in t.args))
+    return t
+
+
+Literal  # noqa: B018 (imported for type hints)
