@@ -37,10 +37,10 @@ def step_action(state: SearchState, goal: Goal, rest) -> Iterator[None]:
     prim = state.program.primitives.get(key)
     if prim is None:
         raise state.error(goal, f"`{key}` is not a declared primitive motion")
-    times = state.interval_points(term[2])
-    if times is None:
+    bounds = state.interval_items(term[2])
+    if bounds is None:
         raise state.error(goal, "the interval of happen is a list [T1, T2]")
-    start, end = times
+    start, end = bounds
     # The same motion already in the plan: share it (its times become this goal's times).
     for old in state.actions:
         if old.primitive == prim.name and _same(resolve(act), resolve(old.term)):
@@ -54,6 +54,7 @@ def step_action(state: SearchState, goal: Goal, rest) -> Iterator[None]:
             state.restore(mark)
     # A new action.
     mark = state.save()
+    start, end = state.clock.point(start), state.clock.point(end)
     duration = _duration(state, prim, act, goal)
     if not state.stn.add(Difference(start[1], end[1], lo=duration, hi=duration)):
         why = state.stn.conflict(Difference(start[1], end[1], lo=duration, hi=duration))

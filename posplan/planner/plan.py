@@ -148,7 +148,8 @@ class Planner(SearchState):
             yield from constraints.step_defer(self, goal, rest, how="deferred query")
             return
         if not answered:
-            self.fail(goal, f"?{self.text(term)} has no answer in the world")
+            by = "by the rules" if fact_key(term) in self.engine.names else "in the world"
+            self.fail(goal, f"?{self.text(term)} has no answer {by}")
 
     def ask(self, term: Any) -> Iterator[None]:
         """Each way ``term`` holds: the Horn rules, the world's facts, a plug-in relation."""
@@ -248,7 +249,8 @@ class Planner(SearchState):
             if achieve_term is not None:
                 yield from constraints.step_defer(self, goal, rest, how="constraint")
             else:
-                self.fail(goal, f"{self.text(inner)} does not hold and no rule achieves it")
+                why = f"{self.text(inner)} does not hold and no rule achieves it"
+                self.fail(goal, why, alternatives)
             return
         if achieve_term is not None:
             call = achieve_term

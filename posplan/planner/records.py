@@ -35,6 +35,7 @@ class GoalNode:
     negated: bool = False
     children: list[GoalNode] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    up: GoalNode | None = field(default=None, repr=False)
 
     @property
     def rule_name(self) -> str | None:
@@ -145,33 +146,48 @@ class Failure:
     origin: Origin | None = None
     alternatives: list[tuple[str, str]] = field(default_factory=list)
     group: str | None = None
+    context: list[str] = field(default_factory=list)
 
-    def render(self) -> str:
+    def render(self, title: str = "the deepest failing goal") -> str:
         where = f" ({self.origin})" if self.origin else ""
-        lines = [f"the deepest failing goal: {self.goal}{where}", f"  {self.reason}"]
+        lines = [f"{title}: {self.goal}{where}", f"  {self.reason}"]
         for name, why in self.alternatives:
             lines.append(f"  - {name}: {why}")
         if self.group:
             lines.append(f"  the constraint group no solver could satisfy: {self.group}")
+        if self.context:
+            lines.append("  while reducing: " + " <- ".join(self.context))
         return "\n".join(lines)
+
+    def to_json(self) -> dict[str, object]:
+        return {"goal": self.goal, "reason": self.reason,
+                "origin": str(self.origin) if self.origin else None,
+                "alternatives": [{"alternative": a, "reason": r} for a, r in self.alternatives],
+                "constraint_group": self.group, "context": list(self.context)}  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Explanation:
-    """A failed plan: the deepest failure, and the number of steps taken."""
+    """A failed plan: the deepest goal whose alternatives all failed, the deepest failing
+    query, ordering or action below it (when there is one), and the steps taken.
+    """
 
     failure: Failure | None
     steps: int
+    leaf: Failure | None = None
 
     def render(self) -> str:
         if self.failure is None:
             return "no plan: nothing was tried"
-        return "no plan: " + self.failure.render()
+        text = "no plan: " + self.failure.render()
+        if self.leaf is not None:
+            text += "\n" + self.leaf.render("the deepest failure below it")
+        return text
 
     def to_json(self) -> dict[str, object]:
-        f = self.failure
-        if f is None:
-            return {"steps": self.steps}
-        return {"goal": f.goal, "reason": f.reason, "origin": str(f.origin) if f.origin else None,
-                "alternatives": [{"alternative": a, "reason": r} for a, r in f.alternatives],
-                "constraint_group": f.group, "steps": self.steps}  # fmt: skip
+        out: dict[str, object] = {"steps": self.steps}
+        if self.failure is not None:
+            out.update(self.failure.to_json())
+        if self.leaf is not None:
+            out["deepest"] = self.leaf.to_json()
+        return out

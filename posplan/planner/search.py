@@ -147,6 +147,7 @@ class SearchState:
         self._node_log: list[GoalNode] = []
         self.steps = 0
         self.deepest: Failure | None = None
+        self.deepest_leaf: Failure | None = None
         self.last_reason: str | None = None
         self.bindings_of: list[tuple[str, Any]] = []
         self.task_names: tuple[str, ...] = ()
@@ -184,16 +185,32 @@ class SearchState:
     def open(self, goal: Goal, how: str, rule=None) -> GoalNode:
         """Add the goal's node to the tree (taken out again on backtracking)."""
         node = GoalNode(goal.kind, goal.term, goal.origin, goal.depth, how, rule, goal.negated)
+        node.up = goal.parent
         goal.parent.children.append(node)
         self._node_log.append(goal.parent)
         return node
 
     def fail(self, goal: Goal, reason: str, alternatives=None, group: str | None = None) -> None:
-        """Record a failure; the deepest one is the explanation of a failed plan."""
+        """Record a failure. A goal that had alternatives (rules, the world, a solver's
+        candidates) is a decision; a query, ordering or action is a leaf. The deepest
+        failed decision, and the deepest leaf below it, explain a failed plan.
+        """
         self.last_reason = reason
-        if self.deepest is None or goal.depth >= self.deepest.depth:
-            self.deepest = Failure(goal.depth, self.goal_text(goal), reason, goal.origin,
-                                   list(alternatives or ()), group)  # fmt: skip
+        failure = Failure(goal.depth, self.goal_text(goal), reason, goal.origin,
+                          list(alternatives or ()), group, self.context(goal))  # fmt: skip
+        if alternatives is not None or group is not None:
+            if self.deepest is None or goal.depth >= self.deepest.depth:
+                self.deepest = failure
+        elif self.deepest_leaf is None or goal.depth >= self.deepest_leaf.depth:
+            self.deepest_leaf = failure
+
+    def context(self, goal: Goal) -> list[str]:
+        """The goals above ``goal``, innermost first (at most six)."""
+        out, node = [], goal.parent
+        while node is not None and node.kind != "task" and len(out) < 6:
+            out.append(pretty(resolve(node.term), max_chars=120))
+            node = node.up
+        return out
 
     def why(self) -> str:
         return f"failed: {self.last_reason}" if self.last_reason else "later goals failed"
@@ -201,7 +218,11 @@ class SearchState:
     def explanation(self, reason: str | None = None) -> Explanation:
         if reason is not None:
             return Explanation(Failure(0, "the task", reason), self.steps)
-        return Explanation(self.deepest, self.steps)
+        decision, leaf = self.deepest, self.deepest_leaf
+        if decision is None:
+            return Explanation(leaf, self.steps)
+        deeper = leaf if leaf is not None and leaf.depth > decision.depth else None
+        return Explanation(decision, self.steps, deeper)
 
     def goal_text(self, goal: Goal) -> str:
         text = pretty(resolve(goal.term), max_chars=200)
@@ -283,15 +304,22 @@ class SearchState:
 
     # --- time ----------------------------------------------------------------------------------
 
-    def interval_points(self, interval: Any) -> tuple[Any, Any] | None:
+    def interval_items(self, interval: Any) -> tuple[Any, Any] | None:
+        """The two time terms of an interval ``[T1, T2]``, as they are (maybe unbound)."""
         interval = deref(interval)
         if not (type(interval) is tuple and interval[0] == "[|]"):
             return None
         first, tail = interval[1], deref(interval[2])
         if not (type(tail) is tuple and tail[0] == "[|]" and deref(tail[2]) == "[]"):
             return None
-        start, end = self.clock.point(first), self.clock.point(tail[1])
-        return start, end
+        return first, tail[1]
+
+    def interval_points(self, interval: Any) -> tuple[Any, Any] | None:
+        """The interval's two time points, new ones for unbound variables."""
+        items = self.interval_items(interval)
+        if items is None:
+            return None
+        return self.clock.point(items[0]), self.clock.point(items[1])
 
     @staticmethod
     def interval_term(times: tuple[Any, Any]) -> Any:
