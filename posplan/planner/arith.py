@@ -82,8 +82,15 @@ def _power_star(a: Any, b: Any) -> Any:
 
 
 def _checked_float(x: float) -> float:
-    if math.isinf(x) or math.isnan(x):
+    if x - x != 0:  # inf - inf and nan - nan are nan; a finite x gives 0
         raise EvalError("evaluation_error", "float overflow or undefined result")
+    return x
+
+
+def check_float(x: Any) -> Any:
+    """The result of inline arithmetic (``+ - *``, see codegen), checked like the rest."""
+    if type(x) is float and x - x != 0:
+        raise EvalError("evaluation_error", "float overflow")
     return x
 
 
@@ -95,7 +102,8 @@ BINARY = {
     "//": _floordiv,
     "mod": _mod,
     "rem": _rem,
-    "min": lambda a, b: a if (a < b or (a == b and type(a) is int)) else b,
+    # Equal values of mixed types: SWI-Prolog answers the float, for min and for max.
+    "min": lambda a, b: a if (a < b or (a == b and type(a) is float)) else b,
     "max": lambda a, b: a if (a > b or (a == b and type(a) is float)) else b,
     "^": _power_caret,
     "**": _power_star,
@@ -123,7 +131,7 @@ UNARY = {
     "exp": math.exp,
     "log": lambda a: _real(math.log, a),
     "float": float,
-    "integer": lambda a: a if type(a) is int else int(math.floor(a + 0.5)),
+    "integer": lambda a: a if type(a) is int else int(math.copysign(math.floor(abs(a) + 0.5), a)),
     "float_integer_part": lambda a: float(math.trunc(a)),
     "float_fractional_part": lambda a: a - math.trunc(a),
     "truncate": lambda a: math.trunc(a),
@@ -167,17 +175,24 @@ def evaluate(t: Any) -> int | float:
         return t
     if tt is tuple:
         name = t[0]
-        if len(t) == 3:
-            fn = BINARY.get(name)
-            if fn is not None:
-                result = fn(evaluate(t[1]), evaluate(t[2]))
-                return _checked_float(result) if type(result) is float else result
-        elif len(t) == 2:
-            fn = UNARY.get(name)
-            if fn is not None:
-                result = fn(evaluate(t[1]))
-                return _checked_float(result) if type(result) is float else result
-        raise EvalError("type_error", f"`{name}/{len(t) - 1}` is not an arithmetic function")
+        fn = BINARY.get(name) if len(t) == 3 else UNARY.get(name) if len(t) == 2 else None
+        if fn is None:
+            raise EvalError("type_error", f"`{name}/{len(t) - 1}` is not an arithmetic function")
+        args = [evaluate(a) for a in t[1:]]
+        try:
+            result = fn(*args)
+        except ZeroDivisionError:
+            raise EvalError("evaluation_error", f"division by zero in `{name}`") from None
+        except OverflowError:
+            raise EvalError("evaluation_error", f"float overflow in `{name}`") from None
+        except ValueError:
+            raise EvalError("evaluation_error", f"`{name}` is undefined here") from None
+        tr = type(result)
+        if tr is float:
+            return _checked_float(result)
+        if tr is complex:
+            raise EvalError("evaluation_error", f"`{name}` is undefined here (not a real)")
+        return result
     if tt is Ref:
         raise EvalError(
             "instantiation_error",

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from posplan.compiler.program import Clause, Literal
 from posplan.compiler.terms import Str, Struct, Term, Var, term_key
+from posplan.planner.runtime import build as build_runtime
 
 #: More first-argument keys than this and a predicate dispatches through a dict of
 #: per-clause functions instead of an ``if`` chain.
@@ -35,6 +36,7 @@ class Emitter:
     prefix: str = "K"
     lines: list[str] = field(default_factory=list)
     consts: dict[object, str] = field(default_factory=dict)
+    values: dict[str, object] = field(default_factory=dict)
     counter: int = 0
     #: ``(first line, clause id)`` of each clause's code, 1-based lines: an error's
     #: traceback line tells which clause was running, at no cost while nothing fails.
@@ -45,15 +47,23 @@ class Emitter:
         return f"{stem}{self.counter}"
 
     def const(self, value: object) -> str:
-        """A Python expression for an atomic constant. Atoms and numbers are written as
-        their ``repr``; strings (``Str``) go into the constant table.
+        """A Python expression for a constant. Atoms and numbers are written as their
+        ``repr``; strings (``Str``) and large terms go into the constant table, the terms
+        by identity (hashing a list nested 100000 deep would overflow the C stack).
         """
         if type(value) in (int, float, str):
-            return repr(value)
-        key = (type(value), value)
+            if type(value) is float and (value != value or value - value != 0 or value == 0):
+                key: object = ("float", repr(value))  # inf, nan and -0.0 have no plain repr
+            else:
+                return repr(value)
+        elif type(value) is Str:
+            key = (Str, value)
+        else:
+            key = ("object", id(value))
         name = self.consts.get(key)
         if name is None:
             name = self.consts[key] = f"{self.prefix}{len(self.consts)}"
+            self.values[name] = value
         return name
 
     def add(self, indent: int, text: str) -> None:
@@ -73,6 +83,11 @@ class ClauseCompiler:
         self.clause = clause
         self.args = args
         self.seen: set[int] = set()
+        # Head variables first met as a whole argument are that argument, not a copy.
+        self.alias: dict[int, str] = {}
+
+    def var(self, slot: int) -> str:
+        return self.alias.get(slot) or f"v{slot}"
 
     # --- head -----------------------------------------------------------------------
 
@@ -91,12 +106,18 @@ class ClauseCompiler:
             return
         if isinstance(pat, Var):
             if pat.slot in self.seen:
-                em.add(indent, f"if not unify(v{pat.slot}, {expr}): break")
+                em.add(indent, f"if not unify({self.var(pat.slot)}, {expr}): break")
             else:
                 self.seen.add(pat.slot)
-                em.add(indent, f"v{pat.slot} = {expr}")
+                if expr.isidentifier():  # an argument: use it under its own name
+                    self.alias[pat.slot] = expr
+                else:
+                    em.add(indent, f"v{pat.slot} = {expr}")
             return
         x = expr if derefed else self.deref(indent, expr)
+        if isinstance(pat, Struct) and _is_big(pat):  # see build_big
+            em.add(indent, f"if not unify({x}, {self.build(pat)}): break")
+            return
         if isinstance(pat, Struct):
             n = len(pat.args)
             em.add(indent, f"if type({x}) is Ref:")
@@ -115,7 +136,7 @@ class ClauseCompiler:
             return
         c = self.em.const(pat)
         em.add(indent, f"if type({x}) is Ref: {x}.val = {c}; push({x})")
-        em.add(indent, f"elif type({x}) is not {type(pat).__name__} or {x} != {c}: break")
+        em.add(indent, f"elif not ({_same_constant(x, pat, c)}): break")
 
     def deref(self, indent: int, expr: str) -> str:
         x = self.em.fresh("x")
@@ -131,14 +152,31 @@ class ClauseCompiler:
         """
         if isinstance(t, Var):
             if t.slot in self.seen:
-                return f"v{t.slot}"
+                return self.var(t.slot)
             self.seen.add(t.slot)
             return f"(v{t.slot} := Ref())"
         if isinstance(t, Struct):
-            # Lists are built tail-last; deep literals stay expressions, not recursion.
+            if _is_big(t):
+                return self.build_big(t)
             parts = [repr(t.name)] + [self.build(a) for a in t.args]
             return "(" + ", ".join(parts) + ")"
         return self.em.const(t)
+
+    def build_big(self, t: Struct) -> str:
+        """A large term (a long list literal) is not spelt out as nested tuples, which
+        Python's compiler cannot take: a ground one is a constant built once, any other is
+        built at run time from the term itself as a template, its new variables read back.
+        """
+        slots = sorted(_vars_of(t))
+        if not slots:
+            return self.em.const(build_runtime(t, []))
+        template = self.em.const(t)
+        frame = ", ".join(self.var(i) if i in self.seen else "None" for i in range(slots[-1] + 1))
+        f, out = self.em.fresh("f"), self.em.fresh("t")
+        new = [i for i in slots if i not in self.seen]
+        self.seen.update(new)
+        reads = "".join(f", (v{i} := {f}[{i}])" for i in new)
+        return f"(({out} := build({template}, ({f} := [{frame}]))){reads})[0]"
 
     # --- body -----------------------------------------------------------------------
 
@@ -207,7 +245,7 @@ class ClauseCompiler:
         assert isinstance(term, Struct) and len(term.args) == 2, term
         op, (a, b) = term.name, term.args
         if op == "=":
-            if isinstance(a, Var) and a.slot not in self.seen:
+            if isinstance(a, Var) and a.slot not in self.seen and a.slot not in _vars_of(b):
                 self.em.add(indent, f"v{a.slot} = {self.build(b)}")
                 self.seen.add(a.slot)
                 return True
@@ -220,6 +258,8 @@ class ClauseCompiler:
             return r
         if op == "is":
             value = self.arith(b)
+            if value.startswith("("):  # inline + - *: a float result may overflow
+                value = f"chk{value}"
             if isinstance(a, Var) and a.slot not in self.seen:
                 self.em.add(indent, f"v{a.slot} = {value}")
                 self.seen.add(a.slot)
@@ -245,6 +285,19 @@ class ClauseCompiler:
         return f"ev({self.build(t)})"
 
 
+def _is_big(t: Term, limit: int = 40) -> bool:
+    """Whether ``t`` has more than ``limit`` nodes (counted iteratively, stopping early)."""
+    stack, n = [t], 0
+    while stack:
+        x = stack.pop()
+        n += 1
+        if n > limit:
+            return True
+        if isinstance(x, Struct):
+            stack.extend(x.args)
+    return False
+
+
 def _vars_of(t: Term) -> set[int]:
     out: set[int] = set()
     stack = [t]
@@ -264,6 +317,16 @@ def first_key(clause: Clause) -> str | None:
     return None
 
 
+def _same_constant(x: str, value: Term, c: str) -> str:
+    """The condition that bound term ``x`` is the constant ``value`` (written ``c``):
+    same type and value, and for 0.0 the same sign, as Prolog tells -0.0 from 0.0.
+    """
+    test = f"type({x}) is {type(value).__name__} and {x} == {c}"
+    if type(value) is float and value == 0:
+        test += f" and str({x}) == {str(value)!r}"
+    return test
+
+
 def dispatch_test(x: str, key: str, em: Emitter, sample: Term) -> str:
     """The condition that dereferenced first argument ``x`` has index key ``key``."""
     if isinstance(sample, Struct):
@@ -271,7 +334,7 @@ def dispatch_test(x: str, key: str, em: Emitter, sample: Term) -> str:
         return f"type({x}) is tuple and len({x}) == {n} and {x}[0] == {sample.name!r}"
     if isinstance(sample, Str):
         return f"type({x}) is Str and {x} == {em.const(sample)}"
-    return f"type({x}) is {type(sample).__name__} and {x} == {em.const(sample)}"
+    return _same_constant(x, sample, em.const(sample))
 
 
 def clause_block(
@@ -310,6 +373,8 @@ def clause_sequence(
     """The clauses in order, each after undoing the bindings of the one before."""
     if not clauses:
         em.add(indent, "pass")
+    if len(clauses) > 1:  # only alternatives need to know where their bindings start
+        em.add(indent, "mark = len(TR)")
     for n, clause in enumerate(clauses):
         if n:
             em.add(indent, "while len(TR) > mark: TR.pop().val = None")
@@ -330,8 +395,7 @@ def predicate_source(
     em.add(1, "STEPS += 1")
     em.add(1, f"if STEPS > LIMIT or d > MAXDEPTH: tick({key!r}, {tup}, d)")
     # No try/except here: it would cost a fifth of the speed. An error's frames are read
-    # back from its traceback instead (see Engine.frames_of).
-    em.add(1, "mark = len(TR)")
+    # back from its traceback instead (see Engine._attach_frames).
     keys: dict[str, Term] = {}
     for c in clauses:
         k = first_key(c)
@@ -363,6 +427,7 @@ def table_dispatch(em: Emitter, fname: str, clauses: list[Clause], args: list[st
     through a dict from the first argument's key (built by the engine, see
     :func:`dispatch_key`), so a call costs O(1) whatever the table's size.
     """
+    em.add(1, "mark = len(TR)")
     em.add(1, "x0 = a0")
     em.add(1, "while type(x0) is Ref and x0.val is not None: x0 = x0.val")
     em.add(1, f"if type(x0) is Ref: cands = {fname}_ALL")

@@ -10,6 +10,7 @@ and the chain of predicates that led to it.
 from __future__ import annotations
 
 import bisect
+import sys
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -20,10 +21,10 @@ from posplan.compiler.prolog import pure_predicates
 from posplan.compiler.terms import Str, Struct, Term, Var, indicator
 from posplan.errors import PosplanError
 from posplan.planner import codegen
-from posplan.planner.arith import EvalError, evaluate
+from posplan.planner.arith import EvalError, check_float, evaluate
 from posplan.planner.deep import depth_allowed
 from posplan.planner.query import CompiledGoal, compile_goal
-from posplan.planner.runtime import Ref, compare, make_unify, resolve
+from posplan.planner.runtime import Ref, build, compare, make_unify, resolve
 from posplan.planner.writer import answer_texts
 
 #: How many frames of the predicate chain an error shows (innermost first).
@@ -114,11 +115,14 @@ class EvaluationError(EngineError):
 class NotHornError(EngineError):
     """A goal calls a predicate outside the pure Horn part of the program."""
 
-    def __init__(self, key: str, origin: Origin) -> None:
+    def __init__(self, key: str, origin: Origin, kind: str = "goal") -> None:
+        what = "a query of the world" if kind == "query" else f"a planning {kind}"
+        if kind == "goal":
+            what = "a goal that plans or queries the world"
         super().__init__(
-            f"{origin}: `{key}` is not part of the pure Horn program: it plans or queries "
-            "the world, so the engine cannot run it",
-            "use `posplan plan` for planning goals",
+            f"{origin}: `{key}` is not part of the pure Horn program ({what}), so the "
+            "engine cannot run it",
+            "posplan query runs Horn goals; the planner runs the rest",
         )
         self.key = key
 
@@ -187,12 +191,14 @@ class Engine:
             "unify": make_unify(trail),
             "compare": compare,
             "ev": evaluate,
+            "chk": check_float,
+            "build": build,
             "STEPS": 0,
             "LIMIT": 0,
             "MAXDEPTH": self.budgets.depth,
             "tick": self._tick,
         }
-        for (_, value), name in em.consts.items():
+        for name, value in em.values.items():
             ns[name] = value
         return ns
 
@@ -243,15 +249,15 @@ class Engine:
         names[goal.clause.key] = f"posplan_goal_{self._queries}"
         for c in (goal.clause, *goal.aux):
             for lit in c.body:
-                if lit.kind != "goal":
+                if lit.kind == "builtin":
                     continue
                 key = indicator(lit.term)
-                if key not in names:
-                    raise NotHornError(key or "?", lit.origin)
+                if lit.kind != "goal" or key not in names:
+                    raise NotHornError(key or "?", lit.origin, lit.kind)
         for c in (goal.clause, *goal.aux):
             arity = len(c.head.args) if isinstance(c.head, Struct) else 0
             codegen.predicate_source(em, names, c.key, arity, [c])
-        for (_, value), name in em.consts.items():
+        for name, value in em.values.items():
             self.ns[name] = value
         local = {c.key: names[c.key] for c in (goal.clause, *goal.aux)}
         self._exec(em, f"<posplan goal {self._queries}>", local, (goal.clause, *goal.aux))
@@ -286,6 +292,7 @@ class Engine:
         mark = len(trail)
         self.ns["STEPS"] = 0
         self.ns["LIMIT"] = min(self.budgets.steps, 20_000)
+        saved_limit = sys.getrecursionlimit()
         depth = depth_allowed(self.budgets.depth)
         self.ns["MAXDEPTH"] = depth
         self._deadline = time.perf_counter() + self.budgets.seconds
@@ -301,6 +308,10 @@ class Engine:
             err = EvaluationError(f"arithmetic: {e.message}", hint)
             self._attach_frames(err, e.__traceback__)
             raise err from None
+        except OverflowError as e:  # inline + - * of an integer too big for a float
+            err = EvaluationError("arithmetic: float overflow")
+            self._attach_frames(err, e.__traceback__)
+            raise err from None
         except RecursionError as e:
             err = BudgetExceeded("depth", depth, "a goal nested too deeply for Python")
             self._attach_frames(err, e.__traceback__)
@@ -309,6 +320,7 @@ class Engine:
             self.steps = self.ns["STEPS"]
             while len(trail) > mark:
                 trail.pop().val = None
+            sys.setrecursionlimit(saved_limit)
 
     def _attach_frames(self, error: EngineError, tb: Any) -> None:
         """Read the predicate chain off a traceback through the generated code: each
@@ -347,10 +359,14 @@ class Engine:
         to its value written as a Prolog term.
         """
         compiled = compile_goal(self.program, goal)
-        for n, values in enumerate(self.solve(compiled)):
-            if limit is not None and n >= limit:
-                return
+        if limit is not None and limit <= 0:
+            return
+        count = 0
+        for values in self.solve(compiled):
             yield answer_texts(compiled.clause, values)
+            count += 1
+            if limit is not None and count >= limit:
+                return  # before asking for one more solution, which may not end well
 
 
 def _goal_text(key: str, args: tuple) -> str:

@@ -13,6 +13,7 @@ that :class:`~posplan.planner.records.Explanation` reports.
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Iterator, Sequence
 from typing import Any
@@ -20,6 +21,7 @@ from typing import Any
 from posplan.compiler.program import Literal, Program
 from posplan.planner import actions, constraints
 from posplan.planner.arith import EvalError
+from posplan.planner.deep import depth_allowed
 from posplan.planner.engine import Engine
 from posplan.planner.records import PlanResult
 from posplan.planner.runtime import Ref, build, deref
@@ -27,6 +29,7 @@ from posplan.planner.search import (
     Goal,
     PlanBudgets,
     PlanFailed,
+    PlanningError,
     SearchState,
     runtime_first_key,
 )
@@ -97,8 +100,19 @@ class Planner(SearchState):
     def _run(self, body: Sequence[Literal], frame: list[Any]) -> Iterator[PlanResult]:
         self.deadline = time.perf_counter() + self.budgets.seconds
         queue = self.push_body(body, frame, self.root, None, None, self.task_names)
-        for _ in self.plan(queue):
-            yield self.snapshot()
+        # Each step nests a generator or two: allow as many frames as the thread can hold.
+        saved_limit = sys.getrecursionlimit()
+        frames = depth_allowed(3 * self.budgets.steps + 100)
+        try:
+            for _ in self.plan(queue):
+                yield self.snapshot()
+        except RecursionError:
+            raise PlanningError(
+                f"the plan nests deeper than this thread allows ({frames} frames, "
+                f"{self.steps} steps); run it inside posplan.planner.deep.run_deep"
+            ) from None
+        finally:
+            sys.setrecursionlimit(saved_limit)
 
     # --- Plan ------------------------------------------------------------------------------
 

@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass, replace
 
 from posplan.compiler.compile import check_rules
-from posplan.compiler.program import Clause, Program
+from posplan.compiler.program import Clause, Origin, Program
 from posplan.compiler.terms import Struct, Var
 from posplan.errors import Diagnostic, SourceError
 from posplan.planner.writer import quote_atom
@@ -64,11 +64,21 @@ def compile_goal(program: Program, text: str) -> CompiledGoal:
     if errors or result.program is None:
         raise SourceError([_relocate(d, goal) for d in errors or result.diagnostics])
     compiled = result.program
+    compiled = compiled.evolve(clauses=tuple(_one_line_up(c) for c in compiled.clauses))
     main = next(c for c in compiled.clauses if c.key == f"{_HEAD}/0")
     head = Struct(_HEAD, tuple(Var(i) for i in range(main.nvars)))
     clause = replace(main, head=head, key=f"{_HEAD}/{main.nvars}")
     aux = tuple(c for c in compiled.clauses if c.key.startswith("$"))
     return CompiledGoal(clause, aux, goal)
+
+
+def _one_line_up(clause: Clause) -> Clause:
+    """The clause with its literals' origins moved to the goal's own lines."""
+    body = tuple(
+        replace(lit, origin=Origin(GOAL_PATH, max(lit.origin.line - 1, 1), lit.origin.column))
+        for lit in clause.body
+    )
+    return replace(clause, body=body)
 
 
 def _relocate(d: Diagnostic, goal: str) -> Diagnostic:

@@ -98,6 +98,8 @@ def make_unify(trail: list) -> Callable[[Any, Any], bool]:
                     continue
                 elif ta is not type(b) or a != b:
                     return False
+                elif ta is float and a == 0 and str(a) != str(b):
+                    return False  # -0.0 and 0.0 are different terms in Prolog
             if not stack:
                 return True
             a, b = stack.pop()
@@ -203,6 +205,8 @@ def compare(a: Any, b: Any) -> int:
         if a != b:
             return -1 if a < b else 1
         if type(a) is type(b):
+            if type(a) is float and a == 0 and str(a) != str(b):
+                return -1 if str(a) == "-0.0" else 1  # SWI: -0.0 @< 0.0
             return 0
         return 1 if type(a) is int else -1  # SWI: 1.0 @< 1
     if ra == 3:

@@ -61,7 +61,13 @@ def float_text(x: float) -> str:
         return "1.0Inf" if x > 0 else "-1.0Inf"
     text = repr(x)
     if "e" not in text:
-        return text
+        if abs(x) < 1e15:
+            return text
+        # SWI-Prolog goes over to an exponent from 1e15, Python's repr only from 1e16.
+        digits = text.split(".")[0].lstrip("-")
+        sign = "-" if x < 0 else ""
+        fraction = digits[1:].rstrip("0") or "0"
+        return f"{sign}{digits[0]}.{fraction}e+{len(digits) - 1}"
     mantissa, exponent = text.split("e")
     if "." not in mantissa:
         mantissa += ".0"

@@ -13,9 +13,17 @@ from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
 from posplan.planner.search import PlanningError
 from posplan.planner.world import World
 from posplan.planner.writer import pretty
+from posplan.plugins import plugins
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "planning"
-fd.register()
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _finite_domain_constraints():
+    """The finite-domain constraints, declared to the compiler for these tests only."""
+    fd.register()
+    yield
+    plugins.reset()
 
 
 def program(name: str):
