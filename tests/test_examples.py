@@ -47,3 +47,19 @@ def test_prolog_knowledge_base_is_entirely_pure():
     for name in ("ancestor(", "collect(", "generation(", ":- dynamic(visited/1)."):
         assert name in exported
     assert all(c.pure for c in program.clauses)
+
+
+def test_the_tool_shed_plans_as_its_readme_says():
+    from posplan.planner.plan import Planner
+    from posplan.planner.world import World
+
+    folder = EXAMPLES / "tool_shed"
+    program = compile_rules([folder / "shed.rules"], use_cache=False)
+    world = World.from_text((folder / "shed.world").read_text(encoding="utf-8"))
+    chart = Planner(program, world).plan_task("fetch-and-close(ag, T)").chart
+    assert [(str(e.primitive), e.start, e.end) for e in chart] == [
+        ("fetch", 0.0, 2.0),
+        ("close-door", 2.0, 3.0),
+    ]
+    retracted = Planner(program, world).plan_task("close-first(ag, T)").retracted
+    assert retracted == ("door-open (by close-door(ag))",)

@@ -65,8 +65,12 @@ class Planner(SearchState):
 
     def plan_task(self, text: str) -> PlanResult:
         """Plan for a task goal such as ``touch(ag, block)`` (a ``task`` of the rules)."""
-        for result in self.solutions_for_task(text):
-            return result
+        plans = self.solutions_for_task(text)
+        try:
+            for result in plans:
+                return result
+        finally:
+            plans.close()  # the world, the trail and the network go back as they were
         raise PlanFailed(self.explanation())
 
     def solutions_for_task(self, text: str) -> Iterator[PlanResult]:
@@ -74,30 +78,37 @@ class Planner(SearchState):
         frame: list[Any] = [None] * len(task.var_names)
         user: list[Any] = [None] * len(names)
         self.reset()
+        start = self.save()
         head = build(task.pattern, frame)
-        if not self.unify(head, build(term, user)):  # the task's own pattern may be specific
+        self.root.term = build(term, user)
+        if not self.unify(head, self.root.term):  # the task's own pattern may be specific
+            self.restore(start)
             raise PlanFailed(self.explanation(f"the task {text} does not match its declaration"))
         self.bindings_of = [(n, user[i]) for i, n in enumerate(names) if n != "_"]
         self.task_names = task.var_names
         for name, ref in self.bindings_of:
             if type(ref) is Ref:
                 self.var_names[id(ref)] = (ref, name)
-        yield from self._run(task.body, frame)
+        yield from self._run(task.body, frame, start)
 
     def solutions_for(
         self, body: Sequence[Literal], var_names: Sequence[str]
     ) -> Iterator[PlanResult]:
         """Plan for compiled literals (a task body, or a goal compiled by the embedder)."""
         self.reset()
+        start = self.save()
         frame: list[Any] = [None] * len(var_names)
         self.bindings_of = [(n, None) for n in var_names]
         for i, n in enumerate(var_names):
             frame[i] = Ref()
             self.bindings_of[i] = (n, frame[i])
         self.task_names = tuple(var_names)
-        yield from self._run(body, frame)
+        yield from self._run(body, frame, start)
 
-    def _run(self, body: Sequence[Literal], frame: list[Any]) -> Iterator[PlanResult]:
+    def _run(self, body: Sequence[Literal], frame: list[Any], start: tuple) -> Iterator[PlanResult]:
+        """Plan for ``body``; when the caller is done, every change since ``start`` (a
+        :meth:`save`) is undone, so the world is as it was before planning.
+        """
         self.deadline = time.perf_counter() + self.budgets.seconds
         queue = self.push_body(body, frame, self.root, None, None, self.task_names)
         # Each step nests a generator or two: allow as many frames as the thread can hold.
@@ -113,6 +124,7 @@ class Planner(SearchState):
             ) from None
         finally:
             sys.setrecursionlimit(saved_limit)
+            self.restore(start)
 
     # --- Plan ------------------------------------------------------------------------------
 

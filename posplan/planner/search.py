@@ -366,7 +366,7 @@ class SearchState:
 
 def _resolved_tree(node: GoalNode, times: dict) -> GoalNode:
     """A copy of the tree with terms resolved and time points replaced by seconds."""
-    term = _timed(resolve(node.term), times) if node.kind != "task" else "task"
+    term = _timed(resolve(node.term), times)
     out = GoalNode(node.kind, term, node.origin, node.depth, node.how, node.rule,
                    node.negated, [], list(node.notes))  # fmt: skip
     out.children = [_resolved_tree(c, times) for c in node.children]

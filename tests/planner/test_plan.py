@@ -16,6 +16,8 @@ from posplan.planner.writer import pretty
 from posplan.plugins import plugins
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "planning"
+# The tool-shed example doubles as the domain for protection and retraction.
+SHED = Path(__file__).resolve().parents[2] / "examples" / "tool_shed" / "shed.rules"
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -27,7 +29,8 @@ def _finite_domain_constraints():
 
 
 def program(name: str):
-    return compile_rules([DATA / f"{name}.rules"], use_cache=False)
+    path = SHED if name == "tools" else DATA / f"{name}.rules"
+    return compile_rules([path], use_cache=False)
 
 
 def chart(result) -> list[tuple[str, float, float]]:
@@ -73,11 +76,7 @@ def test_a_protection_that_cannot_be_restored_is_retracted_and_achieved_again():
 
 
 def test_retraction_without_a_way_back_fails_with_an_explanation():
-    rules = (
-        (DATA / "tools.rules")
-        .read_text()
-        .replace("rule open_door:", "rule open_door_never:\n    ?never,")
-    )
+    rules = SHED.read_text().replace("rule open_door:", "rule open_door_never:\n    ?never,")
     rules += "\nrelation never.\n"
     prog = compile_text(rules, "tools-no-opening.rules", use_cache=False)
     world = World.from_text("door-open. tool(hammer).")
@@ -90,7 +89,7 @@ def test_retraction_without_a_way_back_fails_with_an_explanation():
 
 def test_effects_with_conditions_and_terminations_change_the_world():
     prog = compile_text(
-        (DATA / "tools.rules").read_text() + "\ntask give(Ag, Tool, Other):\n"
+        SHED.read_text() + "\ntask give(Ag, Tool, Other):\n"
         "    achieve(Ag, has(Ag, Tool), [T0, T1]),\n"
         "    happen(hand-over(Ag, Tool, Other), [T2, T3]),\n"
         "    T1 =< T2.\n",
@@ -302,3 +301,15 @@ def test_a_result_is_plain_data():
 def test_an_unknown_task_is_a_clear_error():
     with pytest.raises(PlanningError, match=r"no task `fly/1` is declared \(tasks: "):
         Planner(program("tools")).plan_task("fly(ag)")
+
+
+def test_planning_leaves_the_world_and_the_trail_as_they_were():
+    world = World.from_text("door-open. tool(hammer).")
+    before = sorted(pretty(f) for f in world.all_facts())
+    planner = Planner(program("tools"), world)
+    first = planner.plan_task("close-first(ag, T)")
+    assert "door-open" in {pretty(f) for f in first.facts}  # opened again in the plan
+    assert sorted(pretty(f) for f in world.all_facts()) == before
+    assert planner.trail == []
+    # So the same planner plans the same way twice.
+    assert planner.plan_task("close-first(ag, T)").chart == first.chart
