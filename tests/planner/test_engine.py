@@ -350,3 +350,16 @@ def test_standard_order_tells_negative_zero_from_zero_like_swi_prolog():
     assert not succeeds(text, "0.0 == -0.0")
     assert succeeds(text, "-0.0 @< 0.0")
     assert answers(text, "z(-0.0, W)") == [{"W": "neg"}]
+
+
+def test_a_program_read_back_from_json_answers_the_same():
+    """Embedders load `posplan compile` output without the parser (DESIGN.md §5)."""
+    import json
+
+    from posplan.compiler.program import Program
+
+    program = compile_text("no prelude.\n" + APP + NUMS)
+    again = Program.from_json(json.loads(json.dumps(program.to_json())))
+    goal = "app(X, Y, [1, 2]), p(Z), Z > 1"
+    assert list(Engine(again).solve_text(goal)) == list(Engine(program).solve_text(goal))
+    assert len(list(Engine(again).solve_text(goal))) == 6
