@@ -1,23 +1,25 @@
 """Table 6 step 2.4, *Action Encountered*, and *Check-Consistency-of-Plan* (paper §3.1).
 
-``happen(Act, [T1, T2])``: the times are bound to those of an action of the same type the
-plan already has (the same motion serves both goals), or to new time constants with
-``T2 - T1`` the primitive's duration. The new action is added to *CurrPlan*, and then
-Check-Consistency-of-Plan: (1) its effects, and what the deduction rules conclude from them,
-are forward-chained into the *World*; (2) each protected condition that no longer holds is
-restored by ordering the action after the protected interval, when the temporal network
-allows it, or else retracted: taken out of *Protection* and queued to be achieved again,
-after the action.
+``happen(Act, [T1, T2])``: the times are bound to those of the same action already in the
+plan (the same motion serves both goals), or to new time constants with ``T2 - T1`` the
+primitive's duration. The new action is added to *CurrPlan*, then Check-Consistency-of-Plan:
+(1) its effects, and what the deduction rules conclude from them, are forward-chained into
+the *World*, each new fact stamped with the action's end; (2) each protected condition that
+held before the action and no longer does is restored by ordering the action after the
+protected interval, when the temporal network allows it, or else retracted: taken out of
+*Protection* and queued to be achieved again, after the action.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
-from posplan.compiler.terms import Struct, Var
 from posplan.planner.arith import EvalError, evaluate
+from posplan.planner.asking import ask, holds
 from posplan.planner.runtime import Ref, build, deref, resolve
+from posplan.planner.solver import variables_of
 from posplan.planner.temporal import Difference
 from posplan.planner.world import fact_key
 from posplan.planner.writer import pretty
@@ -40,25 +42,24 @@ def step_action(state: SearchState, goal: Goal, rest) -> Iterator[None]:
     bounds = state.interval_items(term[2])
     if bounds is None:
         raise state.error(goal, "the interval of happen is a list [T1, T2]")
-    start, end = bounds
-    # The same motion already in the plan: share it (its times become this goal's times).
+    # The same motion already in the plan: share it, its times becoming this goal's times.
     for old in state.actions:
-        if old.primitive == prim.name and _same(resolve(act), resolve(old.term)):
+        if old.primitive == prim.name and _variant(act, old.term):
             mark = state.save()
-            if state.unify(start, old.start) and state.unify(end, old.end):
+            if state.same_time(bounds[0], old.start) and state.same_time(bounds[1], old.end):
                 node = state.open(goal, "shared action")
-                node.notes.append(f"the same motion as at {old.origin}")
+                state.note(node, f"the same motion as at {old.origin}")
                 yield from state.plan(rest)
             else:
                 state.fail(goal, f"{pretty(resolve(act))} is in the plan at other times")
             state.restore(mark)
     # A new action.
     mark = state.save()
-    start, end = state.clock.point(start), state.clock.point(end)
+    start, end = state.point(bounds[0], goal), state.point(bounds[1], goal)
     duration = _duration(state, prim, act, goal)
-    if not state.stn.add(Difference(start[1], end[1], lo=duration, hi=duration)):
-        why = state.stn.conflict(Difference(start[1], end[1], lo=duration, hi=duration))
-        state.fail(goal, f"{prim.name} takes {duration:g} s, but {why}")
+    fixed = Difference(start[1], end[1], lo=duration, hi=duration)
+    if not state.stn.add(fixed):
+        state.fail(goal, f"{prim.name} takes {duration:g} s, but {state.stn.conflict(fixed)}")
         state.restore(mark)
         return
     from posplan.planner.search import Action
@@ -66,17 +67,18 @@ def step_action(state: SearchState, goal: Goal, rest) -> Iterator[None]:
     node = state.open(goal, "action")
     action = Action(act, prim.name, start, end, goal.origin, node)
     state.actions = (*state.actions, action)
-    ok, again = check_consistency(state, action, prim)
-    if ok:
-        queue = rest
-        for extra in reversed(again):
-            queue = (extra, queue)
-        yield from state.plan(queue)
+    again = check_consistency(state, action, prim)
+    queue = rest
+    for extra in reversed(again):
+        queue = (extra, queue)
+    yield from state.plan(queue)
     state.restore(mark)
 
 
-def _same(a: Any, b: Any) -> bool:
-    return a == b
+def _variant(a: Any, b: Any) -> bool:
+    """The same term, variable for variable (resolved with one numbering)."""
+    names: dict = {}
+    return resolve(a, names) == resolve(b, names)
 
 
 def _duration(state: SearchState, prim, act: Any, goal: Goal) -> float:
@@ -98,34 +100,34 @@ def _duration(state: SearchState, prim, act: Any, goal: Goal) -> float:
     return seconds
 
 
-def check_consistency(state: SearchState, action, prim) -> tuple[bool, list]:
-    """Check-Consistency-of-Plan for a new action. Returns whether the plan stays
-    consistent and the goals to achieve again (retracted protections).
+def check_consistency(state: SearchState, action, prim) -> list:
+    """Check-Consistency-of-Plan for a new action: apply its effects, then restore or
+    retract each protection it breaks. Returns the goals to achieve again.
     """
+    held = [holds(state, p.fluent) for p in state.protections]
     apply_effects(state, action, prim)
-    forward_chain(state)
+    forward_chain(state, action.end)
     again: list = []
     kept = []
-    for prot in state.protections:
+    for prot, before in zip(state.protections, held):
         after = Difference(prot.end[1], action.start[1], lo=0.0)
-        if state.stn.entails(after) or _holds(state, prot.fluent):
-            kept.append(prot)
+        if not before or state.stn.entails(after) or holds(state, prot.fluent):
+            kept.append(prot)  # not this action's doing, or it still holds
             continue
-        label = f"{pretty(resolve(action.term))} after the protected interval"
+        act = pretty(resolve(action.term))
         if state.stn.add(after):  # restored by an added ordering
-            prot.restored_by = (*prot.restored_by, label)
-            prot.node.notes.append(f"protected: ordered {label}")
-            kept.append(prot)
+            label = f"{act} after the protected interval"
+            kept.append(replace(prot, restored_by=(*prot.restored_by, label)))
+            state.note(prot.node, f"protected: ordered {label}")
             continue
-        text = pretty(resolve(prot.fluent))
-        state.retracted = (*state.retracted, f"{text} (by {pretty(resolve(action.term))})")
-        prot.node.notes.append(f"retracted by {pretty(resolve(action.term))}")
-        again.append(_achieve_again(state, prot, action))
+        state.retracted = (*state.retracted, f"{pretty(resolve(prot.fluent))} (by {act})")
+        state.note(prot.node, f"retracted by {act}")
+        again.append(_achieve_again(prot, action))
     state.protections = tuple(kept)
-    return True, again
+    return again
 
 
-def _achieve_again(state: SearchState, prot, action):
+def _achieve_again(prot, action):
     """A retracted condition is achieved again between the action's end and the end of
     its protected interval.
     """
@@ -138,15 +140,9 @@ def _achieve_again(state: SearchState, prot, action):
     return Goal("goal", term, False, goal.origin, goal.parent, goal.depth, agent)
 
 
-def _holds(state: SearchState, fluent: Any) -> bool:
-    for _ in state.ask(fluent):
-        return True
-    return False
-
-
 def apply_effects(state: SearchState, action, prim) -> None:
     """Step 1 (direct effects): conditions are judged in the world before the action;
-    then what it terminates goes, and what it initiates comes.
+    then what it terminates goes, and what it initiates comes, stamped with its end.
     """
     frame: list[Any] = [None] * len(prim.var_names)
     mark = len(state.trail)
@@ -158,29 +154,17 @@ def apply_effects(state: SearchState, action, prim) -> None:
             (ending if effect.kind == "terminates" else starting).append(fluent)
     state.undo_to(mark)
     for fluent in ending:
-        pattern = build(fluent, [None] * (max(_slots(fluent), default=-1) + 1))
-        for fact in state.world.base_facts(fact_key(pattern)):
+        pattern = build(fluent, [None] * (max(variables_of(fluent), default=-1) + 1))
+        for fact in state.world.facts(fact_key(pattern)):
             m = len(state.trail)
             if state.unify(pattern, fact):
                 state.world.remove(fact)
             state.undo_to(m)
     for fluent in starting:
-        value = build(fluent, [])
-        if _has_vars(value):
+        if variables_of(fluent):
             message = f"the effect {pretty(fluent)} of {prim.name} is not ground"
             raise state.error(_goal_of(action), message)
-        state.world.add(value)
-
-
-def _slots(term: Any) -> list[int]:
-    out, stack = [], [term]
-    while stack:
-        t = stack.pop()
-        if isinstance(t, Var):
-            out.append(t.slot)
-        elif isinstance(t, Struct):
-            stack.extend(t.args)
-    return out
+        state.world.add(build(fluent, []), action.end)
 
 
 def _goal_of(action):
@@ -191,7 +175,7 @@ def _goal_of(action):
 
 def _condition(state: SearchState, lit, frame: list) -> bool:
     term = build(lit.term, frame)
-    held = _holds(state, term.__getitem__(1) if _is_holdat(term) else term)
+    held = holds(state, term[1] if _is_holdat(term) else term)
     return held != lit.negated
 
 
@@ -199,21 +183,10 @@ def _is_holdat(t: Any) -> bool:
     return type(t) is tuple and t[0] == "holdat" and len(t) == 3
 
 
-def _has_vars(t: Any) -> bool:
-    stack = [t]
-    while stack:
-        x = deref(stack.pop())
-        if type(x) is Ref:
-            return True
-        if type(x) is tuple:
-            stack.extend(x[1:])
-    return False
-
-
-def forward_chain(state: SearchState) -> None:
-    """Step 1 (deduced effects): the deduction rules, to a fixpoint, over the world."""
-    world = state.world
-    world.clear_derived()
+def forward_chain(state: SearchState, producer: Any) -> None:
+    """Step 1 (deduced effects): the deduction rules, forward-chained to a fixpoint; what
+    they conclude is added to the world (and stays, as any effect does).
+    """
     for _ in range(MAX_CHAIN_ROUNDS):
         new = []
         for clause in state.program.deductions:
@@ -221,11 +194,10 @@ def forward_chain(state: SearchState) -> None:
             head = build(clause.head, frame)
             body = [build(lit.term, frame) for lit in clause.body]
             for _ in _conjunction(state, body, [lit.negated for lit in clause.body]):
-                fact = build(resolve(head), [])
-                if not _has_vars(fact):
-                    new.append(fact)
-        added = [f for f in new if world.add(f, derived=True)]
-        if not added:
+                fact = resolve(head)
+                if not variables_of(fact):
+                    new.append(build(fact, []))
+        if not [f for f in new if state.world.add(f, producer)]:
             return
 
 
@@ -237,8 +209,8 @@ def _conjunction(state: SearchState, goals: list, negated: list) -> Iterator[Non
     if _is_holdat(first):
         first = first[1]
     if negated[0]:
-        if not _holds(state, first):
+        if not holds(state, first):
             yield from _conjunction(state, rest, negated[1:])
         return
-    for _ in state.ask(first):
+    for _ in ask(state, first):
         yield from _conjunction(state, rest, negated[1:])

@@ -102,10 +102,18 @@ def ready_group(state: SearchState, queue) -> list | None:
     at = queue
     while at is not None:
         goal, at = at
-        if goal.kind in BINDING_KINDS:
+        if goal.kind in BINDING_KINDS and not goal.negated:
             refs_in(goal.term, waiting)
+    # The next goal only uses values (an action, an ordering, a negation): a group it
+    # needs is solved now, with the constraints known so far; later ones are checked
+    # against the values as groups of their own.
+    needed: dict[int, Ref] = {}
+    if queue is not None:
+        head = queue[0]
+        if head.negated or head.kind not in BINDING_KINDS:
+            refs_in(head.term, needed)
     for members, variables in groups:
-        if not variables.keys() & waiting.keys():
+        if not variables.keys() & waiting.keys() or variables.keys() & needed.keys():
             return [pending[i] for i in members]
     return None
 
@@ -142,14 +150,11 @@ def solve_group(state: SearchState, group: list, queue) -> Iterator[None]:
             values = {labels[i]: pretty(v) for i, v in sorted(solution.items())}
             if all(state.unify(slots[i], build(v, [])) for i, v in solution.items() if i in slots):
                 for _, node in group:
-                    node.how = "solved"
-                    node.notes.append(f"{solver.name}: " + _values_text(values))
+                    state.set_how(node, "solved")
+                    state.note(node, f"{solver.name}: " + _values_text(values))
                 state.solved = (*state.solved, (solver.name, str(cgroup), values))
                 state.last_reason = None
                 yield from state.plan(queue)
-                for _, node in group:
-                    node.how = "constraint"
-                    node.notes.pop()
             state.restore(mark)
     except Unsatisfiable as e:
         state.fail(first_goal, f"{solver.name}: {e}", group=str(cgroup))
@@ -159,7 +164,7 @@ def solve_group(state: SearchState, group: list, queue) -> Iterator[None]:
     else:
         why = (f"every candidate of {solver.name} for {cgroup} failed later "
                f"({candidates} tried; last: {state.last_reason})")  # fmt: skip
-        state.fail(first_goal, why, group=str(cgroup))
+        state.fail(first_goal, why, alternatives=[])
 
 
 def _labels(state: SearchState, slots: dict[int, Ref]) -> tuple[str, ...]:
@@ -169,7 +174,10 @@ def _labels(state: SearchState, slots: dict[int, Ref]) -> tuple[str, ...]:
     for i in range(count):
         ref = slots.get(i)
         known = state.var_names.get(id(ref)) if ref is not None else None
-        labels.append(known[1] if known is not None and known[0] is ref else f"_{i}")
+        label = known[1] if known is not None and known[0] is ref else f"_{i}"
+        if label in labels:  # two rules' variables of one name: keep them apart
+            label = f"{label}_{i}"
+        labels.append(label)
     return tuple(labels)
 
 

@@ -102,6 +102,8 @@ class FiniteDomainSolver:
         free = [v for v in domains if v not in bound and v >= 0]
         if domains.get(-1) == []:
             return
+        if not bound and any(_holds(c, bound) is False for c in checks):
+            return  # a constraint posed on values already known does not hold
         if not free:
             yield dict(bound)
             return

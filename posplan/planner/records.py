@@ -147,6 +147,7 @@ class Failure:
     alternatives: list[tuple[str, str]] = field(default_factory=list)
     group: str | None = None
     context: list[str] = field(default_factory=list)
+    progress: tuple[int, int] = (0, 0)
 
     def render(self, title: str = "the deepest failing goal") -> str:
         where = f" ({self.origin})" if self.origin else ""

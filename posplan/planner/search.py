@@ -14,10 +14,10 @@ from typing import Any
 
 from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Literal, Origin, Program
-from posplan.compiler.terms import Str, Struct, Term
+from posplan.compiler.terms import Str, Struct, Term, indicator
 from posplan.dsl.parser import parse_goal
 from posplan.errors import PosplanError
-from posplan.planner.engine import Engine
+from posplan.planner.engine import Budgets, Engine
 from posplan.planner.records import (
     ChartEntry,
     Explanation,
@@ -27,19 +27,27 @@ from posplan.planner.records import (
     ProtectionRecord,
 )
 from posplan.planner.runtime import Ref, build, deref, resolve
-from posplan.planner.temporal import Difference, SimpleTemporalNetwork
-from posplan.planner.timing import TIME, Clock, is_time
+from posplan.planner.solver import variables_of
+from posplan.planner.temporal import ORIGIN, Difference, SimpleTemporalNetwork
+from posplan.planner.timing import TIME, Clock, OrderingError, is_time
 from posplan.planner.world import World
 from posplan.planner.writer import pretty
 
 
 @dataclass(frozen=True)
 class PlanBudgets:
-    """Bounds on the search: planning steps, goal-tree depth, wall time [s]."""
+    """Bounds on the search: planning steps, goal-tree depth, wall time [s], and for each
+    Horn query the planner asks, the engine's inference steps and nesting.
+    """
 
     steps: int = 100_000
     depth: int = 200
     seconds: float = 60.0
+    query_steps: int = 10_000_000
+    query_depth: int = 100_000
+
+    def engine_budgets(self) -> Budgets:
+        return Budgets(self.query_steps, self.query_depth, self.seconds)
 
 
 class PlanFailed(PosplanError):
@@ -133,6 +141,10 @@ class SearchState:
         self.solvers = solvers
         self.budgets = budgets
         self.deadline = 0.0
+        # What actions and deductions change: a goal about one of these that no rule
+        # achieves is a failure, not a constraint to defer.
+        self.fluents = {indicator(e.fluent) for p in program.primitives.values()
+                        for e in p.effects} | {c.key for c in program.deductions}  # fmt: skip
         self.reset()
 
     def reset(self) -> None:
@@ -145,6 +157,10 @@ class SearchState:
         self.retracted: tuple[str, ...] = ()
         self.root = GoalNode("task", "task", None, 0, "task")
         self._node_log: list[GoalNode] = []
+        # Changes to nodes a later step may take back: (node, "notes" | "how", old value).
+        self._node_changes: list[tuple[GoalNode, str, Any]] = []
+        self.current: Goal | None = None
+        self.queue: tuple | None = None
         self.steps = 0
         self.deepest: Failure | None = None
         self.deepest_leaf: Failure | None = None
@@ -160,7 +176,7 @@ class SearchState:
     def save(self) -> tuple:
         return (len(self.trail), self.world.mark(), self.stn.mark(), self.protections,
                 self.actions, self.constraints, self.solved, self.retracted,
-                len(self._node_log))  # fmt: skip
+                len(self._node_log), len(self._node_changes))  # fmt: skip
 
     def restore(self, mark: tuple) -> None:
         self.undo_to(mark[0])
@@ -168,9 +184,25 @@ class SearchState:
         self.stn.undo(mark[2])
         (self.protections, self.actions, self.constraints, self.solved,
          self.retracted) = mark[3:8]  # fmt: skip
+        changes = self._node_changes
+        while len(changes) > mark[9]:
+            node, what, old = changes.pop()
+            if what == "notes":
+                del node.notes[old:]
+            else:
+                node.how = old
         log = self._node_log
         while len(log) > mark[8]:
             log.pop().children.pop()
+
+    def note(self, node: GoalNode, text: str) -> None:
+        """Add a note to a node, taken back if the step that made it is undone."""
+        self._node_changes.append((node, "notes", len(node.notes)))
+        node.notes.append(text)
+
+    def set_how(self, node: GoalNode, how: str) -> None:
+        self._node_changes.append((node, "how", node.how))
+        node.how = how
 
     def restore_bindings(self, mark: tuple) -> None:
         self.undo_to(mark[0])
@@ -198,11 +230,23 @@ class SearchState:
         self.last_reason = reason
         failure = Failure(goal.depth, self.goal_text(goal), reason, goal.origin,
                           list(alternatives or ()), group, self.context(goal))  # fmt: skip
+        # "Deepest" in the search: the branch that got furthest (the most goals met on the
+        # way to it), then the deepest in the goal tree; a later failure wins a tie.
+        failure.progress = (-self.goals_left(), goal.depth)
         if alternatives is not None or group is not None:
-            if self.deepest is None or goal.depth >= self.deepest.depth:
+            if self.deepest is None or failure.progress >= self.deepest.progress:
                 self.deepest = failure
-        elif self.deepest_leaf is None or goal.depth >= self.deepest_leaf.depth:
+        elif self.deepest_leaf is None or failure.progress >= self.deepest_leaf.progress:
             self.deepest_leaf = failure
+
+    def goals_left(self) -> int:
+        """How many goals of the queue come after the one being reduced."""
+        n, at = 0, self.queue[1] if self.queue is not None else None
+        while at is not None:
+            if at[0].kind != "achieved":
+                n += 1
+            at = at[1]
+        return n
 
     def context(self, goal: Goal) -> list[str]:
         """The goals above ``goal``, innermost first (at most six)."""
@@ -219,14 +263,20 @@ class SearchState:
         if reason is not None:
             return Explanation(Failure(0, "the task", reason), self.steps)
         decision, leaf = self.deepest, self.deepest_leaf
-        if decision is None:
-            return Explanation(leaf, self.steps)
+        if decision is None or (leaf is not None and leaf.progress[0] > decision.progress[0]):
+            return Explanation(leaf, self.steps)  # the search got furthest to this leaf
         deeper = leaf if leaf is not None and leaf.depth > decision.depth else None
         return Explanation(decision, self.steps, deeper)
 
     def goal_text(self, goal: Goal) -> str:
-        text = pretty(resolve(goal.term), max_chars=200)
-        return ("\\+ " if goal.negated else "") + text
+        term = deref(goal.term)
+        if goal.kind == "query":
+            if type(term) is tuple and term[0] == "holdat" and len(term) == 3:
+                term = term[1]
+            prefix = "?not " if goal.negated else "?"
+        else:
+            prefix = "\\+ " if goal.negated else ""
+        return prefix + pretty(resolve(term), max_chars=200)
 
     # --- budgets ---------------------------------------------------------------------------
 
@@ -256,24 +306,14 @@ class SearchState:
             lines.append("  rule stack: " + " <- ".join(shown))
         return PlanningError("\n".join(lines))
 
-    def rule_stack(self, node: GoalNode) -> list[str]:
-        """The rules from ``node`` up to the task (found by walking the tree's last path)."""
-        path: list[GoalNode] = []
-        self._path_to(self.root, node, path)
-        return [n.rule_name for n in reversed(path) if n.rule is not None]  # type: ignore[misc]
-
-    def _path_to(self, at: GoalNode, target: GoalNode, path: list[GoalNode]) -> bool:
-        # Iterative descent along the last child (where the search is working), then fall
-        # back to a full search: the tree can be as deep as the depth budget.
-        stack = [(at, [at])]
-        while stack:
-            current, trail = stack.pop()
-            if current is target:
-                path.extend(trail)
-                return True
-            for child in current.children:
-                stack.append((child, trail + [child]))
-        return False
+    def rule_stack(self, node: GoalNode | None) -> list[str]:
+        """The rules from ``node`` up to the task, innermost first."""
+        out = []
+        while node is not None:
+            if node.rule is not None:
+                out.append(node.rule_name)
+            node = node.up
+        return out
 
     # --- goals -----------------------------------------------------------------------------
 
@@ -314,13 +354,6 @@ class SearchState:
             return None
         return first, tail[1]
 
-    def interval_points(self, interval: Any) -> tuple[Any, Any] | None:
-        """The interval's two time points, new ones for unbound variables."""
-        items = self.interval_items(interval)
-        if items is None:
-            return None
-        return self.clock.point(items[0]), self.clock.point(items[1])
-
     @staticmethod
     def interval_term(times: tuple[Any, Any]) -> Any:
         return ("[|]", times[0], ("[|]", times[1], "[]"))
@@ -330,12 +363,46 @@ class SearchState:
         return is_time(deref(t))
 
     def protect(self, fluent: Any, times, goal: Goal, agent: Any, node: GoalNode) -> bool:
-        """Table 6 step 2.3: the matched condition must hold over ``times``."""
-        start, end = times
+        """Table 6 step 2.3: the matched condition must hold over ``times`` (time terms,
+        bound to points here). A fact an action of the plan made true holds only after
+        that action ends, so the protected interval is ordered after it.
+        """
+        start, end = self.point(times[0], goal), self.point(times[1], goal)
         if not self.stn.add(Difference(start[1], end[1], lo=0.0)):
             return False
+        resolved = resolve(fluent)
+        if not variables_of(resolved):
+            made = self.world.producer(build(resolved, []))
+            if made is not None and not self.stn.add(Difference(made[1], start[1], lo=0.0)):
+                return False
         self.protections = (*self.protections, Protected(fluent, start, end, goal, agent, node))
         return True
+
+    def point(self, t: Any, goal: Goal) -> Any:
+        """The time point of time term ``t`` (a new one for an unbound variable; a number
+        is a point fixed at that many seconds).
+        """
+        t = deref(t)
+        if type(t) in (int, float):
+            p = self.clock.new_point()
+            if not self.stn.add(Difference(ORIGIN, p[1], lo=float(t), hi=float(t))):
+                raise self.error(goal, f"the time {t:g} s is before the plan starts")
+            return p
+        try:
+            return self.clock.point(t)
+        except OrderingError as e:
+            raise self.error(goal, f"{e}: a time is a variable or a number of seconds") from None
+
+    def same_time(self, a: Any, b: Any) -> bool:
+        """Make time terms ``a`` and ``b`` the same time: unify them, or, if both are
+        points already, make the network hold them equal.
+        """
+        if self.unify(a, b):
+            return True
+        x, y = deref(a), deref(b)
+        if is_time(x) and is_time(y):
+            return self.stn.add(Difference(x[1], y[1], lo=0.0, hi=0.0))
+        return False
 
     # --- results -------------------------------------------------------------------------------
 

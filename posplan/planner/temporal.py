@@ -84,13 +84,14 @@ class Difference(NamedTuple):
     hi_strict: bool = False
 
     def __str__(self) -> str:
+        lo, hi = self.lo + 0.0, self.hi + 0.0  # no "-0" in messages
         diff = f"{_name(self.j)} - {_name(self.i)}"
-        if self.lo == self.hi:
-            return f"{diff} == {self.lo:g}"
-        low = f"{self.lo:g} {'<' if self.lo_strict else '<='} " if self.lo > -math.inf else ""
-        high = f" {'<' if self.hi_strict else '<='} {self.hi:g}" if self.hi < math.inf else ""
+        if lo == hi:
+            return f"{diff} == {lo:g}"
+        low = f"{lo:g} {'<' if self.lo_strict else '<='} " if lo > -math.inf else ""
+        high = f" {'<' if self.hi_strict else '<='} {hi:g}" if hi < math.inf else ""
         if low and not high:  # one-sided lower bounds read better as "t2 - t1 >= 0.5"
-            return f"{diff} {'>' if self.lo_strict else '>='} {self.lo:g}"
+            return f"{diff} {'>' if self.lo_strict else '>='} {lo:g}"
         return f"{low}{diff}{high}" if low or high else f"{diff} unbounded"
 
 

@@ -1,11 +1,11 @@
 """The planner's simulated world (paper §3.1, Table 6: *World*, "initialized to the initial
 world" and changed by the effects of the actions the plan adds).
 
-The world holds ground fluents, base ones (the initial state, then what actions initiate)
-and derived ones (what the deduction rules conclude from them), and answers the relations
-that Python plug-ins implement (:mod:`posplan.plugins`: the spatial relations of Table 5
-come with the scene). Every change is logged, so the planner can return to a
-:meth:`World.mark` when it backtracks.
+The world holds ground fluents (the initial state, then what actions initiate and what the
+deduction rules conclude from their effects, each with the time point of the action that
+made it true) and answers the relations that Python plug-ins implement
+(:mod:`posplan.plugins`: the spatial relations of Table 5 come with the scene). Every
+change is logged, so the planner can return to a :meth:`World.mark` when it backtracks.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from collections.abc import Iterable, Iterator
 from typing import Any
 
 from posplan.compiler.lower import ClauseScope
-from posplan.compiler.terms import Struct, Term
+from posplan.compiler.terms import Term
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_text
 from posplan.errors import UsageError
@@ -44,9 +44,9 @@ class World:
         facts: Iterable[Term] = (),
         relations: dict[str, PluginSpec] | None = None,
     ) -> None:
-        self._base: dict[str, dict[Any, None]] = {}
-        self._derived: dict[str, dict[Any, None]] = {}
-        self._log: list[tuple[str, Any]] = []
+        # indicator -> {fact: the time point of the action that made it true, or None}
+        self._facts: dict[str, dict[Any, Any]] = {}
+        self._log: list[tuple[str, Any, Any]] = []
         if relations is None:
             relations = {}
             for key, spec in plugins.items():
@@ -74,29 +74,25 @@ class World:
 
     # --- changes (logged for backtracking) ---------------------------------------------
 
-    def add(self, fact: Any, derived: bool = False) -> bool:
-        """Add a ground run-time fact; False if it was already there."""
-        table = (self._derived if derived else self._base).setdefault(fact_key(fact), {})
+    def add(self, fact: Any, producer: Any = None) -> bool:
+        """Add a ground run-time fact, made true by the action ending at time point
+        ``producer`` (None: true from the start); False if it was already there.
+        """
+        table = self._facts.setdefault(fact_key(fact), {})
         if fact in table:
             return False
-        table[fact] = None
-        self._log.append(("+d" if derived else "+", fact))
+        table[fact] = producer
+        self._log.append(("+", fact, None))
         return True
 
     def remove(self, fact: Any) -> bool:
-        """Remove a ground base fact; False if it was not there."""
-        table = self._base.get(fact_key(fact))
+        """Remove a ground fact; False if it was not there."""
+        table = self._facts.get(fact_key(fact))
         if table is None or fact not in table:
             return False
-        del table[fact]
-        self._log.append(("-", fact))
+        producer = table.pop(fact)
+        self._log.append(("-", fact, producer))
         return True
-
-    def clear_derived(self) -> None:
-        for table in self._derived.values():
-            for fact in list(table):
-                del table[fact]
-                self._log.append(("-d", fact))
 
     def mark(self) -> int:
         return len(self._log)
@@ -104,35 +100,27 @@ class World:
     def undo(self, mark: int) -> None:
         log = self._log
         while len(log) > mark:
-            op, fact = log.pop()
-            key = fact_key(fact)
+            op, fact, producer = log.pop()
             if op == "+":
-                del self._base[key][fact]
-            elif op == "+d":
-                del self._derived[key][fact]
-            elif op == "-":
-                self._base.setdefault(key, {})[fact] = None
+                del self._facts[fact_key(fact)][fact]
             else:
-                self._derived.setdefault(key, {})[fact] = None
+                self._facts.setdefault(fact_key(fact), {})[fact] = producer
 
     # --- questions ---------------------------------------------------------------------
 
     def facts(self, key: str) -> list[Any]:
-        """The facts (base, then derived) with indicator ``key``, as a list: the caller may
-        change the world while it goes through them.
+        """The facts with indicator ``key``, as a list: the caller may change the world
+        while it goes through them.
         """
-        return [*self._base.get(key, ()), *self._derived.get(key, ())]
+        return list(self._facts.get(key, ()))
 
-    def base_facts(self, key: str) -> list[Any]:
-        return list(self._base.get(key, ()))
+    def producer(self, fact: Any) -> Any:
+        """The time point at whose action's end ``fact`` became true (None: initially)."""
+        return self._facts.get(fact_key(fact), {}).get(fact)
 
     def all_facts(self) -> list[Term]:
-        """Every fact as a compiled term, base then derived (for reports)."""
-        out: list[Term] = []
-        for tables in (self._base, self._derived):
-            for table in tables.values():
-                out.extend(resolve(f) for f in table)
-        return out
+        """Every fact as a compiled term (for reports)."""
+        return [resolve(f) for table in self._facts.values() for f in table]
 
     def answers(self, spec: PluginSpec, args: tuple) -> Iterator[tuple[Term, ...]]:
         """What a plug-in relation answers for run-time ``args``: each answer is a tuple of
@@ -153,6 +141,3 @@ class World:
                         f"{len(args)} arguments"
                     )
                 yield tuple(answer)
-
-    def describe(self) -> str:
-        return ", ".join(str(Struct("w", (f,))) for f in self.all_facts())

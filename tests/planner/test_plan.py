@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -113,7 +114,9 @@ def test_inconsistent_orderings_are_pruned_and_explained():
     failure = caught.value.explanation.failure
     assert failure is not None
     assert "inconsistent ordering" in caught.value.render()
-    assert "t1 - t0 >= 2 already holds, so t1 - t0 < 1 cannot" in caught.value.render()
+    assert re.search(
+        r"(t\d+) - (t\d+) >= 2 already holds, so \1 - \2 < 1 cannot", caught.value.render()
+    )
     assert failure.alternatives, "the alternatives tried are listed"
 
 
@@ -227,7 +230,7 @@ def test_a_left_recursive_rule_runs_out_of_depth_with_the_goal_and_rule_stack():
         Planner(program("comfort"), budgets=PlanBudgets(depth=30)).plan_task("spin(ag)")
     message = str(caught.value)
     assert "the planning depth budget (30 levels of the goal tree) ran out" in message
-    assert "while reducing achieve(ag, dizzy(round), [t0, t1])" in message
+    assert "while reducing achieve(ag, dizzy(round), [_A, _B])" in message
     assert "rule stack: spin <- spin <- spin" in message
 
 
