@@ -285,16 +285,18 @@ class ClauseCompiler:
         return f"ev({self.build(t)})"
 
 
-def _is_big(t: Term, limit: int = 40) -> bool:
-    """Whether ``t`` has more than ``limit`` nodes (counted iteratively, stopping early)."""
-    stack, n = [t], 0
+def _is_big(t: Term, limit: int = 40, deepest: int = 10) -> bool:
+    """Whether ``t`` has more than ``limit`` nodes or nests deeper than ``deepest`` (each
+    level of a head pattern is a level of indentation), counted iteratively.
+    """
+    stack, n = [(t, 0)], 0
     while stack:
-        x = stack.pop()
+        x, depth = stack.pop()
         n += 1
-        if n > limit:
+        if n > limit or depth > deepest:
             return True
         if isinstance(x, Struct):
-            stack.extend(x.args)
+            stack.extend((a, depth + 1) for a in x.args)
     return False
 
 

@@ -10,6 +10,7 @@ and the chain of predicates that led to it.
 from __future__ import annotations
 
 import bisect
+import itertools
 import sys
 import time
 from collections.abc import Iterator
@@ -25,6 +26,7 @@ from posplan.planner.arith import EvalError, check_float, evaluate
 from posplan.planner.deep import depth_allowed
 from posplan.planner.query import CompiledGoal, compile_goal
 from posplan.planner.runtime import Ref, build, compare, make_unify, resolve
+from posplan.planner.segments import split_long_bodies
 from posplan.planner.writer import answer_texts
 
 #: How many frames of the predicate chain an error shows (innermost first).
@@ -147,6 +149,7 @@ class Engine:
         self.ns: dict[str, Any] = {}
         self.names: dict[str, str] = {}
         self._queries = 0
+        self._segments = itertools.count()  # numbers the `$segN` of long bodies
         # Per generated file: where each clause's code starts, and function -> predicate.
         self._lines: dict[str, list[tuple[int, int]]] = {}
         self._functions: dict[str, tuple[str, dict[int, Clause]]] = {}
@@ -160,12 +163,17 @@ class Engine:
         for ind in program.dynamic:  # declared dynamic, no clauses: simply empty
             if ind not in program.index:
                 keys.append(ind)
-        self.names = {k: codegen.function_name(k, n) for n, k in enumerate(keys)}
-        em = codegen.Emitter()
-        tables: list[tuple[str, list[Clause]]] = []
+        groups: dict[str, list[Clause]] = {}
         for key in keys:
             entry = program.index.get(key)
             clauses = [program.clauses[i] for i in entry.clauses] if entry else []
+            groups[key], aux = split_long_bodies(clauses, self._segments)
+            for c in aux:
+                groups[c.key] = [c]
+        self.names = {k: codegen.function_name(k, n) for n, k in enumerate(groups)}
+        em = codegen.Emitter()
+        tables: list[tuple[str, list[Clause]]] = []
+        for key, clauses in groups.items():
             arity = int(key.rsplit("/", 1)[1])
             codegen.predicate_source(em, self.names, key, arity, clauses)
             if (
@@ -247,6 +255,10 @@ class Engine:
         for c in goal.aux:  # the goal's own `$negN`, not the program's of the same name
             names[c.key] = codegen.function_name(c.key, self._queries) + "_q"
         names[goal.clause.key] = f"posplan_goal_{self._queries}"
+        clauses, segments = split_long_bodies([goal.clause, *goal.aux], self._segments)
+        for c in segments:
+            names[c.key] = codegen.function_name(c.key, self._queries) + "_q"
+        goal = CompiledGoal(clauses[0], (*clauses[1:], *segments), goal.text)
         for c in (goal.clause, *goal.aux):
             for lit in c.body:
                 if lit.kind == "builtin":

@@ -64,6 +64,12 @@ def compile_goal(program: Program, text: str) -> CompiledGoal:
     if errors or result.program is None:
         raise SourceError([_relocate(d, goal) for d in errors or result.diagnostics])
     compiled = result.program
+    stray = [c for c in compiled.clauses if c.key != f"{_HEAD}/0" and not c.key.startswith("$")]
+    if stray:  # `X = a. p(X)`: a full stop ended the goal, and the rest became a clause
+        raise SourceError([_diagnostic(
+            "goal-full-stop", "a goal is one conjunction, ended by at most one full stop",
+            goal, 1, "join the goals with `,`",
+        )])  # fmt: skip
     compiled = compiled.evolve(clauses=tuple(_one_line_up(c) for c in compiled.clauses))
     main = next(c for c in compiled.clauses if c.key == f"{_HEAD}/0")
     head = Struct(_HEAD, tuple(Var(i) for i in range(main.nvars)))

@@ -141,28 +141,37 @@ def resolve(t: Any, names: dict[int, Var] | None = None) -> Term:
     """A fully dereferenced copy of a run-time term as a compiled term. Unbound variables
     become :class:`Var` numbered in order of first appearance (shared through ``names``,
     keyed by ``id`` of the Ref, so several answers can be resolved consistently).
+
+    Iterative, so terms nested far deeper than Python's recursion limit resolve too.
     """
     if names is None:
         names = {}
-    t = deref(t)
-    if type(t) is Ref:
-        var = names.get(id(t))
-        if var is None:
-            var = names[id(t)] = Var(len(names))
-        return var
-    if type(t) is tuple:
-        if t[0] == CONS and len(t) == 3:
-            items = []
-            while type(t) is tuple and t[0] == CONS and len(t) == 3:
-                items.append(resolve(t[1], names))
-                t = deref(t[2])
-            tail = resolve(t, names)
-            out: Term = tail
-            for item in reversed(items):
-                out = Struct(CONS, (item, out))
-            return out
-        return Struct(t[0], tuple(resolve(a, names) for a in t[1:]))
-    return t
+    # Work items: ("in", term) to visit, ("out", name, n) to build from the last n results.
+    results: list[Term] = []
+    work: list[tuple] = [("in", t)]
+    while work:
+        item = work.pop()
+        if item[0] == "out":
+            _, name, n = item
+            args = tuple(results[len(results) - n :])
+            del results[len(results) - n :]
+            results.append(Struct(name, args))
+            continue
+        x = deref(item[1])
+        if type(x) is Ref:
+            var = names.get(id(x))
+            if var is None:
+                var = names[id(x)] = Var(len(names))
+            results.append(var)
+        elif type(x) is tuple:
+            work.append(("out", x[0], len(x) - 1))
+            # Arguments are visited left to right (pushed in reverse), so variables are
+            # numbered in order of first appearance.
+            for a in reversed(x[1:]):
+                work.append(("in", a))
+        else:
+            results.append(x)
+    return results[0]
 
 
 def is_callable(t: Any) -> bool:
@@ -188,12 +197,22 @@ def type_rank(t: Any) -> int:
 def compare(a: Any, b: Any) -> int:
     """-1, 0 or 1 as ``a`` is before, equal to or after ``b`` in the standard order.
 
-    Numbers compare by value, an integer before an equal float; variables by age
-    (approximated by identity, stable within one run); compound terms by arity, then
-    name, then arguments left to right.
+    Numbers compare by value, an integer after an equal float (as in SWI-Prolog), -0.0
+    before 0.0; variables by age (approximated by identity, stable within one run);
+    compound terms by arity, then name, then arguments left to right (iteratively).
     """
-    a = deref(a)
-    b = deref(b)
+    stack = [(a, b)]
+    while stack:
+        x, y = stack.pop()
+        c = _compare_top(deref(x), deref(y))
+        if c is None:  # compound terms of one arity and name: their arguments decide
+            stack.extend(reversed(list(zip(deref(x)[1:], deref(y)[1:]))))
+        elif c:
+            return c
+    return 0
+
+
+def _compare_top(a: Any, b: Any) -> int | None:
     if a is b:
         return 0
     ra, rb = type_rank(a), type_rank(b)
@@ -217,11 +236,7 @@ def compare(a: Any, b: Any) -> int:
         return -1 if len(a) < len(b) else 1
     if a[0] != b[0]:
         return -1 if a[0] < b[0] else 1
-    for x, y in zip(a[1:], b[1:]):
-        c = compare(x, y)
-        if c:
-            return c
-    return 0
+    return None
 
 
 def variant_equal(a: Any, b: Any) -> bool:

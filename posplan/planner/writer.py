@@ -9,6 +9,7 @@ so that variables shared between the values of several goal variables keep one n
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 from posplan.compiler.program import Clause
@@ -52,28 +53,25 @@ def _escape(text: str, quote: str) -> str:
 
 
 def float_text(x: float) -> str:
-    """A float as SWI-Prolog writes it: shortest round-trip digits, always with a ``.0``
-    in the mantissa, the exponent without leading zeros (``5.0e-7``, ``1.0e+16``).
+    """A float as SWI-Prolog writes it: the first of ``%.15g``, ``%.16g``, ``%.17g`` that
+    reads back as the same float, with ``.0`` added where C leaves no dot, and the exponent
+    without leading zeros (``5.0e-7``, ``1.0e+15``, ``1000000000000000.5``).
     """
     if x != x:
         return "1.5NaN"
     if x in (float("inf"), float("-inf")):
         return "1.0Inf" if x > 0 else "-1.0Inf"
-    text = repr(x)
-    if "e" not in text:
-        if abs(x) < 1e15:
-            return text
-        # SWI-Prolog goes over to an exponent from 1e15, Python's repr only from 1e16.
-        digits = text.split(".")[0].lstrip("-")
-        sign = "-" if x < 0 else ""
-        fraction = digits[1:].rstrip("0") or "0"
-        return f"{sign}{digits[0]}.{fraction}e+{len(digits) - 1}"
-    mantissa, exponent = text.split("e")
-    if "." not in mantissa:
+    for precision in (15, 16, 17):
+        text = f"{x:.{precision}g}"
+        if float(text) == x:
+            break
+    mantissa, e, exponent = text.partition("e")
+    if "." not in mantissa and mantissa.lstrip("-").isdigit():
         mantissa += ".0"
+    if not e:
+        return mantissa
     sign = exponent[0] if exponent[0] in "+-" else ""
-    digits = exponent.lstrip("+-").lstrip("0") or "0"
-    return f"{mantissa}e{sign}{digits}"
+    return f"{mantissa}e{sign}{exponent.lstrip('+-').lstrip('0') or '0'}"
 
 
 def var_name(n: int) -> str:
@@ -92,39 +90,74 @@ def term_text(t: Term, max_chars: int | None = None) -> str:
 
 
 def _write(t: Term, out: list[str]) -> None:
-    if isinstance(t, Var):
-        out.append(var_name(t.slot))
-    elif isinstance(t, str):
-        out.append(quote_atom(t))
-    elif isinstance(t, Str):
-        out.append('"' + _escape(t.value, '"') + '"')
-    elif isinstance(t, Struct):
-        if t.name == CONS and len(t.args) == 2:
-            items, tail = list_items(t)
-            out.append("[")
-            for i, item in enumerate(items):
-                if i:
-                    out.append(",")
-                _write(item, out)
-            if tail != NIL:
-                out.append("|")
-                _write(tail, out)
-            out.append("]")
-            return
-        if t.name == "$t" and len(t.args) == 1:  # a time point of the planner
-            out.append(f"t{t.args[0]}")
-            return
-        out.append(quote_atom(t.name))
-        out.append("(")
-        for i, arg in enumerate(t.args):
+    """Append the text of ``t``; iterative (a work stack of terms and literal text), so
+    deeply nested terms are written too.
+    """
+    work: list[object] = [t]
+    while work:
+        x = work.pop()
+        if type(x) is _Text:
+            out.append(x.text)
+        elif isinstance(x, Var):
+            out.append(var_name(x.slot))
+        elif isinstance(x, str):
+            out.append(quote_atom(x))
+        elif isinstance(x, Str):
+            out.append('"' + _escape(x.value, '"') + '"')
+        elif isinstance(x, Struct):
+            work.extend(reversed(_parts(x)))
+        elif isinstance(x, float):
+            out.append(float_text(x))
+        else:
+            out.append(int_text(x))  # type: ignore[arg-type]
+
+
+class _Text:
+    """Literal text among the terms of :func:`_write`'s work stack."""
+
+    __slots__ = ("text",)
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+
+def _parts(t: Struct) -> list[object]:
+    """The pieces of a compound term, in order: text and subterms."""
+    if t.name == CONS and len(t.args) == 2:
+        items, tail = list_items(t)
+        parts: list[object] = [_Text("[")]
+        for i, item in enumerate(items):
             if i:
-                out.append(",")
-            _write(arg, out)
-        out.append(")")
-    elif isinstance(t, float):
-        out.append(float_text(t))
-    else:
-        out.append(str(t))
+                parts.append(_Text(","))
+            parts.append(item)
+        if tail != NIL:
+            parts.extend([_Text("|"), tail])
+        parts.append(_Text("]"))
+        return parts
+    if t.name == "$t" and len(t.args) == 1:  # a time point of the planner
+        return [_Text(f"t{t.args[0]}")]
+    parts = [_Text(quote_atom(t.name) + "(")]
+    for i, arg in enumerate(t.args):
+        if i:
+            parts.append(_Text(","))
+        parts.append(arg)
+    parts.append(_Text(")"))
+    return parts
+
+
+def int_text(n: int) -> str:
+    """An integer in decimal, however long (Python refuses more than 4300 digits unless
+    asked; Prolog's integers are unbounded).
+    """
+    try:
+        return str(n)
+    except ValueError:
+        old = sys.get_int_max_str_digits()
+        sys.set_int_max_str_digits(0)
+        try:
+            return str(n)
+        finally:
+            sys.set_int_max_str_digits(old)
 
 
 def answer_names(clause: Clause) -> list[tuple[int, str]]:
