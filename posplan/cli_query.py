@@ -52,12 +52,12 @@ def _positive(text: str) -> int:
 
 def cmd_query(args: argparse.Namespace) -> int:
     *files, goal = args.items
+    if not args.timeout > 0:  # also refuses nan
+        raise UsageError("--timeout must be more than 0 seconds")
     for name in files:
         if not Path(name).is_file():
             hint = " (the goal comes last)" if "(" in name or " " in name else ""
             raise UsageError(f"{name}: no such file{hint}")
-    if args.timeout <= 0:
-        raise UsageError("--timeout must be more than 0 seconds")
     result = check_rules(files, search_path=args.path)
     if result.program is None:
         raise SourceError(result.diagnostics)

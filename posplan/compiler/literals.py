@@ -194,8 +194,12 @@ class BodyCompiler:
         term = lit.term
         self.check_parts(term)
         if isinstance(term, ast.Compound) and term.functor == "not" and len(term.args) == 1:
+            if lit.negated:
+                # `\+ not(G)` is Prolog's `\+ \+ G`: a test that binds nothing, so not
+                # the query `?G`; an auxiliary clause holds the inner negation.
+                return self._auxiliary(lit, [term], scope, origin)
             # `?not(G)` reads as `?not G`.
-            inner = ast.Query(term.args[0], negated=not lit.negated, span=lit.span)
+            inner = ast.Query(term.args[0], negated=True, span=lit.span)
             return self._query(inner, scope, origin)
         if isinstance(term, ast.Compound) and term.functor == "," and len(term.args) == 2:
             return self._conjunction(lit, scope, origin)
@@ -228,6 +232,11 @@ class BodyCompiler:
             conj.append(t.args[0])
             t = t.args[1]
         conj.append(t)
+        return self._auxiliary(lit, conj, scope, origin)
+
+    def _auxiliary(self, lit: ast.Query, conj: list[ast.Term], scope: ClauseScope,
+                   origin) -> Literal:  # fmt: skip
+        """A call of a new clause ``'$negN'(Vars) :- conj``, negated as ``lit`` is."""
         names = list(
             dict.fromkeys(
                 v.name for c in conj for v in walk(c) if isinstance(v, ast.Var) and v.name != "_"

@@ -65,19 +65,30 @@ def _floordiv(a: Any, b: Any) -> int:
     return _int_div(a, b)
 
 
+#: The largest integer power computed, in bits (a few megabytes); SWI-Prolog stops at its
+#: stack limit in much the same place, with a resource error.
+MAX_POWER_BITS = 1 << 24
+
+
+def _int_power(a: int, b: int) -> int:
+    if b > 1 and abs(a) > 1 and (abs(a).bit_length() - 1) * b > MAX_POWER_BITS:
+        raise EvalError("resource_error", f"`{a} ** {b}` is too large an integer to compute")
+    return a**b
+
+
 def _power_caret(a: Any, b: Any) -> Any:
     if type(a) is int and type(b) is int:
         if b < 0:
             if a in (1, -1):
                 return a**b if a == 1 else (1 if b % 2 == 0 else -1)
             raise EvalError("type_error", f"`{a} ^ {b}`: a negative integer power is not an int")
-        return a**b
+        return _int_power(a, b)
     return float(a) ** float(b)
 
 
 def _power_star(a: Any, b: Any) -> Any:
     if type(a) is int and type(b) is int:
-        return a**b if b >= 0 else float(a) ** b
+        return _int_power(a, b) if b >= 0 else float(a) ** b
     return float(a) ** float(b)
 
 

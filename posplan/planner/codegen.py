@@ -175,8 +175,8 @@ class ClauseCompiler:
         f, out = self.em.fresh("f"), self.em.fresh("t")
         new = [i for i in slots if i not in self.seen]
         self.seen.update(new)
-        reads = "".join(f", (v{i} := {f}[{i}])" for i in new)
-        return f"(({out} := build({template}, ({f} := [{frame}]))){reads})[0]"
+        reads = "".join(f" (v{i} := {f}[{i}])," for i in new)
+        return f"(({out} := build({template}, ({f} := [{frame}]))),{reads})[0]"
 
     # --- body -----------------------------------------------------------------------
 

@@ -25,7 +25,7 @@ from posplan.planner import codegen
 from posplan.planner.arith import EvalError, check_float, evaluate
 from posplan.planner.deep import depth_allowed
 from posplan.planner.query import CompiledGoal, compile_goal
-from posplan.planner.runtime import Ref, build, compare, make_unify, resolve
+from posplan.planner.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
 from posplan.planner.segments import split_long_bodies
 from posplan.planner.writer import answer_texts
 
@@ -196,7 +196,7 @@ class Engine:
             "Str": Str,
             "TR": trail,
             "push": trail.append,
-            "unify": make_unify(trail),
+            "unify": make_unify(trail, self._check_time),
             "compare": compare,
             "ev": evaluate,
             "chk": check_float,
@@ -230,6 +230,11 @@ class Engine:
         self.ns[f"{fname}_ALL"] = tuple(self.ns[f"{fname}_c{c.id}"] for c in clauses)
         self.ns[f"{fname}_BY"] = {k: tuple(v) for k, v in by.items()}
         self.ns[f"{fname}_VAR"] = tuple(var)
+
+    def _check_time(self) -> None:
+        """Called by a long unification: the time budget holds inside one step too."""
+        if time.perf_counter() > self._deadline:
+            raise BudgetExceeded("seconds", self.budgets.seconds, "a unification of huge terms")
 
     def _tick(self, key: str, args: tuple, depth: int) -> None:
         """Called when a budget check trips: raise, or schedule the next time check."""
@@ -338,28 +343,28 @@ class Engine:
         """Read the predicate chain off a traceback through the generated code: each
         frame's function names its predicate, its line the clause, its locals the call.
         """
-        frames: list[Frame] = []
+        found = []
         while tb is not None:
-            code = tb.tb_frame.f_code
-            fname = code.co_name
-            base = (
-                fname.rsplit("_c", 1)[0]
-                if "_c" in fname and fname not in self._functions
-                else fname
-            )
-            info = self._functions.get(base)
-            if info is not None:
-                key, by_id = info
-                arity = int(key.rsplit("/", 1)[1]) if "/" in key else 0
-                local = tb.tb_frame.f_locals
-                args = tuple(resolve(local[f"a{i}"]) for i in range(arity) if f"a{i}" in local)
-                frames.append(
-                    Frame(key, self._clause_at(code.co_filename, tb.tb_lineno, by_id), args)
-                )
+            name = tb.tb_frame.f_code.co_name
+            if name not in self._functions and "_c" in name:
+                name = name.rsplit("_c", 1)[0]  # a clause function of a fact table
+            if name in self._functions:
+                found.append((name, tb.tb_frame, tb.tb_lineno))
             tb = tb.tb_next
-        frames.reverse()
-        error.frames = frames[:KEPT_FRAMES]
-        error.dropped = max(0, len(frames) - KEPT_FRAMES)
+        found.reverse()  # innermost first; only the frames shown are read (resolving the
+        frames: list[Frame] = []  # arguments of thousands of frames would take long)
+        for name, frame, line in found[:KEPT_FRAMES]:
+            key, by_id = self._functions[name]
+            arity = int(key.rsplit("/", 1)[1]) if "/" in key else 0
+            local = frame.f_locals
+            try:
+                args = tuple(resolve(local[f"a{i}"]) for i in range(arity) if f"a{i}" in local)
+            except CyclicTermError:
+                args = ()
+            clause = self._clause_at(frame.f_code.co_filename, line, by_id)
+            frames.append(Frame(key, clause, args))
+        error.frames = frames
+        error.dropped = max(0, len(found) - KEPT_FRAMES)
 
     def _clause_at(self, filename: str, line: int, by_id: dict[int, Clause]) -> Clause | None:
         starts = self._lines.get(filename, [])

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 from posplan.compiler.compile import check_rules
 from posplan.compiler.program import Clause, Origin, Program
 from posplan.compiler.terms import Struct, Var
+from posplan.dsl.parser import parse_text
 from posplan.errors import Diagnostic, SourceError
 from posplan.planner.writer import quote_atom
 
@@ -58,14 +59,15 @@ def compile_goal(program: Program, text: str) -> CompiledGoal:
     decls = "".join(
         f":- dynamic {quote_atom(k.rsplit('/', 1)[0])}/{k.rsplit('/', 1)[1]}.\n" for k in known
     )
-    source = f"{_PREFIX}{goal}.\nno prelude.\n{decls}"
+    # The full stop on a line of its own: a comment at the end of the goal stays one.
+    source = f"{_PREFIX}{goal}\n.\nno prelude.\n{decls}"
     result = check_rules(texts=[(GOAL_PATH, source)], use_cache=False)
     errors = [d for d in result.diagnostics if d.severity == "error"]
     if errors or result.program is None:
         raise SourceError([_relocate(d, goal) for d in errors or result.diagnostics])
     compiled = result.program
-    stray = [c for c in compiled.clauses if c.key != f"{_HEAD}/0" and not c.key.startswith("$")]
-    if stray:  # `X = a. p(X)`: a full stop ended the goal, and the rest became a clause
+    items = parse_text(f"{_PREFIX}{goal}\n.\n", GOAL_PATH).items
+    if len(items) != 1:  # `X = a. p(X)`: a full stop ended the goal, the rest is a clause
         raise SourceError([_diagnostic(
             "goal-full-stop", "a goal is one conjunction, ended by at most one full stop",
             goal, 1, "join the goals with `,`",

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var
+from posplan.errors import PosplanError
 
 __all__ = [
     "CONS",
@@ -26,6 +27,10 @@ __all__ = [
     "make_unify",
     "undo",
 ]
+
+
+class CyclicTermError(PosplanError):
+    """A term that contains itself, which cannot be written out (no occurs check)."""
 
 
 class Ref:
@@ -54,16 +59,22 @@ def deref(t: Any) -> Any:
     return t
 
 
-def make_unify(trail: list) -> Callable[[Any, Any], bool]:
+#: Pairs of subterms a unification goes through before it asks ``check`` whether to go on.
+CHECK_EVERY = 1 << 20
+
+
+def make_unify(trail: list, check: Callable[[], None] | None = None) -> Callable[[Any, Any], bool]:
     """A unifier that records its bindings on ``trail`` (no occurs check, as in Prolog).
 
     Arguments of compound terms are unified iteratively with an explicit stack, so long
-    lists do not exhaust Python's recursion limit.
+    lists do not exhaust Python's recursion limit. Every :data:`CHECK_EVERY` pairs it calls
+    ``check`` (which may raise): two cyclic terms would otherwise be unified forever.
     """
     push = trail.append
 
     def unify(a: Any, b: Any) -> bool:
         stack = None
+        pairs = 0
         while True:
             while type(a) is Ref:
                 v = a.val
@@ -95,6 +106,10 @@ def make_unify(trail: list) -> Callable[[Any, Any], bool]:
                         stack.append((a[i], b[i]))
                     a = a[n - 1]
                     b = b[n - 1]
+                    pairs += 1
+                    if pairs >= CHECK_EVERY and check is not None:
+                        check()
+                        pairs = 0
                     continue
                 elif ta is not type(b) or a != b:
                     return False
@@ -149,6 +164,9 @@ def resolve(t: Any, names: dict[int, Var] | None = None) -> Term:
     # Work items: ("in", term) to visit, ("out", name, n) to build from the last n results.
     results: list[Term] = []
     work: list[tuple] = [("in", t)]
+    # The bound variables whose values are being copied: meeting one again inside its own
+    # value means the term is cyclic (`X = f(X)`, allowed without an occurs check).
+    open_refs: set[int] = set()
     while work:
         item = work.pop()
         if item[0] == "out":
@@ -157,7 +175,22 @@ def resolve(t: Any, names: dict[int, Var] | None = None) -> Term:
             del results[len(results) - n :]
             results.append(Struct(name, args))
             continue
-        x = deref(item[1])
+        if item[0] == "close":
+            open_refs.discard(item[1])
+            continue
+        x = item[1]
+        if type(x) is Ref and x.val is not None:
+            chain = []
+            while type(x) is Ref and x.val is not None:
+                if id(x) in open_refs:
+                    raise CyclicTermError(
+                        "a cyclic term (a variable bound to a term that holds it)"
+                    )
+                chain.append(id(x))
+                x = x.val
+            if type(x) is tuple:
+                open_refs.update(chain)
+                work.extend(("close", r) for r in chain)
         if type(x) is Ref:
             var = names.get(id(x))
             if var is None:

@@ -36,17 +36,24 @@ def quote_atom(name: str) -> str:
     return "'" + _escape(name, "'") + "'"
 
 
+_CONTROL = {"\n": "\\n", "\t": "\\t", "\r": "\\r", "\a": "\\a", "\b": "\\b",
+            "\f": "\\f", "\v": "\\v"}  # fmt: skip
+
+
 def _escape(text: str, quote: str) -> str:
+    """Quoted-text escapes as SWI-Prolog writes them: ``\\n``, ``\\r``... and other
+    control characters as ``\\u0001``.
+    """
     out = []
     for c in text:
         if c == "\\":
             out.append("\\\\")
         elif c == quote:
             out.append("\\" + quote)
-        elif c == "\n":
-            out.append("\\n")
-        elif c == "\t":
-            out.append("\\t")
+        elif c in _CONTROL:
+            out.append(_CONTROL[c])
+        elif c < " " or c == "\x7f":
+            out.append(f"\\u{ord(c):04x}")
         else:
             out.append(c)
     return "".join(out)
