@@ -264,7 +264,11 @@ class ClauseCompiler:
                 self.em.add(indent, f"v{a.slot} = {value}")
                 self.seen.add(a.slot)
                 return True
-            return f"unify({self.build(a)}, {value})"
+            # The value first: a variable first met on the right (`C is C + 1`) must be
+            # made before the left side reads it.
+            tmp = self.em.fresh("n")
+            self.em.add(indent, f"{tmp} = {value}")
+            return f"unify({self.build(a)}, {tmp})"
         if op in COMPARE_OPS:
             return f"{self.arith(a)} {COMPARE_OPS[op]} {self.arith(b)}"
         if op in ORDER_OPS:
