@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -27,3 +31,36 @@ def broken_dir() -> Path:
 def good_dir() -> Path:
     """``tests/data/good``: files that compile."""
     return DATA / "good"
+
+
+@pytest.fixture
+def write(tmp_path: Path) -> Callable[[str, str], Path]:
+    """``write(name, text)``: a file of that text in the test's own folder."""
+
+    def write(name: str, text: str) -> Path:
+        path = tmp_path / name
+        path.write_text(text, encoding="utf-8")
+        return path
+
+    return write
+
+
+@pytest.fixture
+def keep_recursion_limit() -> Iterator[None]:
+    """The engine raises the interpreter's recursion limit; keep it from leaking into
+    the tests that rely on the default one to meet deep terms.
+    """
+    limit = sys.getrecursionlimit()
+    yield
+    sys.setrecursionlimit(limit)
+
+
+@pytest.fixture(scope="session")
+def swipl() -> str:
+    """The ``swipl`` command: required in CI, where `.ci/run` installs it."""
+    path = shutil.which("swipl")
+    if path is None:
+        if os.environ.get("CI"):
+            pytest.fail("swipl (SWI-Prolog) is required in CI for the tests against it")
+        pytest.skip("swipl (SWI-Prolog) is not installed; the tests against it do not run")
+    return path

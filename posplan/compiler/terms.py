@@ -54,6 +54,19 @@ def indicator(term: Term) -> str | None:
     return None
 
 
+def slots_of(term: Term) -> set[int]:
+    """The variable slots that occur in ``term`` (iteratively: terms may nest deeply)."""
+    out: set[int] = set()
+    stack = [term]
+    while stack:
+        t = stack.pop()
+        if isinstance(t, Var):
+            out.add(t.slot)
+        elif isinstance(t, Struct):
+            stack.extend(t.args)
+    return out
+
+
 def make_list(items: list[Term] | tuple[Term, ...], tail: Term = NIL) -> Term:
     result = tail
     for item in reversed(items):

@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass, field
 
 from posplan.compiler.program import Clause, Literal
-from posplan.compiler.terms import Str, Struct, Term, Var, term_key
+from posplan.compiler.terms import Str, Struct, Term, Var, slots_of, term_key
 from posplan.planner.runtime import build as build_runtime
 
 #: More first-argument keys than this and a predicate dispatches through a dict of
@@ -132,7 +132,7 @@ class ClauseCompiler:
                 self.match(indent + 1, f"{x}[{i}]", arg)
             em.add(indent, "else: break")
             # Both branches bind the same variables; the write branch's walruses count.
-            self.seen |= _vars_of(pat)
+            self.seen |= slots_of(pat)
             return
         c = self.em.const(pat)
         em.add(indent, f"if type({x}) is Ref: {x}.val = {c}; push({x})")
@@ -167,7 +167,7 @@ class ClauseCompiler:
         Python's compiler cannot take: a ground one is a constant built once, any other is
         built at run time from the term itself as a template, its new variables read back.
         """
-        slots = sorted(_vars_of(t))
+        slots = sorted(slots_of(t))
         if not slots:
             return self.em.const(build_runtime(t, []))
         template = self.em.const(t)
@@ -245,7 +245,7 @@ class ClauseCompiler:
         assert isinstance(term, Struct) and len(term.args) == 2, term
         op, (a, b) = term.name, term.args
         if op == "=":
-            if isinstance(a, Var) and a.slot not in self.seen and a.slot not in _vars_of(b):
+            if isinstance(a, Var) and a.slot not in self.seen and a.slot not in slots_of(b):
                 self.em.add(indent, f"v{a.slot} = {self.build(b)}")
                 self.seen.add(a.slot)
                 return True
@@ -302,18 +302,6 @@ def _is_big(t: Term, limit: int = 40, deepest: int = 10) -> bool:
         if isinstance(x, Struct):
             stack.extend((a, depth + 1) for a in x.args)
     return False
-
-
-def _vars_of(t: Term) -> set[int]:
-    out: set[int] = set()
-    stack = [t]
-    while stack:
-        x = stack.pop()
-        if isinstance(x, Var):
-            out.add(x.slot)
-        elif isinstance(x, Struct):
-            stack.extend(x.args)
-    return out
 
 
 def first_key(clause: Clause) -> str | None:

@@ -21,7 +21,7 @@ from typing import Any
 from posplan.compiler.program import Literal, Program
 from posplan.planner import actions, constraints, reduce
 from posplan.planner.arith import EvalError
-from posplan.planner.asking import ask, builtin, holds
+from posplan.planner.asking import builtin, holds
 from posplan.planner.deep import depth_allowed
 from posplan.planner.engine import Engine
 from posplan.planner.records import PlanResult
@@ -182,13 +182,7 @@ class Planner(SearchState):
             yield from self.plan(rest)
             self.restore(mark)
             return
-        answered = False
-        for _ in ask(self, term, goal):
-            answered = True
-            mark = self.save()
-            self.open(goal, "query")
-            yield from self.plan(rest)
-            self.restore(mark)
+        answered = yield from reduce.each_answer(self, goal, term, rest)
         if not answered and constraints.deferrable(self, term):
             yield from constraints.step_defer(self, goal, rest, how="deferred query")
             return

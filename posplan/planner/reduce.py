@@ -11,7 +11,7 @@ equate them (``[T, T]``).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from typing import TYPE_CHECKING, Any
 
 from posplan.planner import constraints
@@ -138,15 +138,20 @@ def _is_constraint(state: SearchState, inner: Any) -> bool:
     return key not in state.fluents
 
 
-def _horn_goal(state: SearchState, goal: Goal, term: Any, rest) -> Iterator[None]:
-    found = False
+def each_answer(state: SearchState, goal: Goal, term: Any, rest) -> Generator[None, None, bool]:
+    """For each way ``term`` holds now, the rest of the plan; returns whether it held."""
+    answered = False
     for _ in ask(state, term, goal):
-        found = True
+        answered = True
         mark = state.save()
         state.open(goal, "query")
         yield from state.plan(rest)
         state.restore(mark)
-    if not found:
+    return answered
+
+
+def _horn_goal(state: SearchState, goal: Goal, term: Any, rest) -> Iterator[None]:
+    if not (yield from each_answer(state, goal, term, rest)):
         state.fail(goal, f"{state.text(term)} has no solution")
 
 

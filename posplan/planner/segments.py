@@ -14,7 +14,7 @@ from dataclasses import replace
 from itertools import count
 
 from posplan.compiler.program import Clause, Literal
-from posplan.compiler.terms import Struct, Term, Var
+from posplan.compiler.terms import Struct, Var, slots_of
 
 #: Literals per segment: each adds at most one level of nesting, the head a few more.
 SEGMENT = 12
@@ -37,8 +37,8 @@ def _split(clause: Clause, names: count) -> tuple[Clause, list[Clause]]:
     if len(clause.body) <= SEGMENT:
         return clause, []
     keep, rest = clause.body[:SEGMENT], clause.body[SEGMENT:]
-    before = _vars(clause.head) | {v for lit in keep for v in _vars(lit.term)}
-    shared = sorted(before & {v for lit in rest for v in _vars(lit.term)})
+    before = slots_of(clause.head) | {v for lit in keep for v in slots_of(lit.term)}
+    shared = sorted(before & {v for lit in rest for v in slots_of(lit.term)})
     name = f"$seg{next(names)}"
     call = Struct(name, tuple(Var(s) for s in shared)) if shared else name
     link = Literal("goal", call, False, rest[0].origin)
@@ -47,15 +47,3 @@ def _split(clause: Clause, names: count) -> tuple[Clause, list[Clause]]:
                    name=None)  # fmt: skip
     tail, more = _split(tail, names)
     return head, [tail, *more]
-
-
-def _vars(term: Term) -> set[int]:
-    out: set[int] = set()
-    stack = [term]
-    while stack:
-        t = stack.pop()
-        if isinstance(t, Var):
-            out.add(t.slot)
-        elif isinstance(t, Struct):
-            stack.extend(t.args)
-    return out

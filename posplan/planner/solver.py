@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 from posplan.compiler.program import Origin
-from posplan.compiler.terms import Term, Var
+from posplan.compiler.terms import Term, slots_of
 from posplan.errors import PosplanError
 
 if TYPE_CHECKING:
@@ -79,13 +79,5 @@ class ConstraintSolver(Protocol):
         ...
 
 
-def variables_of(term: Term) -> set[int]:
-    out: set[int] = set()
-    stack = [term]
-    while stack:
-        t = stack.pop()
-        if isinstance(t, Var):
-            out.add(t.slot)
-        elif hasattr(t, "args"):
-            stack.extend(t.args)  # type: ignore[union-attr]
-    return out
+#: The variable slots of a constraint term.
+variables_of = slots_of

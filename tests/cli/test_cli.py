@@ -40,16 +40,6 @@ def _no_cache(monkeypatch):
     monkeypatch.setenv("POSPLAN_NO_CACHE", "1")
 
 
-@pytest.fixture
-def write(tmp_path):
-    def write(name: str, text: str) -> Path:
-        path = tmp_path / name
-        path.write_text(text, encoding="utf-8")
-        return path
-
-    return write
-
-
 def run(capsys, *argv):
     code = main([str(a) for a in argv])
     out, err = capsys.readouterr()

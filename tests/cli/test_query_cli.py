@@ -7,8 +7,6 @@ never a traceback.
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -29,24 +27,7 @@ helper(1).
 """
 
 
-@pytest.fixture(autouse=True)
-def _keep_recursion_limit():
-    """A query raises the interpreter's recursion limit; keep it from leaking into the
-    tests that rely on the default one to meet deep terms.
-    """
-    limit = sys.getrecursionlimit()
-    yield
-    sys.setrecursionlimit(limit)
-
-
-@pytest.fixture
-def write(tmp_path):
-    def write(name: str, text: str) -> Path:
-        path = tmp_path / name
-        path.write_text(text, encoding="utf-8")
-        return path
-
-    return write
+pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 
 
 def run(capsys, *argv):

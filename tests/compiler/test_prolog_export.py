@@ -8,9 +8,7 @@ the two outputs must be the same text: same answers, same order, same printing.
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -39,16 +37,6 @@ posplan_main :- forall(posplan_query(Q), posplan_report(Q)).
 @pytest.fixture(autouse=True)
 def _no_cache(monkeypatch):
     monkeypatch.setenv("POSPLAN_NO_CACHE", "1")
-
-
-@pytest.fixture(scope="module")
-def swipl() -> str:
-    path = shutil.which("swipl")
-    if path is None:
-        if os.environ.get("CI"):
-            pytest.fail("swipl (SWI-Prolog) is required in CI for the Prolog export tests")
-        pytest.skip("swipl (SWI-Prolog) is not installed; the Prolog export is not checked")
-    return path
 
 
 def queries(path: Path) -> list[tuple[str, int | None]]:

@@ -9,8 +9,6 @@ solutions must be the same, in the same order, written the same way (SWI-Prolog 
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -39,16 +37,6 @@ posplan_report(Q, Vs) :-
     write('---'), nl.
 posplan_main :- forall(posplan_query(Q, Vs), posplan_report(Q, Vs)).
 """
-
-
-@pytest.fixture(scope="module")
-def swipl() -> str:
-    path = shutil.which("swipl")
-    if path is None:
-        if os.environ.get("CI"):
-            pytest.fail("swipl (SWI-Prolog) is required in CI for the differential tests")
-        pytest.skip("swipl (SWI-Prolog) is not installed")
-    return path
 
 
 def queries(path: Path) -> list[str]:

@@ -5,13 +5,11 @@ SWI-Prolog 9 arithmetic. Budgets and deep proofs are in test_engine_limits.py.
 
 from __future__ import annotations
 
-import sys
-
 import pytest
+from helpers.engine_programs import APP, NUMS, answers, engine, succeeds
 
 from posplan.compiler.compile import compile_text
 from posplan.planner.engine import (
-    Budgets,
     Engine,
     EvaluationError,
     values_of,
@@ -19,37 +17,7 @@ from posplan.planner.engine import (
 from posplan.planner.query import compile_goal
 from posplan.planner.writer import term_text
 
-APP = "app([], L, L).\napp([H|T], L, [H|R]) :- app(T, L, R).\n"
-NUMS = "p(1).\np(2).\np(3).\nq(2).\n"
-COUNT = "down(0).\ndown(N) :- N > 0, M is N - 1, down(M).\n"
-# Ten digits chosen ten times over: 10^10 shallow choices, so only the clock can stop it.
-DIGITS = "".join(f"d({i}).\n" for i in range(10)) + (
-    "num(N) :- d(A), d(B), d(C), d(D), d(E), d(F), d(G), d(H), d(I), d(J),\n"
-    "    N is A + B + C + D + E + F + G + H + I + J.\n"
-    "r :- num(N), N < 0.\n"
-)
-
-
-@pytest.fixture(autouse=True)
-def _keep_recursion_limit():
-    """The engine raises the interpreter's recursion limit; keep it from leaking into
-    the tests that rely on the default one to meet deep terms.
-    """
-    limit = sys.getrecursionlimit()
-    yield
-    sys.setrecursionlimit(limit)
-
-
-def engine(text: str, budgets: Budgets | None = None) -> Engine:
-    return Engine(compile_text("no prelude.\n" + text), budgets)
-
-
-def answers(text: str, goal: str, budgets: Budgets | None = None) -> list[dict[str, str]]:
-    return list(engine(text, budgets).solve_text(goal))
-
-
-def succeeds(text: str, goal: str) -> bool:
-    return bool(answers(text, goal))
+pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 
 
 # --- order, backtracking, bindings -------------------------------------------------------
