@@ -54,8 +54,10 @@ def cmd_query(args: argparse.Namespace) -> int:
     *files, goal = args.items
     if not args.timeout > 0:  # also refuses nan
         raise UsageError("--timeout must be more than 0 seconds")
+    if Path(goal).suffix in (".rules", ".pl") and Path(goal).exists():
+        raise UsageError(f"{goal} is a file: name the goal after the files, in quotes")
     for name in files:
-        if not Path(name).is_file():
+        if not Path(name).exists():  # a folder or an unreadable file: read_source says so
             hint = " (the goal comes last)" if "(" in name or " " in name else ""
             raise UsageError(f"{name}: no such file{hint}")
     result = check_rules(files, search_path=args.path)

@@ -81,7 +81,9 @@ def _power_caret(a: Any, b: Any) -> Any:
         if b < 0:
             if a in (1, -1):
                 return a**b if a == 1 else (1 if b % 2 == 0 else -1)
-            raise EvalError("type_error", f"`{a} ^ {b}`: a negative integer power is not an int")
+            if a == 0:
+                raise EvalError("evaluation_error", f"`{a} ^ {b}`: division by zero")
+            return float(a) ** b  # SWI-Prolog 9 (without rationals): 2 ^ -1 =:= 0.5
         return _int_power(a, b)
     return float(a) ** float(b)
 
@@ -131,7 +133,9 @@ UNARY = {
     "-": lambda a: -a,
     "+": lambda a: a,
     "abs": abs,
-    "sign": lambda a: (a > 0) - (a < 0) if type(a) is int else math.copysign(1.0, a) * (a != 0),
+    "sign": lambda a: (
+        (a > 0) - (a < 0) if type(a) is int else (math.copysign(1.0, a) if a else 0.0)
+    ),
     "sqrt": lambda a: _real(math.sqrt, a),
     "sin": math.sin,
     "cos": math.cos,

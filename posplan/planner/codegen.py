@@ -27,6 +27,9 @@ INLINE_KEYS = 8
 COMPARE_OPS = {"<": "<", "=<": "<=", ">": ">", ">=": ">=", "=:=": "==", "=\\=": "!="}
 ORDER_OPS = {"==": "== 0", "\\==": "!= 0", "@<": "< 0", "@>": "> 0", "@=<": "<= 0", "@>=": ">= 0"}
 INLINE_ARITH = {"+": "+", "-": "-", "*": "*"}
+#: Literal kinds compiled as calls: goals, and in a goal typed by the user, `?G` of a
+#: Horn predicate (the engine checks first that G is one).
+CALLS = ("goal", "query")
 
 
 @dataclass
@@ -190,7 +193,7 @@ class ClauseCompiler:
                 indent += 1
                 continue
             term = lit.term
-            if lit.kind == "goal":
+            if lit.kind in CALLS:
                 call = self.call_expr(term)
                 if last:
                     em.add(indent, f"yield from {call}")
@@ -220,7 +223,7 @@ class ClauseCompiler:
         em = self.em
         flag, mark = em.fresh("ok"), em.fresh("m")
         em.add(indent, f"{mark} = len(TR)")
-        if lit.kind == "goal":
+        if lit.kind in CALLS:
             # Variables first seen inside the negation stay local to it.
             saved = set(self.seen)
             em.add(indent, f"{flag} = True")

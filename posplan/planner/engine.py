@@ -119,12 +119,15 @@ class NotHornError(EngineError):
 
     def __init__(self, key: str, origin: Origin, kind: str = "goal") -> None:
         what = "a query of the world" if kind == "query" else f"a planning {kind}"
+        hint = "posplan query runs Horn goals; the planner runs the rest"
         if kind == "goal":
             what = "a goal that plans or queries the world"
+        elif kind == "query":
+            hint = "the world answers it when planning; posplan query has Horn rules only"
         super().__init__(
             f"{origin}: `{key}` is not part of the pure Horn program ({what}), so the "
             "engine cannot run it",
-            "posplan query runs Horn goals; the planner runs the rest",
+            hint,
         )
         self.key = key
 
@@ -234,7 +237,9 @@ class Engine:
     def _check_time(self) -> None:
         """Called by a long unification: the time budget holds inside one step too."""
         if time.perf_counter() > self._deadline:
-            raise BudgetExceeded("seconds", self.budgets.seconds, "a unification of huge terms")
+            raise BudgetExceeded(
+                "seconds", self.budgets.seconds, "a unification of two cyclic or huge terms"
+            )
 
     def _tick(self, key: str, args: tuple, depth: int) -> None:
         """Called when a budget check trips: raise, or schedule the next time check."""
@@ -269,7 +274,7 @@ class Engine:
                 if lit.kind == "builtin":
                     continue
                 key = indicator(lit.term)
-                if lit.kind != "goal" or key not in names:
+                if lit.kind not in ("goal", "query") or key not in names:
                     raise NotHornError(key or "?", lit.origin, lit.kind)
         for c in (goal.clause, *goal.aux):
             arity = len(c.head.args) if isinstance(c.head, Struct) else 0
@@ -317,6 +322,9 @@ class Engine:
             for _ in gen:
                 self.steps = self.ns["STEPS"]
                 yield refs
+                # What the caller did with the solution counts against the clock too.
+                if time.perf_counter() > self._deadline:
+                    raise BudgetExceeded("seconds", self.budgets.seconds, "the next solution")
         except EngineError as e:
             self._attach_frames(e, e.__traceback__)
             raise

@@ -55,7 +55,12 @@ def compile_goal(program: Program, text: str) -> CompiledGoal:
                 )
             ]
         )
-    known = sorted({*program.index, *program.dynamic} - {k for k in program.index if ":" in k})
+    # The program's predicates, and the relations it declares, so that a goal using one
+    # compiles and the engine can say why it cannot run it.
+    relations = {k for k, sig in program.signatures.items() if sig.kind == "relation"}
+    known = sorted(
+        {*program.index, *program.dynamic, *relations} - {k for k in program.index if ":" in k}
+    )
     decls = "".join(
         f":- dynamic {quote_atom(k.rsplit('/', 1)[0])}/{k.rsplit('/', 1)[1]}.\n" for k in known
     )

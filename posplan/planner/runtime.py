@@ -10,6 +10,7 @@ A list is ``('[|]', Head, Tail)`` ending in ``'[]'``, as in the compiled program
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from typing import Any
 
@@ -33,13 +34,19 @@ class CyclicTermError(PosplanError):
     """A term that contains itself, which cannot be written out (no occurs check)."""
 
 
-class Ref:
-    """A logic variable: ``val`` is None while unbound, else the term it is bound to."""
+_serial = itertools.count().__next__
 
-    __slots__ = ("val",)
+
+class Ref:
+    """A logic variable: ``val`` is None while unbound, else the term it is bound to;
+    ``age`` orders variables in the standard order (older first, as in SWI-Prolog).
+    """
+
+    __slots__ = ("val", "age")
 
     def __init__(self) -> None:
         self.val: Any = None
+        self.age = _serial()
 
     def __repr__(self) -> str:
         return f"Ref({self.val!r})" if self.val is not None else f"_R{id(self) % 100000}"
@@ -231,15 +238,24 @@ def compare(a: Any, b: Any) -> int:
     """-1, 0 or 1 as ``a`` is before, equal to or after ``b`` in the standard order.
 
     Numbers compare by value, an integer after an equal float (as in SWI-Prolog), -0.0
-    before 0.0; variables by age (approximated by identity, stable within one run);
+    before 0.0; variables by age, the older first;
     compound terms by arity, then name, then arguments left to right (iteratively).
     """
     stack = [(a, b)]
+    # Pairs of bound variables already being compared: met again, they are equal so far
+    # (how cyclic terms compare, and why comparing them ends).
+    seen: set[tuple[int, int]] = set()
     while stack:
         x, y = stack.pop()
-        c = _compare_top(deref(x), deref(y))
+        if (type(x) is Ref and x.val is not None) or (type(y) is Ref and y.val is not None):
+            key = (id(x), id(y))
+            if key in seen:
+                continue
+            seen.add(key)
+        x, y = deref(x), deref(y)
+        c = _compare_top(x, y)
         if c is None:  # compound terms of one arity and name: their arguments decide
-            stack.extend(reversed(list(zip(deref(x)[1:], deref(y)[1:]))))
+            stack.extend(reversed(list(zip(x[1:], y[1:]))))
         elif c:
             return c
     return 0
@@ -252,7 +268,7 @@ def _compare_top(a: Any, b: Any) -> int | None:
     if ra != rb:
         return -1 if ra < rb else 1
     if ra == 0:
-        return -1 if id(a) < id(b) else 1
+        return -1 if a.age < b.age else 1
     if ra == 1:
         if a != b:
             return -1 if a < b else 1

@@ -34,16 +34,26 @@ def split_long_bodies(clauses: list[Clause], names: count) -> tuple[list[Clause]
 
 
 def _split(clause: Clause, names: count) -> tuple[Clause, list[Clause]]:
-    if len(clause.body) <= SEGMENT:
+    """The clause with its body cut after :data:`SEGMENT` literals, and the chain of
+    auxiliary clauses holding the rest (a loop: bodies may be thousands of literals long).
+    """
+    first: Clause | None = None
+    aux: list[Clause] = []
+    while len(clause.body) > SEGMENT:
+        keep, rest = clause.body[:SEGMENT], clause.body[SEGMENT:]
+        before = slots_of(clause.head) | {v for lit in keep for v in slots_of(lit.term)}
+        shared = sorted(before & {v for lit in rest for v in slots_of(lit.term)})
+        name = f"$seg{next(names)}"
+        call = Struct(name, tuple(Var(s) for s in shared)) if shared else name
+        link = Literal("goal", call, False, rest[0].origin)
+        cut = replace(clause, body=(*keep, link))
+        if first is None:
+            first = cut
+        else:
+            aux.append(cut)
+        clause = replace(clause, id=next(_ids), key=f"{name}/{len(shared)}", head=call,
+                         body=rest, name=None)  # fmt: skip
+    if first is None:
         return clause, []
-    keep, rest = clause.body[:SEGMENT], clause.body[SEGMENT:]
-    before = slots_of(clause.head) | {v for lit in keep for v in slots_of(lit.term)}
-    shared = sorted(before & {v for lit in rest for v in slots_of(lit.term)})
-    name = f"$seg{next(names)}"
-    call = Struct(name, tuple(Var(s) for s in shared)) if shared else name
-    link = Literal("goal", call, False, rest[0].origin)
-    head = replace(clause, body=(*keep, link))
-    tail = replace(clause, id=next(_ids), key=f"{name}/{len(shared)}", head=call, body=rest,
-                   name=None)  # fmt: skip
-    tail, more = _split(tail, names)
-    return head, [tail, *more]
+    aux.append(clause)
+    return first, aux

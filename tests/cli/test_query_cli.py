@@ -143,9 +143,9 @@ def test_a_goal_calling_a_planning_predicate_is_refused(write, capsys):
 
 
 def test_a_world_query_in_the_goal_is_refused_without_a_traceback(write, capsys):
-    code, out, err = run(capsys, write("f.rules", FACTS), "?p(X)")
+    code, out, err = run(capsys, write("f.rules", FACTS + "relation seen(X: term).\n"), "?seen(X)")
     assert (code, out) == (2, "")
-    assert "error:" in err
+    assert "`seen/1` is not part of the pure Horn program (a query of the world)" in err
 
 
 def test_an_arithmetic_error_exits_2(write, capsys):

@@ -144,7 +144,11 @@ def test_a_not_horn_error_points_into_the_goal_itself():
     assert info.value.message.startswith("<goal>:1:12: ")
 
 
-@pytest.mark.parametrize("goal", ["?p(X)", "p(X), ?p(X)"])
-def test_a_world_query_in_a_goal_is_not_horn(goal):
-    with pytest.raises(NotHornError):
-        list(engine("p(1).\n").solve_text(goal))
+def test_a_query_of_a_horn_predicate_is_a_call_and_one_of_the_world_is_not_horn():
+    e = Engine(compile_text("relation seen(X: term).\np(1).\n"))
+    assert list(e.solve_text("?p(X)")) == [{"X": "1"}]
+    assert list(e.solve_text("p(X), ?not p(2)")) == [{"X": "1"}]
+    for goal in ["?seen(X)", "p(X), ?seen(X)"]:
+        with pytest.raises(NotHornError, match="a query of the world") as info:
+            list(e.solve_text(goal))
+        assert "the world answers it when planning" in info.value.render()
