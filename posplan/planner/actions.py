@@ -62,7 +62,7 @@ def step_action(state: SearchState, goal: Goal, rest) -> Iterator[None]:
         state.fail(goal, f"{prim.name} takes {duration:g} s, but {state.stn.conflict(fixed)}")
         state.restore(mark)
         return
-    from posplan.planner.search import Action
+    from posplan.planner.state import Action
 
     node = state.open(goal, "action")
     action = Action(act, prim.name, start, end, goal.origin, node)
@@ -131,7 +131,7 @@ def _achieve_again(prot, action):
     """A retracted condition is achieved again between the action's end and the end of
     its protected interval.
     """
-    from posplan.planner.search import Goal
+    from posplan.planner.state import Goal
 
     goal = prot.goal
     agent = prot.agent if prot.agent is not None else Ref()
@@ -168,7 +168,7 @@ def apply_effects(state: SearchState, action, prim) -> None:
 
 
 def _goal_of(action):
-    from posplan.planner.search import Goal
+    from posplan.planner.state import Goal
 
     return Goal("action", action.term, False, action.origin, action.node, action.node.depth)
 

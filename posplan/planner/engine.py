@@ -14,122 +14,40 @@ import itertools
 import sys
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
 from typing import Any
 
-from posplan.compiler.program import Clause, Origin, Program
+from posplan.compiler.program import Clause, Program
 from posplan.compiler.prolog import pure_predicates
 from posplan.compiler.terms import Str, Struct, Term, Var, indicator
-from posplan.errors import PosplanError
-from posplan.planner import codegen
+from posplan.planner import codegen, predicates
 from posplan.planner.arith import EvalError, check_float, evaluate
 from posplan.planner.deep import depth_allowed
+from posplan.planner.engine_errors import (
+    KEPT_FRAMES,
+    BudgetExceeded,
+    Budgets,
+    EngineError,
+    EvaluationError,
+    Frame,
+    NotHornError,
+    goal_text,
+)
 from posplan.planner.query import CompiledGoal, compile_goal
 from posplan.planner.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
 from posplan.planner.segments import split_long_bodies
+
+__all__ = [
+    "KEPT_FRAMES",
+    "BudgetExceeded",
+    "Budgets",
+    "Engine",
+    "EngineError",
+    "EvaluationError",
+    "Frame",
+    "NotHornError",
+    "values_of",
+]
 from posplan.planner.writer import answer_texts
-
-#: How many frames of the predicate chain an error shows (innermost first).
-KEPT_FRAMES = 12
-
-
-@dataclass(frozen=True)
-class Budgets:
-    """Search limits: inference steps, proof depth (nested calls) and wall time (s)."""
-
-    steps: int = 50_000_000
-    depth: int = 100_000
-    seconds: float = 120.0
-
-
-@dataclass(frozen=True)
-class Frame:
-    """One call on the chain that led to an error: the predicate, the clause that was
-    running (None if its head was still being matched) and the call's arguments.
-    """
-
-    key: str
-    clause: Clause | None
-    args: tuple[Term, ...]
-
-    def __str__(self) -> str:
-        goal = _goal_text(self.key, self.args)
-        where = f" (clause at {self.clause.origin})" if self.clause is not None else ""
-        return f"{goal}{where}"
-
-
-class EngineError(PosplanError):
-    """A goal could not be answered: a budget ran out or arithmetic failed. ``frames`` is
-    the predicate chain, innermost first; ``dropped`` counts the frames left out.
-    """
-
-    def __init__(self, message: str, hint: str = "") -> None:
-        super().__init__(message)
-        self.message = message
-        self.hint = hint
-        self.frames: list[Frame] = []
-        self.dropped = 0
-
-    def render(self) -> str:
-        lines = [f"error: {self.message}"]
-        shown = [str(f) for f in self.frames if not f.key.startswith("posplan_goal")]
-        n = 0
-        while n < len(shown):
-            run = 1  # a recursive rule repeats one frame: say it once, with a count
-            while n + run < len(shown) and shown[n + run] == shown[n]:
-                run += 1
-            times = f" (x{run})" if run > 1 else ""
-            lines.append(f"  {'in' if n == 0 else 'called from'} {shown[n]}{times}")
-            n += run
-        if self.dropped:
-            lines.append(f"  ... and {self.dropped} more calls")
-        if self.hint:
-            lines.append(f"  = help: {self.hint}")
-        return "\n".join(lines)
-
-
-class BudgetExceeded(EngineError):
-    """The step, depth or time budget ran out; ``kind`` says which."""
-
-    HINTS = {
-        "steps": "raise it with --max-steps, or look for a rule that calls itself "
-        "without getting closer to a base case",
-        "depth": "raise it with --max-depth, or look for left recursion "
-        "(a rule whose first goal calls the rule itself)",
-        "seconds": "raise it with --timeout",
-    }
-
-    def __init__(self, kind: str, limit: float, goal: str) -> None:
-        unit = {"steps": "steps", "depth": "nested calls", "seconds": "s"}[kind]
-        super().__init__(
-            f"the {kind} budget ({limit:g} {unit}) ran out while solving {goal}",
-            self.HINTS[kind],
-        )
-        self.kind = kind
-        self.limit = limit
-        self.goal = goal
-
-
-class EvaluationError(EngineError):
-    """``is/2`` or a comparison met something that is not a number."""
-
-
-class NotHornError(EngineError):
-    """A goal calls a predicate outside the pure Horn part of the program."""
-
-    def __init__(self, key: str, origin: Origin, kind: str = "goal") -> None:
-        what = "a query of the world" if kind == "query" else f"a planning {kind}"
-        hint = "posplan query runs Horn goals; the planner runs the rest"
-        if kind == "goal":
-            what = "a goal that plans or queries the world"
-        elif kind == "query":
-            hint = "the world answers it when planning; posplan query has Horn rules only"
-        super().__init__(
-            f"{origin}: `{key}` is not part of the pure Horn program ({what}), so the "
-            "engine cannot run it",
-            hint,
-        )
-        self.key = key
 
 
 class Engine:
@@ -178,14 +96,14 @@ class Engine:
         tables: list[tuple[str, list[Clause]]] = []
         for key, clauses in groups.items():
             arity = int(key.rsplit("/", 1)[1])
-            codegen.predicate_source(em, self.names, key, arity, clauses)
+            predicates.predicate_source(em, self.names, key, arity, clauses)
             if (
                 arity
-                and len({codegen.first_key(c) for c in clauses} - {None}) > codegen.INLINE_KEYS
+                and len({predicates.first_key(c) for c in clauses} - {None}) > codegen.INLINE_KEYS
             ):
                 fname = self.names[key]
                 for c in clauses:
-                    codegen.clause_function(em, self.names, fname, c, arity)
+                    predicates.clause_function(em, self.names, fname, c, arity)
                 tables.append((fname, clauses))
         self.ns = self._namespace(em)
         self._exec(em, "<posplan engine>", self.names)
@@ -219,17 +137,17 @@ class Engine:
         """
         by: dict[tuple, list] = {}
         for c in clauses:
-            if codegen.first_key(c) is not None:
-                by.setdefault(codegen.dispatch_key(c.head.args[0]), [])  # type: ignore[union-attr]
+            if predicates.first_key(c) is not None:
+                by.setdefault(predicates.dispatch_key(c.head.args[0]), [])  # type: ignore[union-attr]
         var: list = []
         for c in clauses:
             fn = self.ns[f"{fname}_c{c.id}"]
-            if codegen.first_key(c) is None:
+            if predicates.first_key(c) is None:
                 var.append(fn)
                 for lst in by.values():
                     lst.append(fn)
             else:
-                by[codegen.dispatch_key(c.head.args[0])].append(fn)  # type: ignore[union-attr]
+                by[predicates.dispatch_key(c.head.args[0])].append(fn)  # type: ignore[union-attr]
         self.ns[f"{fname}_ALL"] = tuple(self.ns[f"{fname}_c{c.id}"] for c in clauses)
         self.ns[f"{fname}_BY"] = {k: tuple(v) for k, v in by.items()}
         self.ns[f"{fname}_VAR"] = tuple(var)
@@ -246,11 +164,11 @@ class Engine:
         ns = self.ns
         steps = ns["STEPS"]
         if depth > ns["MAXDEPTH"]:
-            raise BudgetExceeded("depth", ns["MAXDEPTH"], _goal_text(key, args))
+            raise BudgetExceeded("depth", ns["MAXDEPTH"], goal_text(key, args))
         if steps > self.budgets.steps:
-            raise BudgetExceeded("steps", self.budgets.steps, _goal_text(key, args))
+            raise BudgetExceeded("steps", self.budgets.steps, goal_text(key, args))
         if time.perf_counter() > self._deadline:
-            raise BudgetExceeded("seconds", self.budgets.seconds, _goal_text(key, args))
+            raise BudgetExceeded("seconds", self.budgets.seconds, goal_text(key, args))
         ns["LIMIT"] = min(self.budgets.steps, steps + 20_000)
 
     # --- solving ---------------------------------------------------------------------
@@ -278,7 +196,7 @@ class Engine:
                     raise NotHornError(key or "?", lit.origin, lit.kind)
         for c in (goal.clause, *goal.aux):
             arity = len(c.head.args) if isinstance(c.head, Struct) else 0
-            codegen.predicate_source(em, names, c.key, arity, [c])
+            predicates.predicate_source(em, names, c.key, arity, [c])
         for name, value in em.values.items():
             self.ns[name] = value
         local = {c.key: names[c.key] for c in (goal.clause, *goal.aux)}
@@ -392,15 +310,6 @@ class Engine:
             count += 1
             if limit is not None and count >= limit:
                 return  # before asking for one more solution, which may not end well
-
-
-def _goal_text(key: str, args: tuple) -> str:
-    from posplan.planner.writer import term_text
-
-    name = key.rsplit("/", 1)[0]
-    if not args:
-        return term_text(name)
-    return term_text(Struct(name, tuple(resolve(a) for a in args)), max_chars=200)
 
 
 def values_of(values: list[Any]) -> list[Term]:

@@ -26,20 +26,15 @@ from posplan.planner.deep import depth_allowed
 from posplan.planner.engine import Engine
 from posplan.planner.records import PlanResult
 from posplan.planner.runtime import Ref, build, deref, resolve
-from posplan.planner.search import (
-    Goal,
-    PlanBudgets,
-    PlanFailed,
-    PlanningError,
-    SearchState,
-)
+from posplan.planner.search import SearchState
 from posplan.planner.solver import ConstraintSolver
+from posplan.planner.state import Goal, PlanBudgets, PlanFailed, PlanningError
 from posplan.planner.temporal import Difference
 from posplan.planner.timing import OrderingError, ordering
 from posplan.planner.world import World, fact_key
 from posplan.planner.writer import pretty
 
-__all__ = ["Goal", "PlanBudgets", "PlanFailed", "Planner"]
+__all__ = ["Goal", "PlanBudgets", "PlanFailed", "Planner", "PlanningError"]
 
 
 class Planner(SearchState):

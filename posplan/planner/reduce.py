@@ -115,7 +115,7 @@ def _reduce(state: SearchState, goal: Goal, rest, agent, inner, times, achieve_t
 
 
 def Goal_(kind: str, term: Any, goal: Goal, parent, agent) -> Goal:  # noqa: N802
-    from posplan.planner.search import Goal
+    from posplan.planner.state import Goal
 
     return Goal(kind, term, False, goal.origin, parent, goal.depth, agent)
 
@@ -172,7 +172,7 @@ def step_achieved(state: SearchState, goal: Goal, rest) -> Iterator[None]:
 
 def goal_key_of(inner: Any) -> tuple[str, str | None]:
     """The index key of an achieve goal's condition, and its first-argument key."""
-    from posplan.planner.search import runtime_first_key
+    from posplan.planner.state import runtime_first_key
 
     inner = deref(inner)
     if type(inner) is tuple:

@@ -9,15 +9,13 @@ that a step replaces and :meth:`SearchState.restore` puts back.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any
 
 from posplan.compiler.lower import ClauseScope
-from posplan.compiler.program import Literal, Origin, Program
-from posplan.compiler.terms import Str, Struct, Term, indicator
+from posplan.compiler.program import Literal, Program
+from posplan.compiler.terms import Struct, Term, indicator
 from posplan.dsl.parser import parse_goal
-from posplan.errors import PosplanError
-from posplan.planner.engine import Budgets, Engine
+from posplan.planner.engine import Engine
 from posplan.planner.records import (
     ChartEntry,
     Explanation,
@@ -28,104 +26,17 @@ from posplan.planner.records import (
 )
 from posplan.planner.runtime import Ref, build, deref, resolve
 from posplan.planner.solver import variables_of
+from posplan.planner.state import (
+    Action,
+    Goal,
+    PlanBudgets,
+    PlanningError,
+    Protected,
+)
 from posplan.planner.temporal import ORIGIN, Difference, SimpleTemporalNetwork
 from posplan.planner.timing import TIME, Clock, OrderingError, is_time
 from posplan.planner.world import World
 from posplan.planner.writer import pretty
-
-
-@dataclass(frozen=True)
-class PlanBudgets:
-    """Bounds on the search: planning steps, goal-tree depth, wall time [s], and for each
-    Horn query the planner asks, the engine's inference steps and nesting.
-    """
-
-    steps: int = 100_000
-    depth: int = 200
-    seconds: float = 60.0
-    query_steps: int = 10_000_000
-    query_depth: int = 100_000
-
-    def engine_budgets(self) -> Budgets:
-        return Budgets(self.query_steps, self.query_depth, self.seconds)
-
-
-class PlanFailed(PosplanError):
-    """No plan: ``explanation`` says which goal failed deepest and why."""
-
-    exit_code = 1
-
-    def __init__(self, explanation: Explanation) -> None:
-        super().__init__(explanation.render())
-        self.explanation = explanation
-
-    def render(self) -> str:
-        return self.explanation.render()
-
-
-class PlanningError(PosplanError):
-    """The search stopped: a budget ran out, or a literal cannot be planned with. The
-    message names the goal being reduced and the rule stack that led to it.
-    """
-
-
-@dataclass(slots=True)
-class Goal:
-    """A goal of the queue: a classified literal as a run-time term, the goal-tree node
-    it belongs under, and the agent of the rule that posed it (for re-achievement).
-    """
-
-    kind: str
-    term: Any
-    negated: bool
-    origin: Origin | None
-    parent: GoalNode
-    depth: int
-    agent: Any = None
-
-
-@dataclass(slots=True)
-class Protected:
-    """A protected condition (Table 6, *Protection*): ``fluent`` must hold from time point
-    ``start`` to ``end``; ``goal`` is what to achieve again if it is retracted.
-    """
-
-    fluent: Any
-    start: Any
-    end: Any
-    goal: Goal
-    agent: Any
-    node: GoalNode
-    restored_by: tuple[str, ...] = ()
-
-
-@dataclass(slots=True)
-class Action:
-    """An action of *CurrPlan*: the primitive's term and its time points."""
-
-    term: Any
-    primitive: str
-    start: Any
-    end: Any
-    origin: Origin | None
-    node: GoalNode
-
-
-def runtime_first_key(t: Any) -> str | None:
-    """:func:`~posplan.compiler.terms.first_arg_key` of a run-time compound term."""
-    if type(t) is not tuple or len(t) < 2:
-        return None
-    a = deref(t[1])
-    ta = type(a)
-    if ta is Ref:
-        return None
-    if ta is str:
-        return "a:" + a
-    if ta is int or ta is float:
-        return f"n:{a!r}"
-    if ta is Str:
-        return "s:" + a.value
-    return f"f:{a[0]}/{len(a) - 1}"
 
 
 class SearchState:

@@ -85,7 +85,8 @@ def fuzz_once(capsys, path: Path, goal: str, as_json: bool, most: int | None) ->
 @given(goal=goal_texts(), as_json=st.booleans(), most=st.none() | st.integers(1, 3))
 def test_random_goal_texts_get_an_answer_or_one_message(fixed_program, capsys, goal, as_json,
                                                         most):  # fmt: skip
-    fuzz_once(capsys, fixed_program, goal, as_json, most)
+    err = fuzz_once(capsys, fixed_program, goal, as_json, most)  # checks every promise
+    assert "Traceback" not in err
 
 
 # --- (b) random small programs with random goals -------------------------------------------

@@ -11,7 +11,7 @@ import pytest
 import posplan.planner.finite_domain as fd
 from posplan.compiler.compile import compile_rules, compile_text
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
-from posplan.planner.search import PlanningError
+from posplan.planner.state import PlanningError
 from posplan.planner.world import World
 from posplan.planner.writer import pretty
 from posplan.plugins import plugins
