@@ -197,8 +197,20 @@ def forward_chain(state: SearchState, producer: Any) -> None:
                 fact = resolve(head)
                 if not variables_of(fact):
                     new.append(build(fact, []))
-        if not [f for f in new if state.world.add(f, producer)]:
+        changed = False
+        for fact in new:
+            if fact_key(fact) in state.functional:
+                _replace_value(state, fact)
+            changed |= state.world.add(fact, producer)
+        if not changed:
             return
+
+
+def _replace_value(state: SearchState, fact: tuple) -> None:
+    """A fluent of one value at a time: a new value ends the old ones."""
+    for old in state.world.facts(fact_key(fact)):
+        if old != fact and old[1:-1] == fact[1:-1]:
+            state.world.remove(old)
 
 
 def _conjunction(state: SearchState, goals: list, negated: list) -> Iterator[None]:

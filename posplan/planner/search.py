@@ -13,7 +13,7 @@ from typing import Any
 
 from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Literal, Program
-from posplan.compiler.terms import Struct, Term, indicator
+from posplan.compiler.terms import Struct, Term, Var, indicator, slots_of
 from posplan.dsl.parser import parse_goal
 from posplan.planner.engine import Engine
 from posplan.planner.records import (
@@ -56,6 +56,7 @@ class SearchState:
         # achieves is a failure, not a constraint to defer.
         self.fluents = {indicator(e.fluent) for p in program.primitives.values()
                         for e in p.effects} | {c.key for c in program.deductions}  # fmt: skip
+        self.functional = functional_fluents(program)
         self.reset()
 
     def reset(self) -> None:
@@ -360,3 +361,26 @@ def _timed(t: Term, times: dict) -> Term:
 
 
 Literal  # noqa: B018 (imported for type hints)
+
+
+def functional_fluents(program: Program) -> set[str]:
+    """Fluents that hold of one value at a time: a primitive that initiates
+    ``f(A, B, New)`` and terminates ``f(A, B, _Old)`` (the prelude's motions, for
+    ``positioned-at``) says so; a deduction that concludes a new value then replaces the old.
+    """
+    out: set[str] = set()
+    for prim in program.primitives.values():
+        used = slots_of(prim.pattern)
+        for end in prim.effects:
+            fluent = end.fluent
+            if end.kind != "terminates" or not isinstance(fluent, Struct) or not fluent.args:
+                continue
+            last = fluent.args[-1]
+            if not isinstance(last, Var) or last.slot in used:
+                continue
+            for start in prim.effects:
+                f = start.fluent
+                same_place = isinstance(f, Struct) and f.name == fluent.name
+                if start.kind == "initiates" and same_place and f.args[:-1] == fluent.args[:-1]:
+                    out.add(indicator(fluent))
+    return out

@@ -156,11 +156,15 @@ def test_deduced_effects_stay_and_a_moved_part_leaves_its_old_place():
             "    happen(move(Ag, Ag.right_shoulder, Ag.right_hand, A), [T1, T2]),\n"
             "    happen(release(Ag, Ag.right_hand, Obj), [T2, T3]),\n"
             "    happen(move(Ag, Ag.right_shoulder, Ag.right_hand, B), [T3, T4]).\n")  # fmt: skip
-    result = plan(text, "carry(ag, block, shelf, home)")
+    world = "positioned-at(block, table). positioned-at(ag.right_hand, table)."
+    result = plan(text, "carry(ag, block, shelf, home)", world)
     facts = {pretty(f) for f in result.facts}
     assert "positioned-at(ag.right_hand, home)" in facts
     assert "positioned-at(ag.right_hand, shelf)" not in facts  # the hand moved on
     assert "positioned-at(block, shelf)" in facts  # put down there, and it stays
+    # A deduced position replaces the old one: the prelude's motions make positioned-at a
+    # fluent of one value at a time (they terminate the part's old place).
+    assert "positioned-at(block, table)" not in facts
     assert not any(f.startswith("holding(") for f in facts)
 
 
