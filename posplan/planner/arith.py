@@ -120,11 +120,11 @@ BINARY = {
     "max": lambda a, b: a if (a > b or (a == b and type(a) is float)) else b,
     "^": _power_caret,
     "**": _power_star,
-    ">>": lambda a, b: _shift(a, b, right=True),
-    "<<": lambda a, b: _shift(a, b, right=False),
-    "/\\": lambda a, b: _bits(a, b, "/\\") & b,
-    "\\/": lambda a, b: _bits(a, b, "\\/") | b,
-    "xor": lambda a, b: _bits(a, b, "xor") ^ b,
+    ">>": lambda a, b: _on_ints(">>", a, b) and a >> b,
+    "<<": lambda a, b: _on_ints("<<", a, b) and a << b,
+    "/\\": lambda a, b: _on_ints("/\\", a, b) and a & b,
+    "\\/": lambda a, b: _on_ints("\\/", a, b) and a | b,
+    "xor": lambda a, b: _on_ints("xor", a, b) and a ^ b,
     "atan2": lambda a, b: math.atan2(a, b),
     "atan": lambda a, b: math.atan2(a, b),
 }
@@ -153,7 +153,7 @@ UNARY = {
     "floor": lambda a: math.floor(a),
     "ceiling": lambda a: math.ceil(a),
     "round": lambda a: a if type(a) is int else int(math.copysign(math.floor(abs(a) + 0.5), a)),
-    "\\": lambda a: ~_bits(a, 0, "\\"),
+    "\\": lambda a: _on_ints("\\", a, 0) and ~a,
 }
 
 CONSTANTS = {
@@ -172,14 +172,10 @@ def _real(fn, a: Any) -> float:
         raise EvalError("evaluation_error", f"undefined: {fn.__name__}({a!r})") from None
 
 
-def _bits(a: Any, b: Any, name: str) -> int:
+def _on_ints(name: str, a: Any, b: Any) -> bool:
+    """True for two integers (so ``and`` goes on to the operation), else a type error."""
     _need_ints(name, a, b)
-    return a
-
-
-def _shift(a: Any, b: Any, right: bool) -> int:
-    _need_ints(">>" if right else "<<", a, b)
-    return a >> b if right else a << b
+    return True
 
 
 def evaluate(t: Any) -> int | float:

@@ -214,10 +214,6 @@ def resolve(t: Any, names: dict[int, Var] | None = None) -> Term:
     return results[0]
 
 
-def is_callable(t: Any) -> bool:
-    return type(t) is str or type(t) is tuple
-
-
 def type_rank(t: Any) -> int:
     """The standard order of terms as SWI-Prolog 9 has it: Var < Number < String < Atom <
     Compound (its strings sort before its atoms).
@@ -286,8 +282,3 @@ def _compare_top(a: Any, b: Any) -> int | None:
     if a[0] != b[0]:
         return -1 if a[0] < b[0] else 1
     return None
-
-
-def variant_equal(a: Any, b: Any) -> bool:
-    """``a == b`` in Prolog's sense: identical terms, the same variables."""
-    return compare(a, b) == 0

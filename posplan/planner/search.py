@@ -116,9 +116,6 @@ class SearchState:
         self._node_changes.append((node, "how", node.how))
         node.how = how
 
-    def restore_bindings(self, mark: tuple) -> None:
-        self.undo_to(mark[0])
-
     def undo_to(self, length: int) -> None:
         trail = self.trail
         while len(trail) > length:
@@ -265,14 +262,6 @@ class SearchState:
         if not (type(tail) is tuple and tail[0] == "[|]" and deref(tail[2]) == "[]"):
             return None
         return first, tail[1]
-
-    @staticmethod
-    def interval_term(times: tuple[Any, Any]) -> Any:
-        return ("[|]", times[0], ("[|]", times[1], "[]"))
-
-    @staticmethod
-    def is_bound_time(t: Any) -> bool:
-        return is_time(deref(t))
 
     def protect(self, fluent: Any, times, goal: Goal, agent: Any, node: GoalNode) -> bool:
         """Table 6 step 2.3: the matched condition must hold over ``times`` (time terms,

@@ -9,7 +9,6 @@ is read as a linear expression over such points and becomes one bounded differen
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from posplan.planner.arith import EvalError, evaluate
@@ -106,8 +105,3 @@ def ordering(op: str, left: Any, right: Any, clock: Clock) -> Difference:
     if op in ("=", "=:="):
         return Difference(i, j, lo=bound, hi=bound)
     raise OrderingError(f"`{op}` is not an ordering")
-
-
-def seconds_between(stn: SimpleTemporalNetwork, times: dict[Any, float], point: Any) -> float:
-    value = times.get(Clock.key(point), 0.0)
-    return 0.0 if math.isinf(value) else value
