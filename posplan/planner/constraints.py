@@ -182,4 +182,4 @@ def _labels(state: SearchState, slots: dict[int, Ref]) -> tuple[str, ...]:
 
 
 def _values_text(values: dict[str, str]) -> str:
-    return ", ".join(f"{k} = {v}" for k, v in values.items())
+    return ", ".join(f"{k} = {v}" for k, v in values.items()) or "satisfied as it stands"

@@ -38,6 +38,13 @@ class GoalNode:
     up: GoalNode | None = field(default=None, repr=False)
 
     @property
+    def prefix(self) -> str:
+        """How the literal was written before its term: ``?``, ``?not ``, ``\\+ `` or nothing."""
+        if self.kind == "query":
+            return "?not " if self.negated else "?"
+        return "\\+ " if self.negated else ""
+
+    @property
     def rule_name(self) -> str | None:
         if self.rule is None:
             return None
@@ -46,7 +53,7 @@ class GoalNode:
     def to_json(self) -> dict[str, object]:
         out: dict[str, object] = {
             "kind": self.kind,
-            "goal": ("\\+ " if self.negated else "") + pretty(self.term),
+            "goal": self.prefix + pretty(self.term),
             "how": self.how,
         }
         if self.rule is not None:
@@ -61,7 +68,7 @@ class GoalNode:
 
     def render(self, indent: int = 0) -> str:
         rule = f"  [{self.rule_name}]" if self.rule is not None else ""
-        neg = "\\+ " if self.negated else ""
+        neg = self.prefix
         lines = [f"{'  ' * indent}{self.kind} {neg}{pretty(self.term)} ({self.how}){rule}"]
         lines.extend(f"{'  ' * (indent + 1)}- {note}" for note in self.notes)
         lines.extend(c.render(indent + 1) for c in self.children)
