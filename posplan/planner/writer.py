@@ -96,25 +96,28 @@ def term_text(t: Term, max_chars: int | None = None) -> str:
     return text
 
 
-def _write(t: Term, out: list[str]) -> None:
-    """Append the text of ``t``; iterative (a work stack of terms and literal text), so
-    deeply nested terms are written too.
+def _write(t: Term, out: list[str], pretty: bool = False) -> None:
+    """Append the text of ``t``: canonical Prolog, or with ``pretty`` posplan's notation
+    (see :func:`pretty`). Iterative (a work stack of literal text and ``(term, top)``
+    pairs), so deeply nested terms are written too.
     """
-    work: list[object] = [t]
+    work: list[object] = [(t, True)]
     while work:
-        x = work.pop()
-        if type(x) is _Text:
-            out.append(x.text)
-        elif isinstance(x, Var):
+        item = work.pop()
+        if type(item) is _Text:
+            out.append(item.text)
+            continue
+        x, top = item  # type: ignore[misc]
+        if isinstance(x, Var):
             out.append(var_name(x.slot))
         elif isinstance(x, str):
-            out.append(quote_atom(x))
+            out.append(_rules_atom(x) if pretty else quote_atom(x))
         elif isinstance(x, Str):
             out.append('"' + _escape(x.value, '"') + '"')
         elif isinstance(x, Struct):
-            work.extend(reversed(_parts(x)))
+            work.extend(reversed(_parts(x, top, pretty)))
         elif isinstance(x, float):
-            out.append(float_text(x))
+            out.append(_pretty_float(x) if pretty else float_text(x))
         else:
             out.append(int_text(x))  # type: ignore[arg-type]
 
@@ -128,28 +131,44 @@ class _Text:
         self.text = text
 
 
-def _parts(t: Struct) -> list[object]:
-    """The pieces of a compound term, in order: text and subterms."""
+def _parts(t: Struct, top: bool, pretty: bool) -> list[object]:
+    """The pieces of a compound term, in order: text, and ``(subterm, top)`` pairs (an
+    operand of an infix operator is not at the top, so it is bracketed if infix itself).
+    """
+    comma = _Text(", " if pretty else ",")
     if t.name == CONS and len(t.args) == 2:
         items, tail = list_items(t)
         parts: list[object] = [_Text("[")]
         for i, item in enumerate(items):
             if i:
-                parts.append(_Text(","))
-            parts.append(item)
+                parts.append(comma)
+            parts.append((item, True))
         if tail != NIL:
-            parts.extend([_Text("|"), tail])
+            parts.extend([_Text(" | " if pretty else "|"), (tail, True)])
         parts.append(_Text("]"))
         return parts
     if t.name == "$t" and len(t.args) == 1:  # a time point of the planner
         return [_Text(f"t{t.args[0]}")]
-    parts = [_Text(quote_atom(t.name) + "(")]
+    if pretty and t.name == "$part" and len(t.args) == 2:
+        return [(t.args[0], False), _Text("."), (t.args[1], False)]
+    if pretty and t.name in INFIX and len(t.args) == 2:
+        infix = [(t.args[0], False), _Text(f" {t.name} "), (t.args[1], False)]
+        return infix if top else [_Text("("), *infix, _Text(")")]
+    name = _rules_atom(t.name) if pretty else quote_atom(t.name)
+    parts = [_Text(name + "(")]
     for i, arg in enumerate(t.args):
         if i:
-            parts.append(_Text(","))
-        parts.append(arg)
+            parts.append(comma)
+        parts.append((arg, True))
     parts.append(_Text(")"))
     return parts
+
+
+def _pretty_float(x: float) -> str:
+    """A float for reports: whole seconds as ``2``, others as Python writes them."""
+    if x - x == 0 and x == int(x) and abs(x) < 1e15:
+        return f"{x:g}"
+    return repr(x) if x - x == 0 else float_text(x)
 
 
 def int_text(n: int) -> str:
@@ -201,55 +220,8 @@ def pretty(t: Term, max_chars: int | None = None) -> str:
     paths dotted (``ag.right_hand``), time points ``t3``, hyphenated atoms bare.
     """
     out: list[str] = []
-    _pretty(t, out, top=True)
+    _write(t, out, pretty=True)
     text = "".join(out)
     if max_chars is not None and len(text) > max_chars:
         return text[: max_chars - 3] + "..."
     return text
-
-
-def _pretty(t: Term, out: list[str], top: bool = False) -> None:
-    if isinstance(t, Var):
-        out.append(var_name(t.slot))
-    elif isinstance(t, str):
-        out.append(_rules_atom(t))
-    elif isinstance(t, Str):
-        out.append('"' + _escape(t.value, '"') + '"')
-    elif isinstance(t, float):
-        out.append(f"{t:g}" if t == int(t) and abs(t) < 1e15 else repr(t))
-    elif isinstance(t, Struct):
-        if t.name == CONS and len(t.args) == 2:
-            items, tail = list_items(t)
-            out.append("[")
-            for i, item in enumerate(items):
-                if i:
-                    out.append(", ")
-                _pretty(item, out, top=True)
-            if tail != NIL:
-                out.append(" | ")
-                _pretty(tail, out, top=True)
-            out.append("]")
-        elif t.name == "$t" and len(t.args) == 1:
-            out.append(f"t{t.args[0]}")
-        elif t.name == "$part" and len(t.args) == 2:
-            _pretty(t.args[0], out)
-            out.append(".")
-            _pretty(t.args[1], out)
-        elif t.name in INFIX and len(t.args) == 2:
-            if not top:
-                out.append("(")
-            _pretty(t.args[0], out)
-            out.append(f" {t.name} ")
-            _pretty(t.args[1], out)
-            if not top:
-                out.append(")")
-        else:
-            out.append(_rules_atom(t.name))
-            out.append("(")
-            for i, arg in enumerate(t.args):
-                if i:
-                    out.append(", ")
-                _pretty(arg, out, top=True)
-            out.append(")")
-    else:
-        out.append(str(t))
