@@ -104,7 +104,7 @@ def _reduce(state: SearchState, goal: Goal, rest, agent, inner, times, achieve_t
         # Once the body is reduced, the achieved condition is protected (Table 6's
         # Protection holds "achieved goal conditions") if the world shows it holds.
         end = state.interval_items(deref(call)[3])
-        done = Goal_("achieved", (inner, end[1] if end else times[1]), goal, node, agent)
+        done = _follow_up("achieved", (inner, end[1] if end else times[1]), goal, node, agent)
         queue = state.push_body(clause.body, frame, node, (done, rest), agent,
                                 clause.var_names)  # fmt: skip
         state.last_reason = None
@@ -114,7 +114,8 @@ def _reduce(state: SearchState, goal: Goal, rest, agent, inner, times, achieve_t
     state.fail(goal, f"no alternative achieves {state.text(inner)}", alternatives)
 
 
-def Goal_(kind: str, term: Any, goal: Goal, parent, agent) -> Goal:  # noqa: N802
+def _follow_up(kind: str, term: Any, goal: Goal, parent, agent) -> Goal:
+    """A goal the planner adds after ``goal`` (the protection of what a rule achieved)."""
     from posplan.planner.state import Goal
 
     return Goal(kind, term, False, goal.origin, parent, goal.depth, agent)

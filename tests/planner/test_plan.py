@@ -316,3 +316,11 @@ def test_planning_leaves_the_world_and_the_trail_as_they_were():
     assert planner.trail == []
     # So the same planner plans the same way twice.
     assert planner.plan_task("close-first(ag, T)").chart == first.chart
+
+
+def test_plan_task_is_the_pipeline_stage_in_one_call():
+    from posplan.planner.plan import plan_task
+
+    world = World.from_text("door-open. tool(hammer).")
+    result = plan_task(program("tools"), "fetch-and-close(ag, T)", world=world)
+    assert chart(result) == [("fetch(ag, hammer)", 0.0, 2.0), ("close-door(ag)", 2.0, 3.0)]
