@@ -1,0 +1,228 @@
+"""Forward kinematics of the figure, written once for numpy and for CasADi.
+
+:func:`walk` is the kinematic definition: it visits the joints in topological order and, for
+each, places its origin at the parent's origin plus the parent's rotation of its offset, then
+applies its degrees of freedom in order (a translation along, or a rotation about, its axis in
+the current frame). It is generic over the arithmetic it uses (:class:`NumpyOps` here,
+:class:`~posplan.body.symbolic.CasadiOps` for the symbolic model), so that the numeric and the
+symbolic kinematics cannot drift apart.
+
+:class:`Pose` evaluates it numerically for a posture and gives world positions of control
+points and vectors, their analytic Jacobians with respect to the posture parameters (for a
+rotation about world axis a through point c, ∂x/∂θ = a × (x − c); for a translation along a,
+∂x/∂θ = a; then ∂/∂q = ∂/∂θ · B), and the whole-body centre of mass with its Jacobian.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from math import cos, sin
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from posplan.body.model import Body
+
+
+class Ops(Protocol):
+    """The arithmetic :func:`walk` needs: 3×3 rotations, 3-vectors and their products."""
+
+    def identity(self) -> Any: ...
+    def zero(self) -> Any: ...
+    def rotation(self, axis: np.ndarray, angle: Any) -> Any: ...
+    def compose(self, a: Any, b: Any) -> Any: ...
+    def apply(self, r: Any, v: Any) -> Any: ...
+    def add(self, a: Any, b: Any) -> Any: ...
+    def scale(self, v: Any, s: Any) -> Any: ...
+
+
+class NumpyOps:
+    """Numeric arithmetic for :func:`walk` (floats and numpy arrays)."""
+
+    def identity(self) -> np.ndarray:
+        return np.eye(3)
+
+    def zero(self) -> np.ndarray:
+        return np.zeros(3)
+
+    def rotation(self, axis: np.ndarray, angle: float) -> np.ndarray:
+        # Rodrigues' formula, R = I + sin θ K + (1 − cos θ) K², for a unit axis.
+        x, y, z = axis
+        c, s = cos(angle), sin(angle)
+        t = 1.0 - c
+        return np.array([
+            [c + t * x * x, t * x * y - s * z, t * x * z + s * y],
+            [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
+            [t * x * z - s * y, t * y * z + s * x, c + t * z * z],
+        ])
+
+    def compose(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return a @ b
+
+    def apply(self, r: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return r @ v
+
+    def add(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return a + b
+
+    def scale(self, v: np.ndarray, s: float) -> np.ndarray:
+        return v * s
+
+
+NUMPY = NumpyOps()
+
+
+def walk(
+    body: Body,
+    theta: Sequence[Any],
+    ops: Ops,
+    joints: Iterable[int],
+    known: dict[int, tuple[Any, Any]] | None = None,
+) -> tuple[dict[int, tuple[Any, Any]], dict[int, tuple[Any, Any]]]:
+    """Joint frames and degree-of-freedom axes for joint values ``theta`` (one per entry of
+    ``body.dofs``).
+
+    ``joints`` are visited in order; each one's parent must be visited before it or be in
+    ``known`` (frames computed earlier). Returns ``frames`` (joint → world rotation of its
+    frame after its own degrees of freedom, world position of its origin) and ``axes``
+    (dof → world axis, world point on the axis) with the axis taken in the frame the degree
+    of freedom acts in.
+    """
+    frames: dict[int, tuple[Any, Any]] = dict(known or {})
+    axes: dict[int, tuple[Any, Any]] = {}
+    dof_lists = _dofs_by_joint(body)
+    for j in joints:
+        parent = int(body.parent[j])
+        if parent < 0:
+            rot, pos = ops.identity(), ops.zero()
+        else:
+            prot, ppos = frames[parent]
+            rot, pos = prot, ops.add(ppos, ops.apply(prot, body.offsets[j]))
+        for d in dof_lists[j]:
+            axis = body.dof_axis[d]
+            world_axis = ops.apply(rot, axis)
+            axes[d] = (world_axis, pos)
+            if body.dof_is_rotation[d]:
+                rot = ops.compose(rot, ops.rotation(axis, theta[d]))
+            else:
+                pos = ops.add(pos, ops.scale(world_axis, theta[d]))
+        frames[j] = (rot, pos)
+    return frames, axes
+
+
+def _dofs_by_joint(body: Body) -> list[list[int]]:
+    cached = body.__dict__.get("_dofs_by_joint")
+    if cached is None:
+        cached = [[] for _ in body.joints]
+        for d, j in enumerate(body.dof_joint):
+            cached[int(j)].append(d)
+        body.__dict__["_dofs_by_joint"] = cached
+    return cached
+
+
+def ancestor_dofs(body: Body) -> list[np.ndarray]:
+    """For each joint, the degrees of freedom that move its frame (its own and its
+    ancestors'), as an index array.
+    """
+    cached = body.__dict__.get("_ancestor_dofs")
+    if cached is None:
+        by_joint = _dofs_by_joint(body)
+        cached = [
+            np.array(sorted(d for a in body.ancestors[j] for d in by_joint[a]), dtype=int)
+            for j in range(len(body.joints))
+        ]
+        body.__dict__["_ancestor_dofs"] = cached
+    return cached
+
+
+class Pose:
+    """The figure in posture ``q`` (numeric forward kinematics of every joint, or of the
+    body without the fingers when ``hands`` is false).
+    """
+
+    def __init__(self, body: Body, q: np.ndarray, hands: bool = True) -> None:
+        self.body = body
+        self.q = np.asarray(q, dtype=float)
+        theta = body.coupling @ self.q
+        count = len(body.joints) if hands else body.body_joints
+        frames, axes = walk(body, theta, NUMPY, range(count))
+        self.rotations = np.array([frames[j][0] for j in range(count)])
+        self.positions = np.array([frames[j][1] for j in range(count)])
+        n_dofs = len(body.dofs)
+        self.axes = np.zeros((n_dofs, 3))
+        self.anchors = np.zeros((n_dofs, 3))
+        for d, (axis, anchor) in axes.items():
+            self.axes[d], self.anchors[d] = axis, anchor
+
+    # -- positions ------------------------------------------------------------------------
+
+    def local_point(self, joint: int, offset: Sequence[float]) -> np.ndarray:
+        return self.positions[joint] + self.rotations[joint] @ np.asarray(offset, dtype=float)
+
+    def point(self, name: str) -> np.ndarray:
+        """A control point's world position [m]."""
+        if name == "com":
+            return self.com()
+        cp = self.body.point(name)
+        return self.local_point(cp.joint, cp.offset)
+
+    def vector(self, name: str) -> np.ndarray:
+        """A control vector's world direction (unit)."""
+        cv = self.body.vector(name)
+        if cv.between is not None:
+            d = self.point(cv.between[1]) - self.point(cv.between[0])
+            return d / np.linalg.norm(d)
+        return self.rotations[cv.joint] @ np.asarray(cv.direction)
+
+    def com(self) -> np.ndarray:
+        """The whole-body centre of mass, Σ mᵢ cᵢ / M [m]."""
+        total = np.zeros(3)
+        for s in self.body.segments:
+            total += s.mass * self.local_point(s.joint, s.com)
+        return total / self.body.total_mass
+
+    # -- Jacobians ------------------------------------------------------------------------
+
+    def _dof_jacobian(self, joint: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        dofs = ancestor_dofs(self.body)[joint]
+        axes = self.axes[dofs]
+        moment = np.cross(axes, x - self.anchors[dofs])
+        cols = np.where(self.body.dof_is_rotation[dofs, None], moment, axes)
+        return dofs, cols
+
+    def point_jacobian(self, name: str, params: Sequence[int] | None = None) -> np.ndarray:
+        """∂x/∂q of a control point (3 × number of parameters, or of ``params``) [m/rad]."""
+        if name == "com":
+            return self.com_jacobian(params)
+        cp = self.body.point(name)
+        dofs, cols = self._dof_jacobian(cp.joint, self.local_point(cp.joint, cp.offset))
+        return cols.T @ self._coupling(dofs, params)
+
+    def vector_jacobian(self, name: str, params: Sequence[int] | None = None) -> np.ndarray:
+        """∂v/∂q of a control vector (3 × parameters) [1/rad]."""
+        cv = self.body.vector(name)
+        if cv.between is not None:
+            a, b = cv.between
+            d = self.point(b) - self.point(a)
+            length = np.linalg.norm(d)
+            u = d / length
+            jd = self.point_jacobian(b, params) - self.point_jacobian(a, params)
+            return (np.eye(3) - np.outer(u, u)) @ jd / length
+        dofs = ancestor_dofs(self.body)[cv.joint]
+        v = self.rotations[cv.joint] @ np.asarray(cv.direction)
+        cols = np.cross(self.axes[dofs], v) * self.body.dof_is_rotation[dofs, None]
+        return cols.T @ self._coupling(dofs, params)
+
+    def com_jacobian(self, params: Sequence[int] | None = None) -> np.ndarray:
+        """∂com/∂q, Σ mᵢ ∂cᵢ/∂q / M (3 × parameters) [m/rad]."""
+        n = len(self.body.params) if params is None else len(params)
+        total = np.zeros((3, n))
+        for s in self.body.segments:
+            dofs, cols = self._dof_jacobian(s.joint, self.local_point(s.joint, s.com))
+            total += s.mass * (cols.T @ self._coupling(dofs, params))
+        return total / self.body.total_mass
+
+    def _coupling(self, dofs: np.ndarray, params: Sequence[int] | None) -> np.ndarray:
+        b = self.body.coupling[dofs]
+        return b if params is None else b[:, list(params)]
