@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from posplan import __version__
+from posplan.cli_body import add_body_command
 from posplan.cli_query import add_query_command
 from posplan.compiler import check_rules
 from posplan.compiler.imports import stdlib_dir
@@ -169,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_compile)
 
     add_query_command(sub)
+    add_body_command(sub)
 
     p = sub.add_parser("fmt", help="print rule files in canonical layout")
     p.add_argument("files", nargs="+", metavar="FILE")

@@ -91,24 +91,39 @@ def walk(
     """
     frames: dict[int, tuple[Any, Any]] = dict(known or {})
     axes: dict[int, tuple[Any, Any]] = {}
-    dof_lists = _dofs_by_joint(body)
+    plan = _plan(body)
     for j in joints:
-        parent = int(body.parent[j])
+        parent, offset, dofs = plan[j]
         if parent < 0:
             rot, pos = ops.identity(), ops.zero()
         else:
             prot, ppos = frames[parent]
-            rot, pos = prot, ops.add(ppos, ops.apply(prot, body.offsets[j]))
-        for d in dof_lists[j]:
-            axis = body.dof_axis[d]
+            rot, pos = prot, ops.add(ppos, ops.apply(prot, offset))
+        for d, axis, rotates in dofs:
             world_axis = ops.apply(rot, axis)
             axes[d] = (world_axis, pos)
-            if body.dof_is_rotation[d]:
+            if rotates:
                 rot = ops.compose(rot, ops.rotation(axis, theta[d]))
             else:
                 pos = ops.add(pos, ops.scale(world_axis, theta[d]))
         frames[j] = (rot, pos)
     return frames, axes
+
+
+def _plan(body: Body) -> list[tuple[int, np.ndarray, list[tuple[int, np.ndarray, bool]]]]:
+    """Per joint: its parent, its offset and its degrees of freedom (index, axis, whether a
+    rotation), read once from the body's arrays so that :func:`walk` does no indexing.
+    """
+    cached = body.__dict__.get("_walk_plan")
+    if cached is None:
+        by_joint = _dofs_by_joint(body)
+        cached = [
+            (int(body.parent[j]), body.offsets[j],
+             [(d, body.dof_axis[d], bool(body.dof_is_rotation[d])) for d in by_joint[j]])
+            for j in range(len(body.joints))
+        ]
+        body.__dict__["_walk_plan"] = cached
+    return cached
 
 
 def _dofs_by_joint(body: Body) -> list[list[int]]:

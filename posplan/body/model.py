@@ -16,7 +16,7 @@ selects the parameters of the chain between it and the control part (:meth:`Body
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import replace
 from functools import cached_property
 
 import numpy as np
@@ -67,6 +67,8 @@ class Body:
         for k, (_, d) in enumerate(dofs):
             coupling[k, self.param_index[d.param]] = d.weight
         self.coupling = _frozen(coupling)
+        #: The posture parameter that drives each degree of freedom.
+        self.dof_param = _frozen(np.array([self.param_index[d.param] for _, d in dofs]))
         self.lower = _frozen(np.array([p.limits[0] for p in self.params]))
         self.upper = _frozen(np.array([p.limits[1] for p in self.params]))
         self.comfort_lower = _frozen(np.array([p.comfortable[0] for p in self.params]))
@@ -74,7 +76,7 @@ class Body:
         #: Joints of the body proper; the finger joints come after them.
         self.body_joints = sum(1 for j in self.joints if not j.hand)
         self.neutral_positions = _frozen(self._neutral_positions())
-        self.segments: tuple[Segment, ...] = mass_segments(self)
+        self.segments: tuple[Segment, ...] = _normalised(mass_segments(self), m.mass)
         self.points: dict[str, ControlPoint] = control_points(self)
         self.vectors: dict[str, ControlVector] = control_vectors(self)
 
@@ -168,8 +170,8 @@ class Body:
         return frozenset([0, *(self.joint_index[n] for n in names)])
 
     def _params_of(self, joints: set[int] | frozenset[int]) -> list[int]:
-        dofs = [k for k, j in enumerate(self.dof_joint) if j in joints]
-        return sorted({int(np.flatnonzero(self.coupling[k])[0]) for k in dofs})
+        return sorted({int(self.dof_param[k]) for k, j in enumerate(self.dof_joint)
+                       if j in joints})
 
     def _neutral_positions(self) -> np.ndarray:
         pos = np.zeros((len(self.joints), 3))
@@ -193,6 +195,14 @@ def build_body(
     (ANSUR II); see :func:`~posplan.body.anthropometry.measures` for the defaults and errors.
     """
     return Body(measures(stature, mass, sex, percentile))
+
+
+def _normalised(segments: tuple[Segment, ...], mass: float) -> tuple[Segment, ...]:
+    """The segments with their masses scaled to sum to ``mass`` [kg]: de Leva's rounded
+    female percentages sum to 99.99 %, not 100 %.
+    """
+    scale = mass / sum(s.mass for s in segments)
+    return tuple(replace(s, mass=s.mass * scale) for s in segments)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

@@ -1,0 +1,205 @@
+"""Bounded descent on the weighted sum of potentials (paper §3.2–3.3; Zhao & Badler 1989).
+
+The positioner minimises Σ P_i(q) = ½ Σ ‖r_i(q)‖² over the active parameters within their
+joint limits, using the analytic gradients ∇P_i = J_iᵀ r_i. Each step is a damped
+Gauss–Newton step for the goals' potentials that keeps the constraints' residuals on their
+linearisation: min ½‖r_g + J_g δ‖² + ½λ‖δ‖² subject to r_c + J_c δ = 0 for the fixed feet and
+for every constraint that is currently violated (a Gauss–Newton SQP step). The constraints
+stay in the sum as stiff penalties, and a step is accepted only when the sum decreases; but
+because the step itself honours them, the stiffness does not slow the descent down. A
+parameter at a limit is held there when the step would push it further out; the rest of the
+step is clipped into the limits.
+
+With the §3.3 remedy (:mod:`posplan.solvers.remedy`) the goals' part of the step is computed
+from their forces after joint allocation: goal i sees only the joints allotted to it (its
+Jacobian's other columns zeroed) and its force is rescaled to its original magnitude, so that
+competing goals no longer cancel on a shared joint. Where the remedied step does not lower the
+sum, the plain step is tried, so the remedy never stalls a descent the plain one could make.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from posplan.solvers.problem import VECTOR_SCALE, FeetFixed, PointGoal
+from posplan.solvers.remedy import allocate
+from posplan.solvers.terms import HARD, Potentials, TermValue
+
+System = Callable[[list[TermValue], np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass
+class Descent:
+    """The end of one descent: active values ``x``, the potentials there, whether every goal
+    and constraint is met, and the work done.
+    """
+
+    x: np.ndarray
+    terms: list[TermValue]
+    cost: float
+    met: bool
+    iterations: int
+    evaluations: int
+
+
+def met(pot: Potentials, terms: list[TermValue]) -> bool:
+    """Every goal within its tolerance and every penalty within its constraint's tolerance."""
+    problem = pot.problem
+    for goal, term in zip(problem.goals, terms):
+        scale = np.sqrt(goal.weight) * (1.0 if isinstance(goal, PointGoal) else VECTOR_SCALE)
+        # For vectors ‖v − d‖ ≈ angle for small angles; the judge checks the exact angle.
+        if np.linalg.norm(term.r) > scale * goal.tolerance * 0.999:
+            return False
+    tolerance = {c.name: getattr(c, "tolerance", 1e-4) for c in problem.constraints}
+    feet = next((c.tolerance for c in problem.constraints if isinstance(c, FeetFixed)), 1e-3)
+    hard = np.sqrt(HARD)
+    for term in terms[len(problem.goals):]:
+        if term.name.endswith("foot fixed"):
+            worst = np.max(np.linalg.norm(term.r.reshape(-1, 3), axis=1)) / hard
+            if worst > 0.5 * feet:
+                return False
+        elif term.name == "balance":
+            if np.any(term.r > 0):
+                return False
+        elif np.any(term.r / hard > 0.5 * tolerance.get(term.name, 1e-4)):
+            return False
+    return True
+
+
+def descend(
+    pot: Potentials,
+    x0: np.ndarray,
+    remedy: bool = False,
+    max_iterations: int = 200,
+) -> Descent:
+    """Descend from ``x0`` until everything is met, the steps vanish, or no step lowers the
+    sum (a minimum, perhaps a local one); see the module docstring.
+    """
+    lower, upper = pot.problem.lower, pot.problem.upper
+    n_goals = len(pot.problem.goals)
+    x = np.clip(np.asarray(x0, dtype=float), lower, upper)
+    terms = pot.evaluate(x)
+    cost = pot.cost(terms)
+    evaluations, iterations, damping = 1, 0, 1e-4
+    done = met(pot, terms)
+    systems: tuple[System, ...] = (_remedied, _plain) if remedy else (_plain,)
+    while not done and iterations < max_iterations:
+        iterations += 1
+        goals = terms[:n_goals]
+        hard_J, hard_r = _hard_rows(terms[n_goals:])
+        at_lower, at_upper = x <= lower + 1e-12, x >= upper - 1e-12
+        accepted, moved = False, 0.0
+        while not accepted and damping < 1e10:
+            for system in systems:
+                step, free = _bounded_step(system, goals, hard_J, hard_r, at_lower, at_upper,
+                                           damping)
+                if step is None:
+                    continue
+                trial = x.copy()
+                trial[free] += step
+                np.clip(trial, lower, upper, out=trial)
+                trial_terms = pot.evaluate(trial)
+                evaluations += 1
+                trial_cost = pot.cost(trial_terms)
+                if trial_cost < cost:
+                    moved = float(np.max(np.abs(trial - x)))
+                    x, terms, cost = trial, trial_terms, trial_cost
+                    accepted = True
+                    break
+            if not accepted:
+                damping *= 8.0
+        if not accepted:
+            break
+        damping = max(damping / 4.0, 1e-10)
+        done = met(pot, terms)
+        if moved < 1e-13:
+            break
+    return Descent(x, terms, cost, done, iterations, evaluations)
+
+
+def _hard_rows(constraints: list[TermValue]) -> tuple[np.ndarray, np.ndarray]:
+    """The constraint rows the step must honour: the feet's, and every violated one's."""
+    rows_J, rows_r = [], []
+    for t in constraints:
+        keep = slice(None) if t.name.endswith("foot fixed") else t.r != 0
+        rows_J.append(t.J[keep])
+        rows_r.append(t.r[keep])
+    if not rows_J:
+        return np.zeros((0, 0)), np.zeros(0)
+    return np.vstack(rows_J), np.concatenate(rows_r)
+
+
+def _bounded_step(
+    system: System,
+    goals: list[TermValue],
+    hard_J: np.ndarray,
+    hard_r: np.ndarray,
+    at_lower: np.ndarray,
+    at_upper: np.ndarray,
+    damping: float,
+) -> tuple[np.ndarray | None, np.ndarray]:
+    """The step over the parameters not held at a limit: a parameter at its limit joins the
+    step unless the step would push it further out.
+    """
+    free = np.ones(len(at_lower), dtype=bool)
+    for _ in range(6):
+        if not free.any():
+            return None, free
+        H, g = system(goals, free)
+        C = hard_J[:, free] if len(hard_r) else np.zeros((0, int(free.sum())))
+        step = _constrained_step(H, g, C, hard_r, damping)
+        outward = (at_lower[free] & (step < 0)) | (at_upper[free] & (step > 0))
+        if not outward.any():
+            return step, free
+        free[np.flatnonzero(free)[outward]] = False
+    return None, free
+
+
+def _constrained_step(H: np.ndarray, g: np.ndarray, C: np.ndarray, c: np.ndarray,
+                      damping: float) -> np.ndarray:
+    """δ minimising ½ δᵀ(H + λI)δ + gᵀδ subject to C δ = −c, by the null-space method: the
+    least-norm δ₀ with C δ₀ = −c, plus the best step within C's null space. The feet's rows
+    depend on each other (three points fix a foot's six degrees of freedom), so C's rank is
+    taken from its singular values.
+    """
+    n = len(g)
+    # Levenberg's damping, λ I, not Marquardt's λ diag(JᵀJ): the goals' scales are alike,
+    # and a diagonal scaling would hold back coupled motions such as the pelvis with the legs.
+    A = H + damping * np.eye(n)
+    if len(c) == 0:
+        return -np.linalg.solve(A, g)
+    U, S, Vt = np.linalg.svd(C, full_matrices=True)
+    rank = int(np.sum(S > S[0] * 1e-9)) if len(S) and S[0] > 0 else 0
+    particular = -(Vt[:rank].T @ ((U[:, :rank].T @ c) / S[:rank]))
+    N = Vt[rank:].T
+    if N.shape[1] == 0:
+        return particular
+    z = np.linalg.solve(N.T @ A @ N, -(N.T @ (g + A @ particular)))
+    return particular + N @ z
+
+
+def _plain(goals: list[TermValue], free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The goals' Gauss–Newton model over the free parameters: JᵀJ and Jᵀr."""
+    J = np.vstack([t.J[:, free] for t in goals])
+    r = np.concatenate([t.r for t in goals])
+    return J.T @ J, J.T @ r
+
+
+def _remedied(goals: list[TermValue], free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The goals' model after the §3.3 joint allocation: each goal's Jacobian columns for
+    joints it lost are zeroed, and its gradient is rescaled to its original magnitude.
+    """
+    live = [t for t in goals if np.any(t.r)]
+    if len(live) < 2:
+        return _plain(goals, free)
+    mask, scale = allocate([t.force[free] for t in live])
+    n = int(free.sum())
+    H, g = np.zeros((n, n)), np.zeros(n)
+    for t, m, s in zip(live, mask, scale):
+        Jm = t.J[:, free] * m
+        H += Jm.T @ Jm
+        g += s * (Jm.T @ t.r)
+    return H, g

@@ -1,0 +1,152 @@
+"""What a positioner returns, and the one judge every backend's answer goes through
+(paper §3.2: the positioner "determin[es] exact postures ... and thereby check[s] the
+feasibility of the suggested plan").
+
+A :class:`Placement` carries the posture, each goal's and constraint's residual in its own unit
+(metres for points, regions, feet and clearance, radians for vectors and limits, the balance
+margin in metres), whether everything was met, and otherwise the names of what was not, so
+that an explanation can name the constraint (STYLE.md habit 6). :func:`judge` computes all of
+it from the posture alone, so that backends cannot disagree on what "met" means.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from posplan.body import Pose
+from posplan.body.balance import margin as polygon_margin
+from posplan.body.balance import support_polygon
+from posplan.solvers.problem import (
+    Balance,
+    Clearance,
+    FeetFixed,
+    JointLimits,
+    PlacementProblem,
+    PointGoal,
+    Region,
+    VectorGoal,
+)
+from posplan.solvers.terms import region_violation
+
+
+class PoseLike(Protocol):
+    """What :func:`judge` reads of a posture (a :class:`~posplan.body.Pose` has it all)."""
+
+    def point(self, name: str) -> np.ndarray: ...
+    def vector(self, name: str) -> np.ndarray: ...
+    def com(self) -> np.ndarray: ...
+    def local_point(self, joint: int, offset: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Placement:
+    """A backend's answer to a :class:`PlacementProblem`.
+
+    ``posture`` is the full posture (the best found when ``ok`` is false); ``residuals`` maps
+    every goal and constraint name to its residual; ``failed`` lists the names not met, goals
+    first. ``iterations`` and ``evaluations`` count the backend's work; ``seconds`` its time.
+    """
+
+    problem: PlacementProblem = field(repr=False)
+    posture: np.ndarray
+    residuals: dict[str, float]
+    failed: tuple[str, ...]
+    backend: str
+    iterations: int = 0
+    evaluations: int = 0
+    seconds: float = 0.0
+    restarts: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return not self.failed
+
+    @property
+    def message(self) -> str:
+        if self.ok:
+            return f"{self.backend}: every goal and constraint met"
+        parts = [f"{name} ({_describe(name, self.residuals[name])})" for name in self.failed]
+        return f"{self.backend}: could not meet " + ", ".join(parts)
+
+    def pose(self) -> Pose:
+        return Pose(self.problem.body, self.posture, hands=False)
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "backend": self.backend,
+            "ok": self.ok,
+            "failed": list(self.failed),
+            "residuals": self.residuals,
+            "posture": dict(zip((p.name for p in self.problem.body.params),
+                                map(float, self.posture))),
+            "iterations": self.iterations,
+            "seconds": self.seconds,
+        }
+
+
+def _describe(name: str, value: float) -> str:
+    if name == "balance":
+        return f"margin {value * 1000:.1f} mm"
+    return f"residual {value:.4g}"
+
+
+def judge(problem: PlacementProblem, q: np.ndarray, backend: str, pose: PoseLike | None = None,
+          **stats: float) -> Placement:
+    """The :class:`Placement` of posture ``q`` for ``problem``; ``pose`` may give the
+    posture's kinematics when the backend already has them.
+    """
+    body = problem.body
+    if pose is None:
+        pose = Pose(body, q, hands=False)
+    residuals: dict[str, float] = {}
+    failed_goals: list[str] = []
+    failed: list[str] = []
+    for goal in problem.goals:
+        if isinstance(goal, PointGoal):
+            value = float(np.linalg.norm(pose.point(goal.point) - np.asarray(goal.target)))
+        else:
+            assert isinstance(goal, VectorGoal)
+            d = np.asarray(goal.direction, dtype=float)
+            cosine = float(pose.vector(goal.vector) @ (d / np.linalg.norm(d)))
+            value = float(np.arccos(np.clip(cosine, -1.0, 1.0)))
+        residuals[goal.label] = value
+        if value > goal.tolerance:
+            failed_goals.append(goal.label)
+    for c in problem.constraints:
+        if isinstance(c, FeetFixed):
+            moved = max((float(np.max(np.linalg.norm(
+                np.array([pose.local_point(j, o) for o in offsets]) - targets, axis=1)))
+                for j, offsets, targets in problem.feet.values()), default=0.0)
+            residuals[c.name] = moved
+            if moved > c.tolerance:
+                failed.append(c.name)
+        elif isinstance(c, Balance):
+            polygon = problem.polygon if problem.polygon is not None else support_polygon(pose)
+            value = polygon_margin(pose.com(), polygon)
+            residuals[c.name] = value
+            if value < c.margin - 1e-6:
+                failed.append(c.name)
+        elif isinstance(c, JointLimits):
+            x = q[list(problem.active)]
+            excess = float(np.max(np.maximum(problem.lower - x, x - problem.upper), initial=0.0))
+            residuals[c.name] = excess
+            if excess > 1e-9:
+                failed.append(c.name)
+        elif isinstance(c, Region):
+            residuals[c.name] = region_violation(c, pose.point(c.point))[0]
+            if residuals[c.name] > c.tolerance:
+                failed.append(c.name)
+        elif isinstance(c, Clearance):
+            pts = np.array([pose.point(n) for n in c.points])
+            d, _ = c.distance(pts)
+            radius = np.asarray(c.radius or [0.0] * len(pts))
+            shortfall = float(np.max(radius + c.margin - np.asarray(d)))
+            residuals[c.name] = shortfall
+            if shortfall > c.tolerance:
+                failed.append(c.name)
+    return Placement(problem, np.asarray(q, dtype=float), residuals,
+                     tuple(failed_goals + failed), backend,
+                     **{k: v for k, v in stats.items() if v is not None})  # type: ignore[arg-type]

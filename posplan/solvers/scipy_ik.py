@@ -1,0 +1,110 @@
+"""``scipy-ik``: the paper's potential-function positioner (paper §3.2–3.3; Zhao & Badler 1989).
+
+"It treats task space conditions as objective functions or potential energy functions of
+joint angles and finds joint angles that minimize a global objective function, a weighted sum
+of individual objective functions." The backend:
+
+1. descends on the weighted sum from the seed (:func:`~posplan.solvers.descent.descend`),
+   with the §3.3 remedy when ``remedy`` is on;
+2. if that stops short, polishes the best point with SciPy's L-BFGS-B on the same sum (its
+   analytic gradient Σ J_iᵀ r_i, the joint limits as bounds);
+3. if still short, restarts from up to ``restarts`` postures drawn, with a fixed random seed,
+   ever further from the seed within the limits: a single-start local method fails on the
+   reachable targets its joint limits trap it away from.
+
+It returns the best posture found, judged by :func:`~posplan.solvers.placement.judge`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.optimize import minimize
+
+from posplan.solvers.backend import Positioner
+from posplan.solvers.descent import Descent, descend, met
+from posplan.solvers.placement import Placement, judge
+from posplan.solvers.problem import PlacementProblem
+from posplan.solvers.registry import register
+from posplan.solvers.terms import Potentials
+
+
+class ScipyIK(Positioner):
+    """Weighted-sum potential minimisation under joint limits, with the §3.3 remedy.
+
+    ``remedy`` switches the §3.3 joint allocation on or off; ``restarts`` bounds the random
+    restarts; ``polish`` enables the L-BFGS-B stage; ``seed`` fixes the restarts' random
+    postures; ``max_iterations`` bounds each descent.
+    """
+
+    key = "scipy-ik"
+    description = "potential functions minimised under joint limits (Zhao & Badler), §3.3 remedy"
+
+    def __init__(self, remedy: bool = True, restarts: int = 10, polish: bool = True,
+                 seed: int = 0, max_iterations: int = 200) -> None:
+        self.remedy = remedy
+        self.restarts = restarts
+        self.polish = polish
+        self.seed = seed
+        self.max_iterations = max_iterations
+
+    def solve(self, problem: PlacementProblem) -> Placement:
+        start = time.perf_counter()
+        pot = Potentials(problem)
+        active = list(problem.active)
+        x0 = problem.seed[active]
+        best = descend(pot, x0, self.remedy, self.max_iterations)
+        iterations, evaluations, restarts = best.iterations, best.evaluations, 0
+        if not best.met and self.polish:
+            polished = _polish(pot, best.x)
+            iterations += polished.iterations
+            evaluations += polished.evaluations
+            best = min(best, polished, key=lambda d: (not d.met, d.cost))
+        rng = np.random.default_rng(self.seed)
+        while not best.met and restarts < self.restarts:
+            restarts += 1
+            spread = min(1.0, 0.25 * restarts)
+            trial = descend(pot, _scattered(problem, x0, rng, spread), self.remedy,
+                            self.max_iterations)
+            iterations += trial.iterations
+            evaluations += trial.evaluations
+            if (not trial.met, trial.cost) < (not best.met, best.cost):
+                best = trial
+        return judge(problem, problem.posture(best.x), self.key, pot.pose_at(best.x),
+                     iterations=iterations,
+                     evaluations=evaluations, seconds=time.perf_counter() - start,
+                     restarts=restarts)
+
+
+def _scattered(problem: PlacementProblem, x0: np.ndarray, rng: np.random.Generator,
+               spread: float) -> np.ndarray:
+    """A restart posture: each bounded parameter moved ``spread`` of the way from the seed
+    to a uniform draw within its limits; the pelvis's translation stays where it is.
+    """
+    lo, hi = problem.lower, problem.upper
+    bounded = (hi - lo) < 100.0
+    draw = rng.uniform(np.where(bounded, lo, 0.0), np.where(bounded, hi, 0.0))
+    return np.where(bounded, x0 + spread * (draw - x0), x0)
+
+
+def _polish(pot: Potentials, x: np.ndarray) -> Descent:
+    evaluations = 0
+
+    def fun(v: np.ndarray) -> tuple[float, np.ndarray]:
+        nonlocal evaluations
+        evaluations += 1
+        terms = pot.evaluate(v)
+        r = np.concatenate([t.r for t in terms])
+        J = np.vstack([t.J for t in terms])
+        return 0.5 * float(r @ r), J.T @ r
+
+    bounds = list(zip(pot.problem.lower, pot.problem.upper))
+    result = minimize(fun, x, jac=True, method="L-BFGS-B", bounds=bounds,
+                      options={"maxiter": 500, "ftol": 1e-16, "gtol": 1e-12})
+    terms = pot.evaluate(result.x)
+    return Descent(result.x, terms, pot.cost(terms), met(pot, terms), int(result.nit),
+                   evaluations + 1)
+
+
+register(ScipyIK, builtin=True)

@@ -1,0 +1,228 @@
+"""The potentials of a placement problem and their gradients (paper §3.2–3.3; Zhao & Badler
+1989).
+
+Each task-space condition becomes a potential P_i(q) = ½ ‖r_i(q)‖² of a residual r_i that is
+already scaled by √w_i, with Jacobian J_i = ∂r_i/∂q over the active parameters; its *force*
+is F_i = −∇P_i = −J_iᵀ r_i (§3.3). Goals are two-sided (r = x − target, r = ℓ (v − d));
+constraints become one-sided penalties that vanish where they are met:
+
+- feet fixed: the displacement of three sole points of each foot, weight :data:`HARD`;
+- balance: for each support edge e, max(0, m + nₑ · c_xy − bₑ) of the centre of mass c;
+- a region: the distance by which the point is on the wrong side of the half-space or box;
+- clearance: max(0, radius + margin − d(x)) of the signed distance d.
+
+Joint limits are the bounds of the minimisation, not potentials.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from posplan.solvers.active_kinematics import ActiveKinematics
+from posplan.solvers.problem import (
+    VECTOR_SCALE,
+    Box,
+    Clearance,
+    HalfSpace,
+    PlacementProblem,
+    PointGoal,
+    Region,
+    VectorGoal,
+)
+
+#: Weight of a constraint's penalty relative to a goal of weight 1.
+HARD = 1.0e4
+
+
+@dataclass
+class TermValue:
+    """One potential at a posture: its ``name``, whether it is a ``goal``, its scaled
+    residual ``r`` and Jacobian ``J`` (rows × active parameters).
+    """
+
+    name: str
+    goal: bool
+    r: np.ndarray
+    J: np.ndarray
+
+    @property
+    def potential(self) -> float:
+        return 0.5 * float(self.r @ self.r)
+
+    @property
+    def force(self) -> np.ndarray:
+        return -(self.J.T @ self.r)
+
+
+class Potentials:
+    """All the potentials of ``problem``, evaluated at active parameter values ``x``."""
+
+    def __init__(self, problem: PlacementProblem) -> None:
+        self.problem = problem
+        body = problem.body
+        joints: set[int] = set()
+        for goal in problem.goals:
+            if isinstance(goal, PointGoal):
+                joints.add(0 if goal.point == "com" else body.point(goal.point).joint)
+            else:
+                cv = body.vector(goal.vector)
+                joints.update([cv.joint] if cv.between is None
+                              else [body.point(n).joint for n in cv.between])
+        for joint, _, _ in problem.feet.values():
+            joints.add(joint)
+        for c in problem.constraints:
+            if isinstance(c, Region):
+                joints.add(body.point(c.point).joint)
+            elif isinstance(c, Clearance):
+                joints.update(body.point(n).joint for n in c.points)
+        self.uses_com = problem.support is not None or any(
+            isinstance(g, PointGoal) and g.point == "com" for g in problem.goals)
+        if self.uses_com:
+            joints.update(s.joint for s in body.segments)
+        self.kin = ActiveKinematics(body, problem.active, problem.seed, joints)
+        self.n = len(problem.active)
+
+    # -- evaluation -----------------------------------------------------------------------
+
+    def evaluate(self, x: np.ndarray) -> list[TermValue]:
+        """Every potential's residual and Jacobian at ``x``."""
+        self.kin.update(x)
+        out = [self._goal(g) for g in self.problem.goals]
+        w = np.sqrt(HARD)
+        for side, (joint, offsets, targets) in self.problem.feet.items():
+            pts = [self.kin.point(joint, o) for o in offsets]
+            r = w * (np.concatenate(pts) - targets.ravel())
+            J = w * np.vstack([self.kin.point_jacobian(joint, p) for p in pts])
+            out.append(TermValue(f"{side} foot fixed", False, r, J))
+        if self.problem.support is not None:
+            out.append(self._balance(w))
+        for c in self.problem.constraints:
+            if isinstance(c, Region):
+                out.append(self._region(c, w))
+            elif isinstance(c, Clearance):
+                out.append(self._clearance(c, w))
+        return out
+
+    def pose_at(self, x: np.ndarray) -> ActivePose:
+        """The kinematics at ``x`` in the shape :func:`~posplan.solvers.placement.judge`
+        reads, without walking the whole figure.
+        """
+        self.kin.update(x)
+        return ActivePose(self)
+
+    def cost(self, terms: list[TermValue]) -> float:
+        return sum(t.potential for t in terms)
+
+    def _point(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        if name == "com":
+            return self.com()
+        cp = self.problem.body.point(name)
+        x = self.kin.point(cp.joint, np.asarray(cp.offset))
+        return x, self.kin.point_jacobian(cp.joint, x)
+
+    def _goal(self, goal: PointGoal | VectorGoal) -> TermValue:
+        w = np.sqrt(goal.weight)
+        if isinstance(goal, PointGoal):
+            x, J = self._point(goal.point)
+            return TermValue(goal.label, True, w * (x - np.asarray(goal.target)), w * J)
+        v, J = self.vector(goal.vector)
+        d = np.asarray(goal.direction, dtype=float)
+        d = d / np.linalg.norm(d)
+        s = w * VECTOR_SCALE
+        return TermValue(goal.label, True, s * (v - d), s * J)
+
+    def vector(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        cv = self.problem.body.vector(name)
+        if cv.between is not None:
+            (a, ja), (b, jb) = self._point(cv.between[0]), self._point(cv.between[1])
+            d = b - a
+            length = float(np.linalg.norm(d))
+            u = d / length
+            return u, (np.eye(3) - np.outer(u, u)) @ (jb - ja) / length
+        v = self.kin.rotation(cv.joint) @ np.asarray(cv.direction)
+        return v, self.kin.direction_jacobian(cv.joint, v)
+
+    def com(self) -> tuple[np.ndarray, np.ndarray]:
+        body = self.problem.body
+        c, J = np.zeros(3), np.zeros((3, self.n))
+        for s in body.segments:
+            x = self.kin.point(s.joint, np.asarray(s.com))
+            c += s.mass * x
+            J += s.mass * self.kin.point_jacobian(s.joint, x)
+        return c / body.total_mass, J / body.total_mass
+
+    def _balance(self, w: float) -> TermValue:
+        normals, offsets = self.problem.support  # type: ignore[misc]
+        c, J = self.com()
+        need = self.problem.balance.margin if self.problem.balance else 0.0
+        excess = need + normals @ c[:2] - offsets
+        on = excess > 0
+        r = w * np.where(on, excess, 0.0)
+        Jb = w * (normals @ J[:2]) * on[:, None]
+        return TermValue("balance", False, r, Jb)
+
+    def _region(self, c: Region, w: float) -> TermValue:
+        x, J = self._point(c.point)
+        depth, grad = region_violation(c, x)
+        return TermValue(c.name, False, np.array([w * depth]), w * (grad @ J)[None, :])
+
+    def _clearance(self, c: Clearance, w: float) -> TermValue:
+        pts, jacs = zip(*(self._point(n) for n in c.points))
+        d, grad = c.distance(np.array(pts))
+        radius = np.asarray(c.radius or [0.0] * len(pts))
+        short = radius + c.margin - np.asarray(d)
+        on = short > 0
+        r = w * np.where(on, short, 0.0)
+        J = np.array([-(g @ jx) if o else np.zeros(self.n)
+                      for g, jx, o in zip(np.asarray(grad), jacs, on)])
+        return TermValue(c.name, False, r, w * J)
+
+
+class ActivePose:
+    """Points, vectors and the centre of mass of the posture last evaluated."""
+
+    def __init__(self, pot: Potentials) -> None:
+        self.pot = pot
+
+    def point(self, name: str) -> np.ndarray:
+        return self.pot._point(name)[0]
+
+    def vector(self, name: str) -> np.ndarray:
+        return self.pot.vector(name)[0]
+
+    def com(self) -> np.ndarray:
+        return self.pot.com()[0]
+
+    def local_point(self, joint: int, offset: np.ndarray) -> np.ndarray:
+        return self.pot.kin.point(joint, np.asarray(offset))
+
+
+def region_violation(c: Region, x: np.ndarray) -> tuple[float, np.ndarray]:
+    """How far [m] point ``x`` is on the wrong side of region ``c``, and its gradient."""
+    shape = c.shape
+    if isinstance(shape, HalfSpace):
+        n = np.asarray(shape.normal, dtype=float)
+        n = n / np.linalg.norm(n)
+        signed = float(n @ x) - shape.offset / float(np.linalg.norm(shape.normal))
+        if c.keep == "inside":
+            return (signed, n) if signed > 0 else (0.0, np.zeros(3))
+        return (-signed, -n) if signed <= 0 else (0.0, np.zeros(3))
+    assert isinstance(shape, Box)
+    lo, hi = np.asarray(shape.lower, dtype=float), np.asarray(shape.upper, dtype=float)
+    if c.keep == "inside":
+        below, above = np.maximum(lo - x, 0.0), np.maximum(x - hi, 0.0)
+        gap = below + above
+        norm = float(np.linalg.norm(gap))
+        if norm == 0.0:
+            return 0.0, np.zeros(3)
+        return norm, (above - below) / norm
+    # Outside: the way out is through the nearest face.
+    to_faces = np.concatenate([x - lo, hi - x])
+    if np.any(to_faces < 0):
+        return 0.0, np.zeros(3)
+    k = int(np.argmin(to_faces))
+    grad = np.zeros(3)
+    grad[k % 3] = 1.0 if k < 3 else -1.0
+    return float(to_faces[k]), grad
