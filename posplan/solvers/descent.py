@@ -62,7 +62,7 @@ def met(pot: Potentials, terms: list[TermValue]) -> bool:
             if worst > 0.5 * feet:
                 return False
         elif term.name == "balance":
-            if np.any(term.r > 0):
+            if np.any(term.r / hard > 5e-7):
                 return False
         elif np.any(term.r / hard > 0.5 * tolerance.get(term.name, 1e-4)):
             return False
@@ -89,13 +89,12 @@ def descend(
     while not done and iterations < max_iterations:
         iterations += 1
         goals = terms[:n_goals]
-        hard_J, hard_r = _hard_rows(terms[n_goals:])
+        rows = _Rows(terms[n_goals:], len(x))
         at_lower, at_upper = x <= lower + 1e-12, x >= upper - 1e-12
         accepted, moved = False, 0.0
         while not accepted and damping < 1e10:
             for system in systems:
-                step, free = _bounded_step(system, goals, hard_J, hard_r, at_lower, at_upper,
-                                           damping)
+                step, free = _bounded_step(system, goals, rows, at_lower, at_upper, damping)
                 if step is None:
                     continue
                 trial = x.copy()
@@ -104,6 +103,16 @@ def descend(
                 trial_terms = pot.evaluate(trial)
                 evaluations += 1
                 trial_cost = pot.cost(trial_terms)
+                if trial_cost >= cost:
+                    # A second-order correction: the linearised constraints held, the real
+                    # ones drifted (rotating the pelvis moves the feet quadratically).
+                    corrected = _corrected(trial, trial_terms[n_goals:], free, lower, upper)
+                    if corrected is not None:
+                        corrected_terms = pot.evaluate(corrected)
+                        evaluations += 1
+                        if pot.cost(corrected_terms) < trial_cost:
+                            trial, trial_terms = corrected, corrected_terms
+                            trial_cost = pot.cost(trial_terms)
                 if trial_cost < cost:
                     moved = float(np.max(np.abs(trial - x)))
                     x, terms, cost = trial, trial_terms, trial_cost
@@ -120,42 +129,67 @@ def descend(
     return Descent(x, terms, cost, done, iterations, evaluations)
 
 
-def _hard_rows(constraints: list[TermValue]) -> tuple[np.ndarray, np.ndarray]:
-    """The constraint rows the step must honour: the feet's, and every violated one's."""
-    rows_J, rows_r = [], []
-    for t in constraints:
-        keep = slice(None) if t.name.endswith("foot fixed") else t.r != 0
-        rows_J.append(t.J[keep])
-        rows_r.append(t.r[keep])
-    if not rows_J:
-        return np.zeros((0, 0)), np.zeros(0)
-    return np.vstack(rows_J), np.concatenate(rows_r)
+class _Rows:
+    """The constraint rows at a posture: the feet's equalities (always honoured by a step)
+    and the one-sided rows g ≤ 0 (honoured when violated now or by the step's prediction).
+    """
+
+    def __init__(self, constraints: list[TermValue], n: int) -> None:
+        eq = [t for t in constraints if t.g is None]
+        ineq = [t for t in constraints if t.g is not None]
+        self.eq_J = np.vstack([t.J for t in eq]) if eq else np.zeros((0, n))
+        self.eq_r = np.concatenate([t.r for t in eq]) if eq else np.zeros(0)
+        self.G = np.vstack([t.G for t in ineq]) if ineq else np.zeros((0, n))  # type: ignore
+        self.g = np.concatenate([t.g for t in ineq]) if ineq else np.zeros(0)  # type: ignore
+
+    def system(self, on: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        C = np.vstack([self.eq_J[:, free], self.G[on][:, free]])
+        return C, np.concatenate([self.eq_r, self.g[on]])
 
 
 def _bounded_step(
     system: System,
     goals: list[TermValue],
-    hard_J: np.ndarray,
-    hard_r: np.ndarray,
+    rows: _Rows,
     at_lower: np.ndarray,
     at_upper: np.ndarray,
     damping: float,
 ) -> tuple[np.ndarray | None, np.ndarray]:
-    """The step over the parameters not held at a limit: a parameter at its limit joins the
-    step unless the step would push it further out.
+    """The step over the parameters not held at a limit, honouring the constraint rows that
+    are violated or that the step would violate: a parameter at its limit joins the step
+    unless the step would push it further out; a one-sided row joins once the step's
+    linearisation crosses it.
     """
     free = np.ones(len(at_lower), dtype=bool)
-    for _ in range(6):
+    on = rows.g > 0
+    for _ in range(8):
         if not free.any():
             return None, free
         H, g = system(goals, free)
-        C = hard_J[:, free] if len(hard_r) else np.zeros((0, int(free.sum())))
-        step = _constrained_step(H, g, C, hard_r, damping)
+        C, c = rows.system(on, free)
+        step = _constrained_step(H, g, C, c, damping)
         outward = (at_lower[free] & (step < 0)) | (at_upper[free] & (step > 0))
-        if not outward.any():
+        crossing = ~on & (rows.g + rows.G[:, free] @ step > 0)
+        if not outward.any() and not crossing.any():
             return step, free
         free[np.flatnonzero(free)[outward]] = False
+        on |= crossing
     return None, free
+
+
+def _corrected(x: np.ndarray, constraints: list[TermValue], free: np.ndarray,
+               lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+    """``x`` moved by the least-norm step that zeroes the violated constraint rows' first-order
+    residual there, or ``None`` when nothing is violated.
+    """
+    rows = _Rows(constraints, len(x))
+    C, c = rows.system(rows.g > 0, free)
+    if not len(c) or not np.any(c):
+        return None
+    step = np.linalg.lstsq(C, -c, rcond=None)[0]
+    out = x.copy()
+    out[free] += step
+    return np.clip(out, lower, upper, out=out)
 
 
 def _constrained_step(H: np.ndarray, g: np.ndarray, C: np.ndarray, c: np.ndarray,

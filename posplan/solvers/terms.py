@@ -39,13 +39,22 @@ HARD = 1.0e4
 @dataclass
 class TermValue:
     """One potential at a posture: its ``name``, whether it is a ``goal``, its scaled
-    residual ``r`` and Jacobian ``J`` (rows × active parameters).
+    residual ``r`` and Jacobian ``J`` (rows × active parameters). A one-sided constraint also
+    keeps its signed rows ``g`` (positive where violated, r = max(0, g)) and their Jacobian
+    ``G``, so that a step can foresee which of them it would violate.
     """
 
     name: str
     goal: bool
     r: np.ndarray
     J: np.ndarray
+    g: np.ndarray | None = None
+    G: np.ndarray | None = None
+
+    @classmethod
+    def one_sided(cls, name: str, g: np.ndarray, G: np.ndarray) -> TermValue:
+        on = g > 0
+        return cls(name, False, np.where(on, g, 0.0), G * on[:, None], g, G)
 
     @property
     def potential(self) -> float:
@@ -158,26 +167,20 @@ class Potentials:
         c, J = self.com()
         need = self.problem.balance.margin if self.problem.balance else 0.0
         excess = need + normals @ c[:2] - offsets
-        on = excess > 0
-        r = w * np.where(on, excess, 0.0)
-        Jb = w * (normals @ J[:2]) * on[:, None]
-        return TermValue("balance", False, r, Jb)
+        return TermValue.one_sided("balance", w * excess, w * (normals @ J[:2]))
 
     def _region(self, c: Region, w: float) -> TermValue:
         x, J = self._point(c.point)
-        depth, grad = region_violation(c, x)
-        return TermValue(c.name, False, np.array([w * depth]), w * (grad @ J)[None, :])
+        signed, grad = region_signed(c, x)
+        return TermValue.one_sided(c.name, np.array([w * signed]), w * (grad @ J)[None, :])
 
     def _clearance(self, c: Clearance, w: float) -> TermValue:
         pts, jacs = zip(*(self._point(n) for n in c.points))
         d, grad = c.distance(np.array(pts))
         radius = np.asarray(c.radius or [0.0] * len(pts))
         short = radius + c.margin - np.asarray(d)
-        on = short > 0
-        r = w * np.where(on, short, 0.0)
-        J = np.array([-(g @ jx) if o else np.zeros(self.n)
-                      for g, jx, o in zip(np.asarray(grad), jacs, on)])
-        return TermValue(c.name, False, r, w * J)
+        G = np.array([-(g @ jx) for g, jx in zip(np.asarray(grad), jacs)])
+        return TermValue.one_sided(c.name, w * short, w * G)
 
 
 class ActivePose:
@@ -200,29 +203,32 @@ class ActivePose:
 
 
 def region_violation(c: Region, x: np.ndarray) -> tuple[float, np.ndarray]:
-    """How far [m] point ``x`` is on the wrong side of region ``c``, and its gradient."""
+    """How far [m] point ``x`` is on the wrong side of region ``c`` (0 when it is on the
+    right side), and its gradient.
+    """
+    signed, grad = region_signed(c, x)
+    return (signed, grad) if signed > 0 else (0.0, np.zeros(3))
+
+
+def region_signed(c: Region, x: np.ndarray) -> tuple[float, np.ndarray]:
+    """A signed distance [m] of point ``x`` to the wrong side of region ``c``: positive by
+    how far it is in the wrong side, negative by how far it is from reaching it (for a box,
+    through its nearest face), and the gradient of that distance.
+    """
     shape = c.shape
     if isinstance(shape, HalfSpace):
         n = np.asarray(shape.normal, dtype=float)
-        n = n / np.linalg.norm(n)
-        signed = float(n @ x) - shape.offset / float(np.linalg.norm(shape.normal))
-        if c.keep == "inside":
-            return (signed, n) if signed > 0 else (0.0, np.zeros(3))
-        return (-signed, -n) if signed <= 0 else (0.0, np.zeros(3))
+        length = float(np.linalg.norm(n))
+        n = n / length
+        signed = float(n @ x) - shape.offset / length
+        return (signed, n) if c.keep == "inside" else (-signed, -n)
     assert isinstance(shape, Box)
     lo, hi = np.asarray(shape.lower, dtype=float), np.asarray(shape.upper, dtype=float)
-    if c.keep == "inside":
-        below, above = np.maximum(lo - x, 0.0), np.maximum(x - hi, 0.0)
-        gap = below + above
-        norm = float(np.linalg.norm(gap))
-        if norm == 0.0:
-            return 0.0, np.zeros(3)
-        return norm, (above - below) / norm
-    # Outside: the way out is through the nearest face.
+    # Distances inside through each face: x − lo for the lower faces, hi − x for the upper.
     to_faces = np.concatenate([x - lo, hi - x])
-    if np.any(to_faces < 0):
-        return 0.0, np.zeros(3)
+    grads = np.vstack([np.eye(3), -np.eye(3)])
+    if c.keep == "inside":
+        k = int(np.argmin(to_faces))
+        return float(-to_faces[k]), -grads[k]
     k = int(np.argmin(to_faces))
-    grad = np.zeros(3)
-    grad[k % 3] = 1.0 if k < 3 else -1.0
-    return float(to_faces[k]), grad
+    return float(to_faces[k]), grads[k]
