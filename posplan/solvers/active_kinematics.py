@@ -5,6 +5,12 @@ parameters change. :class:`ActiveKinematics` runs :func:`~posplan.body.kinematic
 over every joint the problem needs, keeps the frames of the joints that no active parameter
 moves, and from then on walks only the moving joints, so that a 7-DOF arm costs seven rotations
 rather than the whole figure's ninety.
+
+Rooted at a foot (``root_foot``), it is the paper's formulation (§3.3: "the figure is modeled
+as a branched joint chain typically rooted at one of the feet"): that foot stays exactly where
+the base posture puts it, the pelvis's six parameters are no longer free but follow from the
+leg's joints, and a degree of freedom on the path from the foot to the pelvis turns the rest of
+the body the other way about its axis (∂x/∂θ = −a × (x − c) for the points it carries).
 """
 
 from __future__ import annotations
@@ -23,16 +29,24 @@ class ActiveKinematics:
     """
 
     def __init__(self, body: Body, active: Sequence[int], base: np.ndarray,
-                 joints: Iterable[int]) -> None:
+                 joints: Iterable[int], root_foot: int | None = None) -> None:
         self.body = body
         self.active = np.array(active, dtype=int)
         self.base = np.array(base, dtype=float)
+        self.root_foot = root_foot
         needed: set[int] = set()
-        for j in joints:
+        for j in (*joints, *(() if root_foot is None else (root_foot,))):
             needed |= body.ancestors[j]
         is_active = np.isin(body.dof_param, self.active)
+        if root_foot is not None:
+            is_active &= body.dof_joint != 0  # the pelvis follows from the support leg
+            base_frames, _ = walk(body, body.coupling @ self.base, NUMPY, sorted(needed))
+            self.foot_pose = base_frames[root_foot]
+            self.path = body.ancestors[root_foot] - {0}
         moving_joints = set(body.dof_joint[is_active].tolist())
         moved_by = {j for j in needed if body.ancestors[j] & moving_joints}
+        if root_foot is not None and moving_joints & self.path:
+            moved_by = set(needed)  # the support leg moves the pelvis and all above it
         self.static = _static_frames(body, self.base, frozenset(needed - moved_by))
         self.moving = sorted(moved_by)
         self.active_dofs = np.flatnonzero(is_active)
@@ -45,7 +59,29 @@ class ActiveKinematics:
         """Recompute the moving joints' frames for active parameter values ``x``."""
         theta = self.body.coupling[:, self.active] @ (x - self.base[self.active]) + (
             self.body.coupling @ self.base)
-        self.frames, self.axes = walk(self.body, theta, NUMPY, self.moving, self.static)
+        if self.root_foot is None or self.static:
+            self.frames, self.axes = walk(self.body, theta, NUMPY, self.moving, self.static)
+            return
+        # Walk from a pelvis at the origin, then move the whole figure so that the support
+        # foot lands on its fixed pose: T = T_foot · T_rel⁻¹.
+        theta[self.body.dof_joint == 0] = 0.0
+        frames, axes = walk(self.body, theta, NUMPY, self.moving)
+        foot_rot, foot_pos = self.foot_pose
+        rel_rot, rel_pos = frames[self.root_foot]
+        rot = foot_rot @ rel_rot.T
+        shift = foot_pos - rot @ rel_pos
+        self.frames = {j: (rot @ r, rot @ p + shift) for j, (r, p) in frames.items()}
+        self.axes = {d: (rot @ a, rot @ c + shift) for d, (a, c) in axes.items()}
+
+    def root_posture(self) -> np.ndarray:
+        """The pelvis's six parameters (x, y, z [m], yaw, pitch, roll [rad]) of the frames
+        last computed: R = R_z(yaw) R_y(pitch) R_x(roll).
+        """
+        rot, pos = self.frames[0]
+        pitch = float(np.arcsin(np.clip(-rot[2, 0], -1.0, 1.0)))
+        yaw = float(np.arctan2(rot[1, 0], rot[0, 0]))
+        roll = float(np.arctan2(rot[2, 1], rot[2, 2]))
+        return np.array([*pos, yaw, pitch, roll])
 
     def point(self, joint: int, offset: np.ndarray) -> np.ndarray:
         rot, pos = self.frames[joint]
@@ -54,34 +90,55 @@ class ActiveKinematics:
     def rotation(self, joint: int) -> np.ndarray:
         return self.frames[joint][0]
 
-    def _dofs_of(self, joint: int) -> tuple[np.ndarray, np.ndarray]:
+    def _dofs_of(self, joint: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The active degrees of freedom that move a point on ``joint``, their coupling
+        rows, and the sign of their effect (−1 on the support leg's path).
+        """
         cached = self._per_joint.get(joint)
         if cached is None:
-            mine = set(ancestor_dofs(self.body)[joint].tolist())
-            rows = np.array([k for k, d in enumerate(self.active_dofs) if d in mine], dtype=int)
-            cached = (self.active_dofs[rows], self._coupling[rows])
+            above = self.body.ancestors[joint]
+            rows, signs = [], []
+            for k, d in enumerate(self.active_dofs):
+                owner = int(self.body.dof_joint[d])
+                if self.root_foot is not None and owner in self.path:
+                    if owner not in above:
+                        rows.append(k)
+                        signs.append(-1.0)
+                elif owner in above:
+                    rows.append(k)
+                    signs.append(1.0)
+            idx = np.array(rows, dtype=int)
+            cached = (self.active_dofs[idx], self._coupling[idx],
+                      np.array(signs)[:, None])
             self._per_joint[joint] = cached
         return cached
 
     def point_jacobian(self, joint: int, x: np.ndarray) -> np.ndarray:
         """∂x/∂q_active of world point ``x`` fixed in ``joint``'s frame (3 × n)."""
-        dofs, coupling = self._dofs_of(joint)
+        dofs, coupling, sign = self._dofs_of(joint)
         if len(dofs) == 0:
             return np.zeros((3, len(self.active)))
         axes = np.array([self.axes[d][0] for d in dofs])
         anchors = np.array([self.axes[d][1] for d in dofs])
         rotation = self.body.dof_is_rotation[dofs, None]
-        cols = np.where(rotation, np.cross(axes, x - anchors), axes)
+        cols = np.where(rotation, _cross(axes, x - anchors), axes) * sign
         return cols.T @ coupling
 
     def direction_jacobian(self, joint: int, v: np.ndarray) -> np.ndarray:
         """∂v/∂q_active of a world direction ``v`` fixed in ``joint``'s frame (3 × n)."""
-        dofs, coupling = self._dofs_of(joint)
+        dofs, coupling, sign = self._dofs_of(joint)
         if len(dofs) == 0:
             return np.zeros((3, len(self.active)))
         axes = np.array([self.axes[d][0] for d in dofs])
-        cols = np.cross(axes, v) * self.body.dof_is_rotation[dofs, None]
+        cols = _cross(axes, v) * self.body.dof_is_rotation[dofs, None] * sign
         return cols.T @ coupling
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a × b for (k, 3) arrays (numpy's cross is slow on small arrays)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = (b[:, 0], b[:, 1], b[:, 2]) if b.ndim == 2 else b
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
 
 
 def _static_frames(body: Body, base: np.ndarray, joints: frozenset[int]

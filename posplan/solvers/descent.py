@@ -88,45 +88,70 @@ def descend(
     systems: tuple[System, ...] = (_remedied, _plain) if remedy else (_plain,)
     while not done and iterations < max_iterations:
         iterations += 1
-        goals = terms[:n_goals]
-        rows = _Rows(terms[n_goals:], len(x))
-        at_lower, at_upper = x <= lower + 1e-12, x >= upper - 1e-12
-        accepted, moved = False, 0.0
-        while not accepted and damping < 1e10:
-            for system in systems:
-                step, free = _bounded_step(system, goals, rows, at_lower, at_upper, damping)
-                if step is None:
-                    continue
-                trial = x.copy()
-                trial[free] += step
-                np.clip(trial, lower, upper, out=trial)
-                trial_terms = pot.evaluate(trial)
-                evaluations += 1
-                trial_cost = pot.cost(trial_terms)
-                if trial_cost >= cost:
-                    # A second-order correction: the linearised constraints held, the real
-                    # ones drifted (rotating the pelvis moves the feet quadratically).
-                    corrected = _corrected(trial, trial_terms[n_goals:], free, lower, upper)
-                    if corrected is not None:
-                        corrected_terms = pot.evaluate(corrected)
-                        evaluations += 1
-                        if pot.cost(corrected_terms) < trial_cost:
-                            trial, trial_terms = corrected, corrected_terms
-                            trial_cost = pot.cost(trial_terms)
-                if trial_cost < cost:
-                    moved = float(np.max(np.abs(trial - x)))
-                    x, terms, cost = trial, trial_terms, trial_cost
-                    accepted = True
-                    break
-            if not accepted:
-                damping *= 8.0
-        if not accepted:
+        found = None
+        for system in systems:
+            # The remedied model first, over the whole damping ladder: falling back to the
+            # plain step at the first rejection would lead back into the plain local minimum.
+            found, damping, spent = _search(pot, system, x, terms, cost, damping)
+            evaluations += spent
+            if found is not None:
+                break
+        if found is None:
             break
+        moved = float(np.max(np.abs(found[0] - x)))
+        if system is _remedied and found[2] > 0.99 * cost:
+            # The remedy has done its work once its steps stall: the competing forces no
+            # longer trap the descent, and the plain model converges faster from here.
+            systems = (_plain,)
+        x, terms, cost = found
         damping = max(damping / 4.0, 1e-10)
         done = met(pot, terms)
         if moved < 1e-13:
             break
     return Descent(x, terms, cost, done, iterations, evaluations)
+
+
+def _search(
+    pot: Potentials,
+    system: System,
+    x: np.ndarray,
+    terms: list[TermValue],
+    cost: float,
+    damping: float,
+) -> tuple[tuple[np.ndarray, list[TermValue], float] | None, float, int]:
+    """Raise the damping until ``system``'s step lowers the sum: the new point, the damping
+    that found it and the evaluations spent; ``None`` when no damping up to 10¹⁰ does.
+    """
+    lower, upper = pot.problem.lower, pot.problem.upper
+    n_goals = len(pot.problem.goals)
+    goals = terms[:n_goals]
+    rows = _Rows(terms[n_goals:], len(x))
+    at_lower, at_upper = x <= lower + 1e-12, x >= upper - 1e-12
+    spent = 0
+    while damping < 1e10:
+        step, free = _bounded_step(system, goals, rows, at_lower, at_upper, damping)
+        if step is None:
+            break
+        trial = x.copy()
+        trial[free] += step
+        np.clip(trial, lower, upper, out=trial)
+        trial_terms = pot.evaluate(trial)
+        spent += 1
+        trial_cost = pot.cost(trial_terms)
+        if trial_cost >= cost:
+            # A second-order correction: the linearised constraints held, the real ones
+            # drifted (turning the pelvis moves the other foot quadratically).
+            corrected = _corrected(trial, trial_terms[n_goals:], free, lower, upper)
+            if corrected is not None:
+                corrected_terms = pot.evaluate(corrected)
+                spent += 1
+                if pot.cost(corrected_terms) < trial_cost:
+                    trial, trial_terms = corrected, corrected_terms
+                    trial_cost = pot.cost(trial_terms)
+        if trial_cost < cost:
+            return (trial, trial_terms, trial_cost), damping, spent
+        damping *= 8.0
+    return None, 1e-4, spent
 
 
 class _Rows:

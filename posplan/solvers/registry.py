@@ -58,11 +58,19 @@ def solver_infos() -> list[SolverInfo]:
     _load_builtins()
     rows = []
     for name, cls in solvers.items():
-        reason = cls.unavailable()
-        rows.append(SolverInfo(name, cls.description, reason is None, reason or ""))
+        reason = _reason(cls)
+        rows.append(SolverInfo(name, getattr(cls, "description", ""), reason is None, reason or ""))
     for name, reason in {**_builtin_errors, **solvers.broken}.items():
         rows.append(SolverInfo(name, "", False, reason))
     return sorted(rows, key=lambda r: r.name)
+
+
+def _reason(cls: object) -> str | None:
+    """Why ``cls`` cannot run: its own reason, or that an entry point loaded something else."""
+    if not (isinstance(cls, type) and issubclass(cls, Positioner)):
+        what = getattr(cls, "__qualname__", type(cls).__name__)
+        return f"the entry point loads {what}, not a Positioner subclass"
+    return cls.unavailable() or None  # an empty reason is no reason: the backend can run
 
 
 def positioner(name: str, **options: object) -> Positioner:
@@ -71,11 +79,15 @@ def positioner(name: str, **options: object) -> Positioner:
     """
     _load_builtins()
     cls = solvers.get(name)
+    failed = {**_builtin_errors, **solvers.broken}.get(name)
+    if cls is None and failed:  # known, but its module did not import: say why
+        raise UnknownSolverError(f"solver {name!r} is unavailable here: {failed}")
     if cls is None:
         known = ", ".join(r.name for r in solver_infos() if r.available)
-        raise UnknownSolverError(f"unknown solver {name!r}; available: {known} "
-                                 "(`posplan solvers` lists them)")
-    reason = cls.unavailable()
+        raise UnknownSolverError(
+            f"unknown solver {name!r}; available: {known} (`posplan solvers` lists them)"
+        )
+    reason = _reason(cls)
     if reason:
         raise UnknownSolverError(f"solver {name!r} is unavailable here: {reason}")
     try:

@@ -42,16 +42,17 @@ class ScipyIK(Positioner):
     description = "potential functions minimised under joint limits (Zhao & Badler), §3.3 remedy"
 
     def __init__(self, remedy: bool = True, restarts: int = 10, polish: bool = True,
-                 seed: int = 0, max_iterations: int = 200) -> None:
+                 seed: int = 0, max_iterations: int = 200, rooted: bool = True) -> None:
         self.remedy = remedy
         self.restarts = restarts
         self.polish = polish
         self.seed = seed
         self.max_iterations = max_iterations
+        self.rooted = rooted
 
     def solve(self, problem: PlacementProblem) -> Placement:
         start = time.perf_counter()
-        pot = Potentials(problem)
+        pot = Potentials(problem, rooted=self.rooted)
         active = list(problem.active)
         x0 = problem.seed[active]
         best = descend(pot, x0, self.remedy, self.max_iterations)
@@ -71,7 +72,7 @@ class ScipyIK(Positioner):
             evaluations += trial.evaluations
             if (not trial.met, trial.cost) < (not best.met, best.cost):
                 best = trial
-        return judge(problem, problem.posture(best.x), self.key, pot.pose_at(best.x),
+        return judge(problem, pot.posture(best.x), self.key, pot.pose_at(best.x),
                      iterations=iterations,
                      evaluations=evaluations, seconds=time.perf_counter() - start,
                      restarts=restarts)

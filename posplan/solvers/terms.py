@@ -68,7 +68,10 @@ class TermValue:
 class Potentials:
     """All the potentials of ``problem``, evaluated at active parameter values ``x``."""
 
-    def __init__(self, problem: PlacementProblem) -> None:
+    def __init__(self, problem: PlacementProblem, rooted: bool = False) -> None:
+        """``rooted``: root the figure at the left foot when the feet are fixed and the
+        pelvis moves (the paper's formulation, :mod:`~posplan.solvers.active_kinematics`).
+        """
         self.problem = problem
         body = problem.body
         joints: set[int] = set()
@@ -90,8 +93,25 @@ class Potentials:
             isinstance(g, PointGoal) and g.point == "com" for g in problem.goals)
         if self.uses_com:
             joints.update(s.joint for s in body.segments)
-        self.kin = ActiveKinematics(body, problem.active, problem.seed, joints)
+        moves_root = any(body.dof_joint[body.dof_param == i][0] == 0 for i in problem.active)
+        root_foot = (body.joint_index["LeftFoot"] if rooted and problem.feet and moves_root
+                     else None)
+        self.kin = ActiveKinematics(body, problem.active, problem.seed, joints, root_foot)
         self.n = len(problem.active)
+        self._root_slots = [k for k, i in enumerate(problem.active) if i < 6]
+
+    def posture(self, x: np.ndarray) -> np.ndarray:
+        """The full posture for active values ``x``; rooted at a foot, the pelvis's
+        parameters are those the support leg puts it at.
+        """
+        if self.kin.root_foot is None:
+            return self.problem.posture(x)
+        self.kin.update(x)
+        x = np.array(x, dtype=float)
+        root = self.kin.root_posture()
+        for k in self._root_slots:
+            x[k] = root[self.problem.active[k]]
+        return self.problem.posture(x)
 
     # -- evaluation -----------------------------------------------------------------------
 

@@ -1,0 +1,312 @@
+"""The placement problem as a parametric NLP for IPOPT, compiled once per shape (paper §3.2).
+
+"The body positioner ... tries to find a body posture that achieves a given set of motions
+and constraints." :func:`compiled` turns a :class:`~posplan.solvers.problem.PlacementProblem`
+into ``min f(x; p) s.t. lbg ≤ g(x; p) ≤ ubg, lower ≤ x ≤ upper`` over the active parameters
+``x`` [m, rad], built from the body's symbolic kinematics
+(:func:`~posplan.body.symbolic.symbolic_kinematics`, one per body). Everything that varies
+between problems of the same *shape* (the seed posture, targets, directions, weights, the
+fixed feet's sole points, the support half-planes, region and clearance numbers) is a
+parameter ``p``, so that a planner posing a thousand problems of one shape compiles one
+solver (kept per body by :class:`NLPCache`).
+
+- a point goal: f += w ‖x(q) − t‖² [m²], or the equalities x(q) − t = 0;
+- a vector goal: f += w ℓ² ‖v(q) − d‖² with ℓ = :data:`VECTOR_SCALE`, or the equalities
+  e₁ · v = e₂ · v = 0 with e₁, e₂ ⊥ d, and d · v ≥ 0 (v − d = 0 on the unit sphere has a
+  rank-deficient Jacobian, which IPOPT handles badly);
+- feet fixed: each foot's three sole points equal their targets;
+- balance: A c_xy ≤ b − margin for the support half-planes (A, b) and the centre of mass c;
+- a half-space region: n · x ≤ offset (keep inside), n · x ≥ offset (keep outside);
+- a box region, keep inside: lower ≤ x ≤ upper;
+- a box region, keep outside (non-convex: the point must be beyond at least one face): with
+  s = (lower − x, x − upper) how far [m] the point is outside each face, the smooth maximum
+  S = τ log Σₖ exp(sₖ/τ) ≥ τ log 6. Since max sₖ ≥ S − τ log 6, every point it accepts is
+  outside the box, and at most τ log 6 further out than needed; its gradient follows the
+  nearest faces, so the solver may leave through whichever face the goals favour, rather than
+  one chosen from the seed. τ is half the region's tolerance;
+- clearance: d(xᵢ) ≥ rᵢ + margin, d the scene's signed distance, called through a
+  :class:`casadi.Callback` with its Jacobian (its Hessian is not known, so such problems use
+  IPOPT's limited-memory Hessian; all others get exact Hessians).
+
+A regulariser ε ‖x − x_seed‖² (ε = :data:`REGULARISER`) keeps the Hessian definite along the
+directions no goal constrains, and prefers the solution nearest the seed.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from math import log
+
+import casadi as ca
+import numpy as np
+
+from posplan.body import Body
+from posplan.body.symbolic import symbolic_kinematics
+from posplan.solvers.casadi_field import DistanceCallback
+from posplan.solvers.problem import (
+    VECTOR_SCALE,
+    Balance,
+    Box,
+    Clearance,
+    HalfSpace,
+    PlacementProblem,
+    PointGoal,
+    Region,
+)
+
+#: Weight ε [1/rad², 1/m²] of the pull towards the seed, relative to a goal of weight 1.
+REGULARISER = 1.0e-6
+
+#: How many compiled solvers each body keeps (the least recently used go first).
+CACHE_SIZE = 64
+
+Fill = Callable[[PlacementProblem], np.ndarray]
+
+
+@dataclass
+class CompiledNLP:
+    """One compiled solver and what it needs per problem: the parameter ``fills`` (each
+    giving its slice of ``p`` from a problem), the constant constraint bounds, and the
+    distance callbacks whose field is set per problem (in the order of the Clearances).
+    """
+
+    solver: ca.Function
+    fills: list[Fill]
+    lbg: np.ndarray
+    ubg: np.ndarray
+    fields: list[DistanceCallback]
+
+    def parameters(self, problem: PlacementProblem) -> np.ndarray:
+        parts = [np.asarray(fill(problem), dtype=float).ravel() for fill in self.fills]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def run(self, problem: PlacementProblem, p: np.ndarray, x0: np.ndarray
+            ) -> tuple[np.ndarray, dict, float, float]:
+        """Solve from ``x0``: the point, IPOPT's statistics, the objective and the total
+        constraint violation [in the rows' units] at the point.
+        """
+        for cb, c in zip(self.fields, problem.constraint(Clearance)):
+            cb.use(c.distance)
+        out = self.solver(x0=x0, p=p, lbx=problem.lower, ubx=problem.upper, lbg=self.lbg,
+                          ubg=self.ubg)
+        for cb in self.fields:
+            cb.raise_error()
+        x = np.asarray(out["x"], dtype=float).ravel()
+        g = np.asarray(out["g"], dtype=float).ravel()
+        violation = float(np.sum(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)))
+        return x, self.solver.stats(), float(out["f"]), violation
+
+
+@dataclass
+class NLPCache:
+    """A body's compiled solvers by problem shape; ``builds`` counts compilations."""
+
+    entries: OrderedDict[tuple, CompiledNLP] = field(default_factory=OrderedDict)
+    builds: int = 0
+
+
+def nlp_cache(body: Body) -> NLPCache:
+    """The body's :class:`NLPCache`, created on first use and kept with the body."""
+    cache = body.__dict__.get("_casadi_nlps")
+    if cache is None:
+        cache = body.__dict__["_casadi_nlps"] = NLPCache()
+    return cache
+
+
+def structure(problem: PlacementProblem, goals_as: str) -> tuple:
+    """What decides the NLP's shape: the active set, the goal kinds and names, the fixed
+    feet, the number of support half-planes, the regions' shapes and the clearance points.
+    """
+    goals = tuple((type(g).__name__, getattr(g, "point", None) or g.vector)
+                  for g in problem.goals)
+    feet = tuple((side, joint, offsets.tobytes())
+                 for side, (joint, offsets, _) in sorted(problem.feet.items()))
+    support = None if problem.support is None else len(problem.support[1])
+    regions = tuple((c.point, type(c.shape).__name__, c.keep)
+                    for c in problem.constraint(Region))
+    clearances = tuple(c.points for c in problem.constraint(Clearance))
+    return (problem.active, goals_as, goals, feet, support, regions, clearances)
+
+
+def compiled(problem: PlacementProblem, goals_as: str, ipopt: dict[str, object]
+             ) -> CompiledNLP:
+    """The solver for ``problem``'s shape, compiled on first use."""
+    cache = nlp_cache(problem.body)
+    key = (structure(problem, goals_as), tuple(sorted(ipopt.items())))
+    found = cache.entries.get(key)
+    if found is not None:
+        cache.entries.move_to_end(key)
+        return found
+    found = _Builder(problem, goals_as).compile(ipopt)
+    cache.builds += 1
+    cache.entries[key] = found
+    if len(cache.entries) > CACHE_SIZE:
+        cache.entries.popitem(last=False)
+    return found
+
+
+class _Builder:
+    """Builds f and g as expressions of the symbolic posture ``q`` and the parameters; the
+    decision variables replace the active entries of ``q`` once, at the end, so that shared
+    kinematic subexpressions stay shared.
+    """
+
+    def __init__(self, problem: PlacementProblem, goals_as: str) -> None:
+        self.problem = problem
+        self.sk = symbolic_kinematics(problem.body)
+        self.params: list[ca.SX] = []
+        self.fills: list[Fill] = []
+        self.rows: list[ca.SX] = []
+        self.lbg: list[float] = []
+        self.ubg: list[float] = []
+        self.f: ca.SX = ca.SX.zeros(1, 1)
+        self.rest = self.param(len(problem.body.params), lambda pb: pb.seed)
+        active = list(problem.active)
+        q_active = self.sk.q[active]
+        self.f += REGULARISER * ca.sumsqr(q_active - self.rest[active])
+        for i, goal in enumerate(problem.goals):
+            self._goal(i, goal, goals_as == "equalities")
+        self._feet()
+        self._balance()
+        for i, c in enumerate(problem.constraint(Region)):
+            self._region(i, c)
+        self.clearance_points: list[ca.SX] = []
+        self.clearance_need: list[ca.SX] = []
+        for i, c in enumerate(problem.constraint(Clearance)):
+            self.clearance_points.append(self.sk.expr("points", c.points))
+            self.clearance_need.append(self.param(len(c.points), lambda pb, i=i: _need(pb, i)))
+
+    def param(self, size: int, fill: Fill) -> ca.SX:
+        symbol = ca.SX.sym(f"p{len(self.params)}", size)
+        self.params.append(symbol)
+        self.fills.append(fill)
+        return symbol
+
+    def row(self, expr: ca.SX, lower: float, upper: float) -> None:
+        for k in range(expr.numel()):
+            self.rows.append(expr[k])
+            self.lbg.append(lower)
+            self.ubg.append(upper)
+
+    def _goal(self, i: int, goal: PointGoal | object, equality: bool) -> None:
+        w = self.param(1, lambda pb: np.array([pb.goals[i].weight]))
+        if isinstance(goal, PointGoal):
+            target = self.param(3, lambda pb: np.asarray(pb.goals[i].target, dtype=float))
+            error = self.sk.point_expr(goal.point) - target
+            if equality:
+                self.row(error, 0.0, 0.0)
+            else:
+                self.f += w * ca.sumsqr(error)
+            return
+        v = self.sk.vector_expr(goal.vector)  # type: ignore[attr-defined]
+        frame = self.param(9, lambda pb: _frame(pb.goals[i].direction))
+        d = frame[6:9]
+        if equality:
+            self.row(ca.vertcat(ca.dot(frame[0:3], v), ca.dot(frame[3:6], v)), 0.0, 0.0)
+            self.row(ca.dot(d, v), 0.0, np.inf)
+        else:
+            self.f += w * VECTOR_SCALE**2 * ca.sumsqr(v - d)
+
+    def _feet(self) -> None:
+        for side, (joint, offsets, _) in sorted(self.problem.feet.items()):
+            targets = self.param(9, lambda pb, side=side: pb.feet[side][2])
+            # The sole points are offsets in the foot's frame, not named control points.
+            points = ca.horzcat(*[self.sk._local_point(joint, o) for o in offsets])
+            self.row(ca.vec(points) - targets, 0.0, 0.0)
+
+    def _balance(self) -> None:
+        if self.problem.support is None:
+            return
+        k = len(self.problem.support[1])
+        normals = ca.reshape(self.param(2 * k, lambda pb: pb.support[0].T), k, 2)
+        offsets = self.param(k, lambda pb: pb.support[1])
+        margin = self.param(1, lambda pb: np.array([_margin(pb)]))
+        com_xy = self.sk.com_expr()[0:2]
+        self.row(ca.mtimes(normals, com_xy) - offsets + margin, -np.inf, 0.0)
+
+    def _region(self, i: int, c: Region) -> None:
+        x = self.sk.point_expr(c.point)
+        if isinstance(c.shape, HalfSpace):
+            plane = self.param(4, lambda pb: _plane(pb.constraint(Region)[i]))
+            self.row(ca.dot(plane[0:3], x) - plane[3], -np.inf, 0.0)
+            return
+        box = self.param(7, lambda pb: _box(pb.constraint(Region)[i]))
+        lo, hi, tau = box[0:3], box[3:6], box[6]
+        if c.keep == "inside":
+            self.row(ca.vertcat(lo - x, x - hi), -np.inf, 0.0)
+            return
+        outside = ca.vertcat(lo - x, x - hi)
+        peak = outside[0]
+        for k in range(1, 6):
+            peak = ca.fmax(peak, outside[k])
+        # Shifted by the peak so the exponentials never overflow; the value is unchanged.
+        smooth = peak + tau * ca.log(ca.sum1(ca.exp((outside - peak) / tau)))
+        self.row(smooth - tau * log(6.0), 0.0, np.inf)
+
+    def compile(self, ipopt: dict[str, object]) -> CompiledNLP:
+        sk, problem = self.sk, self.problem
+        n = len(problem.active)
+        x = ca.SX.sym("x", n)
+        q = sk.assemble(problem.active, x, self.rest)
+        g = ca.vertcat(*self.rows) if self.rows else ca.SX(0, 1)
+        f, g, *points = ca.substitute([self.f, g, *self.clearance_points], [sk.q], [q])
+        p = ca.vertcat(*self.params)
+        lbg, ubg = list(self.lbg), list(self.ubg)
+        fields: list[DistanceCallback] = []
+        options = {"ipopt": dict(ipopt), "print_time": False, "error_on_fail": False}
+        if not points:
+            nlp = {"x": x, "p": p, "f": f, "g": g}
+        else:
+            inner = ca.Function("placement", [x, p], [f, g, *points, *self.clearance_need])
+            xm, pm = ca.MX.sym("x", n), ca.MX.sym("p", p.numel())
+            f_m, g_m, *rest = inner(xm, pm)
+            pieces = [g_m]
+            for pts, need in zip(rest[:len(points)], rest[len(points):]):
+                cb = DistanceCallback(f"field{len(fields)}", pts.shape[1])
+                fields.append(cb)
+                pieces.append(cb(pts) - need)
+                lbg += [0.0] * pts.shape[1]
+                ubg += [np.inf] * pts.shape[1]
+            nlp = {"x": xm, "p": pm, "f": f_m, "g": ca.vertcat(*pieces)}
+            options["ipopt"]["hessian_approximation"] = "limited-memory"
+        solver = ca.nlpsol("placement", "ipopt", nlp, options)
+        return CompiledNLP(solver, self.fills, np.array(lbg), np.array(ubg), fields)
+
+
+def _frame(direction: tuple[float, float, float]) -> np.ndarray:
+    """e₁, e₂, d: the unit direction d and two unit vectors completing an orthonormal frame."""
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    helper = np.eye(3)[int(np.argmin(np.abs(d)))]
+    e1 = np.cross(d, helper)
+    e1 /= np.linalg.norm(e1)
+    return np.concatenate([e1, np.cross(d, e1), d])
+
+
+def _margin(problem: PlacementProblem) -> float:
+    balance = problem.balance
+    return balance.margin if isinstance(balance, Balance) else 0.0
+
+
+def _plane(c: Region) -> np.ndarray:
+    """(n, offset) of a half-space, unit n, flipped for keep-outside so that n · x ≤ offset."""
+    shape = c.shape
+    assert isinstance(shape, HalfSpace)
+    n = np.asarray(shape.normal, dtype=float)
+    length = float(np.linalg.norm(n))
+    sign = 1.0 if c.keep == "inside" else -1.0
+    return sign * np.append(n, shape.offset) / length
+
+
+def _box(c: Region) -> np.ndarray:
+    shape = c.shape
+    assert isinstance(shape, Box)
+    return np.concatenate([shape.lower, shape.upper, [0.5 * c.tolerance]])
+
+
+def _need(problem: PlacementProblem, i: int) -> np.ndarray:
+    c = problem.constraint(Clearance)[i]
+    radius = np.asarray(c.radius or [0.0] * len(c.points), dtype=float)
+    return radius + c.margin

@@ -1,0 +1,193 @@
+"""``casadi-nlp``: the placement problem as a constrained NLP solved by IPOPT (paper §3.2).
+
+Where ``scipy-ik`` folds every condition into one weighted sum of potentials, this backend
+keeps the constraints as constraints: "a body posture that achieves a given set of motions and
+constraints". The goals are the objective (or, with ``goals_as="equalities"``, equality
+constraints); the fixed feet, balance, regions and clearance are constraints; the joint limits
+are bounds (:mod:`posplan.solvers.casadi_model` writes the formulas). The NLP is built from the
+body's symbolic kinematics and compiled once per problem shape, with everything else passed
+as parameters, so that repeated placements cost one IPOPT run each.
+
+As in ``scipy-ik``, a single local start is trapped by the human joint limits on some
+reachable targets, so when the first solve leaves something unmet the backend restarts from
+up to ``restarts`` postures drawn (with a fixed random seed) ever further from the seed, and
+returns the best posture found, judged by :func:`~posplan.solvers.placement.judge`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import ClassVar
+
+import numpy as np
+
+from posplan.errors import PosplanError
+from posplan.solvers.backend import Positioner
+from posplan.solvers.placement import Placement, judge
+from posplan.solvers.problem import Clearance, HalfSpace, PlacementProblem, ProblemError, Region
+from posplan.solvers.registry import register
+
+#: The ways the goals enter the NLP.
+GOAL_MODES = ("objectives", "equalities")
+
+#: Weight of a constraint violation against the objective when ranking restarts' results.
+VIOLATION_WEIGHT = 1.0e4
+
+
+class CasadiNLP(Positioner):
+    """IPOPT on the placement NLP, through CasADi.
+
+    ``goals_as`` puts the goals in the objective (``"objectives"``) or makes them equality
+    constraints (``"equalities"``); ``restarts`` bounds the random restarts and ``seed`` fixes
+    their postures; ``max_iterations`` bounds each IPOPT run; ``tolerance`` is IPOPT's
+    convergence tolerance.
+    """
+
+    key = "casadi-nlp"
+    description = "constrained NLP solved by IPOPT through CasADi, compiled once per shape"
+
+    #: Why IPOPT cannot run here ("" when it can), probed once.
+    _reason: ClassVar[str | None] = None
+
+    def __init__(self, goals_as: str = "objectives", restarts: int = 5, seed: int = 0,
+                 max_iterations: int = 200, tolerance: float = 1e-10) -> None:
+        if goals_as not in GOAL_MODES:
+            raise ProblemError(f"goals_as: expected one of {', '.join(GOAL_MODES)}, "
+                               f"got {goals_as!r}")
+        if not (isinstance(restarts, int) and restarts >= 0):
+            raise ProblemError(f"restarts: expected a whole number ≥ 0, got {restarts!r}")
+        if not (isinstance(max_iterations, int) and max_iterations > 0):
+            raise ProblemError(f"max_iterations: expected a positive whole number, "
+                               f"got {max_iterations!r}")
+        if not (isinstance(tolerance, float | int) and 0 < tolerance < 1):
+            raise ProblemError(f"tolerance: expected a number in (0, 1), got {tolerance!r}")
+        self.goals_as = goals_as
+        self.restarts = restarts
+        self.seed = seed
+        self.max_iterations = max_iterations
+        self.tolerance = float(tolerance)
+
+    @classmethod
+    def unavailable(cls) -> str | None:
+        if cls._reason is None:
+            cls._reason = _probe()
+        return cls._reason or None
+
+    def ipopt_options(self) -> dict[str, object]:
+        """IPOPT's options: silent, tight, and accepting a nearly converged point rather than
+        iterating to the limit on one it cannot improve.
+        """
+        return {
+            "print_level": 0,
+            "sb": "yes",
+            "print_user_options": "no",
+            "tol": self.tolerance,
+            "acceptable_tol": 1e-8,
+            "acceptable_iter": 5,
+            "constr_viol_tol": 1e-9,
+            "acceptable_constr_viol_tol": 1e-8,
+            "max_iter": self.max_iterations,
+        }
+
+    def solve(self, problem: PlacementProblem) -> Placement:
+        reason = self.unavailable()
+        if reason:
+            raise PosplanError(f"solver {self.key!r} is unavailable here: {reason}")
+        from posplan.solvers.casadi_model import compiled
+
+        start = time.perf_counter()
+        _check(problem)
+        try:
+            nlp = compiled(problem, self.goals_as, self.ipopt_options())
+        except RuntimeError as exc:  # CasADi refusing what it was given
+            raise ProblemError(f"casadi-nlp: cannot build the problem: {exc}") from exc
+        p = nlp.parameters(problem)
+        x0 = np.array(problem.seed[list(problem.active)])
+        iterations = evaluations = restarts = 0
+        best: tuple[tuple[int, float], Placement] | None = None
+        rng = np.random.default_rng(self.seed)
+        start_x = x0
+        while True:
+            try:
+                x, stats, objective, violation = nlp.run(problem, p, start_x)
+            except RuntimeError as exc:
+                raise ProblemError(f"casadi-nlp: IPOPT failed on the problem: {exc}") from exc
+            except Exception as exc:  # a clearance callback's own error
+                raise ProblemError(f"casadi-nlp: a clearance distance callback raised "
+                                   f"{type(exc).__name__}: {exc}") from exc
+            iterations += int(stats.get("iter_count", 0))
+            evaluations += int(stats.get("n_call_nlp_f", 0))
+            if not np.all(np.isfinite(x)):
+                x, objective, violation = start_x, np.inf, np.inf
+            x = np.clip(x, problem.lower, problem.upper)  # IPOPT may overstep a bound by 1e-8
+            placement = judge(problem, problem.posture(x), self.key)
+            rank = (len(placement.failed), objective + VIOLATION_WEIGHT * violation)
+            if best is None or rank < best[0]:
+                best = (rank, placement)
+            if best[1].ok or restarts >= self.restarts:
+                break
+            restarts += 1
+            start_x = _scattered(problem, x0, rng, min(1.0, 0.25 * restarts))
+        return replace(best[1], iterations=iterations, evaluations=evaluations,
+                       seconds=time.perf_counter() - start, restarts=restarts)
+
+
+def _scattered(problem: PlacementProblem, x0: np.ndarray, rng: np.random.Generator,
+               spread: float) -> np.ndarray:
+    """A restart posture: each bounded parameter moved ``spread`` of the way from the seed
+    towards a uniform draw within its limits; the pelvis's translation (bounded only by
+    ±1000 m) stays where it is.
+    """
+    lo, hi = problem.lower, problem.upper
+    bounded = (hi - lo) < 100.0
+    draw = rng.uniform(np.where(bounded, lo, 0.0), np.where(bounded, hi, 0.0))
+    return np.where(bounded, x0 + spread * (draw - x0), x0)
+
+
+def _check(problem: PlacementProblem) -> None:
+    """Reject what the NLP cannot use, naming the constraint: a half-space without a normal,
+    or a distance callback that does not answer in the documented shapes.
+    """
+    for c in problem.constraint(Region):
+        if isinstance(c.shape, HalfSpace) and np.linalg.norm(c.shape.normal) < 1e-12:
+            raise ProblemError(f"constraint {c.name!r}: the half-space normal must not be zero")
+    if not problem.constraint(Clearance):
+        return
+    from posplan.body import Pose
+
+    pose = Pose(problem.body, problem.seed, hands=False)
+    for c in problem.constraint(Clearance):
+        points = np.array([pose.point(n) for n in c.points])
+        try:
+            d, grad = c.distance(points)
+            d, grad = np.asarray(d, dtype=float), np.asarray(grad, dtype=float)
+        except Exception as exc:
+            raise ProblemError(f"constraint {c.name!r}: the distance callback raised "
+                               f"{type(exc).__name__}: {exc}") from exc
+        n = len(points)
+        if d.shape != (n,) or grad.shape != (n, 3):
+            raise ProblemError(f"constraint {c.name!r}: the distance callback must return "
+                               f"distances of shape ({n},) and gradients of shape ({n}, 3), "
+                               f"got {d.shape} and {grad.shape}")
+        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(grad))):
+            raise ProblemError(f"constraint {c.name!r}: the distance callback returned a "
+                               "non-finite value at the seed posture")
+
+
+def _probe() -> str:
+    """"" when CasADi imports and can create an IPOPT solver, else the reason."""
+    try:
+        import casadi as ca
+
+        x = ca.SX.sym("x")
+        ca.nlpsol("probe", "ipopt", {"x": x, "f": x**2},
+                  {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
+    except ImportError as exc:
+        return f"casadi is not installed ({exc}); install it with `pip install casadi`"
+    except RuntimeError as exc:
+        return f"CasADi cannot load IPOPT: {str(exc).splitlines()[0]}"
+    return ""
+
+
+register(CasadiNLP, builtin=True)
