@@ -12,8 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
-from posplan.solvers.registry import SolverInfo, solver_infos
+if TYPE_CHECKING:
+    from posplan.solvers.registry import SolverInfo
 
 HEADERS = ("name", "available", "description")
 
@@ -53,6 +55,10 @@ def _unavailable(row: SolverInfo) -> str:
 
 
 def cmd_solvers(args: argparse.Namespace) -> int:
+    # Imported here: the backends pull in SciPy and the body model, which the other
+    # commands' start-up should not pay for.
+    from posplan.solvers.registry import solver_infos
+
     rows = solver_infos()
     if args.json:
         sys.stdout.write(json.dumps(solvers_json(rows), indent=1) + "\n")

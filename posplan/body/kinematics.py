@@ -46,16 +46,20 @@ class NumpyOps:
     def zero(self) -> np.ndarray:
         return np.zeros(3)
 
+    def __init__(self) -> None:
+        self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
     def rotation(self, axis: np.ndarray, angle: float) -> np.ndarray:
-        # Rodrigues' formula, R = I + sin θ K + (1 − cos θ) K², for a unit axis.
-        x, y, z = axis
-        c, s = cos(angle), sin(angle)
-        t = 1.0 - c
-        return np.array([
-            [c + t * x * x, t * x * y - s * z, t * x * z + s * y],
-            [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
-            [t * x * z - s * y, t * y * z + s * x, c + t * z * z],
-        ])
+        # Rodrigues' formula regrouped, R = a aᵀ + cos θ (I − a aᵀ) + sin θ [a]ₓ, with the
+        # three matrices kept per axis (the figure has only a handful of distinct axes).
+        key = axis.tobytes()
+        t = self._templates.get(key)
+        if t is None:
+            x, y, z = axis
+            outer = np.outer(axis, axis)
+            skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+            t = self._templates[key] = (outer, np.eye(3) - outer, skew)
+        return t[0] + cos(angle) * t[1] + sin(angle) * t[2]
 
     def compose(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return a @ b
@@ -99,8 +103,9 @@ def walk(
         else:
             prot, ppos = frames[parent]
             rot, pos = prot, ops.add(ppos, ops.apply(prot, offset))
-        for d, axis, rotates in dofs:
-            world_axis = ops.apply(rot, axis)
+        for d, axis, rotates, column, sign in dofs:
+            # A principal axis's world direction is a column of the frame's rotation.
+            world_axis = ops.apply(rot, axis) if column < 0 else rot[:, column] * sign
             axes[d] = (world_axis, pos)
             if rotates:
                 rot = ops.compose(rot, ops.rotation(axis, theta[d]))
@@ -110,20 +115,30 @@ def walk(
     return frames, axes
 
 
-def _plan(body: Body) -> list[tuple[int, np.ndarray, list[tuple[int, np.ndarray, bool]]]]:
+def _plan(body: Body) -> list[tuple[int, np.ndarray, list[tuple[int, np.ndarray, bool, int,
+                                                             float]]]]:
     """Per joint: its parent, its offset and its degrees of freedom (index, axis, whether a
-    rotation), read once from the body's arrays so that :func:`walk` does no indexing.
+    rotation, and for an axis along ±x, ±y or ±z its column and sign, else −1), read once
+    from the body's arrays so that :func:`walk` does no indexing.
     """
     cached = body.__dict__.get("_walk_plan")
     if cached is None:
         by_joint = _dofs_by_joint(body)
         cached = [
             (int(body.parent[j]), body.offsets[j],
-             [(d, body.dof_axis[d], bool(body.dof_is_rotation[d])) for d in by_joint[j]])
+             [(d, body.dof_axis[d], bool(body.dof_is_rotation[d]), *_principal(body.dof_axis[d]))
+              for d in by_joint[j]])
             for j in range(len(body.joints))
         ]
         body.__dict__["_walk_plan"] = cached
     return cached
+
+
+def _principal(axis: np.ndarray) -> tuple[int, float]:
+    nonzero = np.flatnonzero(axis)
+    if len(nonzero) == 1 and abs(abs(axis[nonzero[0]]) - 1.0) < 1e-15:
+        return int(nonzero[0]), float(axis[nonzero[0]])
+    return -1, 1.0
 
 
 def _dofs_by_joint(body: Body) -> list[list[int]]:

@@ -61,6 +61,7 @@ class ActiveKinematics:
             self.body.coupling @ self.base)
         if self.root_foot is None or self.static:
             self.frames, self.axes = walk(self.body, theta, NUMPY, self.moving, self.static)
+            self._gather()
             return
         # Walk from a pelvis at the origin, then move the whole figure so that the support
         # foot lands on its fixed pose: T = T_foot · T_rel⁻¹.
@@ -72,6 +73,14 @@ class ActiveKinematics:
         shift = foot_pos - rot @ rel_pos
         self.frames = {j: (rot @ r, rot @ p + shift) for j, (r, p) in frames.items()}
         self.axes = {d: (rot @ a, rot @ c + shift) for d, (a, c) in axes.items()}
+        self._gather()
+
+    def _gather(self) -> None:
+        """The active degrees of freedom's world axes and anchors as two arrays."""
+        pairs = [self.axes[d] for d in self.active_dofs]
+        if pairs:
+            self._axis_rows = np.array([a for a, _ in pairs])
+            self._anchor_rows = np.array([c for _, c in pairs])
 
     def root_posture(self) -> np.ndarray:
         """The pelvis's six parameters (x, y, z [m], yaw, pitch, roll [rad]) of the frames
@@ -90,9 +99,10 @@ class ActiveKinematics:
     def rotation(self, joint: int) -> np.ndarray:
         return self.frames[joint][0]
 
-    def _dofs_of(self, joint: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The active degrees of freedom that move a point on ``joint``, their coupling
-        rows, and the sign of their effect (−1 on the support leg's path).
+    def _dofs_of(self, joint: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The active degrees of freedom that move a point on ``joint`` (as rows of the
+        active list), their coupling rows, the sign of their effect (−1 on the support leg's
+        path) and whether each is a rotation.
         """
         cached = self._per_joint.get(joint)
         if cached is None:
@@ -108,29 +118,26 @@ class ActiveKinematics:
                     rows.append(k)
                     signs.append(1.0)
             idx = np.array(rows, dtype=int)
-            cached = (self.active_dofs[idx], self._coupling[idx],
-                      np.array(signs)[:, None])
+            cached = (idx, self._coupling[idx], np.array(signs)[:, None],
+                      self.body.dof_is_rotation[self.active_dofs[idx], None])
             self._per_joint[joint] = cached
         return cached
 
     def point_jacobian(self, joint: int, x: np.ndarray) -> np.ndarray:
         """∂x/∂q_active of world point ``x`` fixed in ``joint``'s frame (3 × n)."""
-        dofs, coupling, sign = self._dofs_of(joint)
-        if len(dofs) == 0:
+        rows, coupling, sign, rotation = self._dofs_of(joint)
+        if len(rows) == 0:
             return np.zeros((3, len(self.active)))
-        axes = np.array([self.axes[d][0] for d in dofs])
-        anchors = np.array([self.axes[d][1] for d in dofs])
-        rotation = self.body.dof_is_rotation[dofs, None]
-        cols = np.where(rotation, _cross(axes, x - anchors), axes) * sign
+        axes = self._axis_rows[rows]
+        cols = np.where(rotation, _cross(axes, x - self._anchor_rows[rows]), axes) * sign
         return cols.T @ coupling
 
     def direction_jacobian(self, joint: int, v: np.ndarray) -> np.ndarray:
         """∂v/∂q_active of a world direction ``v`` fixed in ``joint``'s frame (3 × n)."""
-        dofs, coupling, sign = self._dofs_of(joint)
-        if len(dofs) == 0:
+        rows, coupling, sign, rotation = self._dofs_of(joint)
+        if len(rows) == 0:
             return np.zeros((3, len(self.active)))
-        axes = np.array([self.axes[d][0] for d in dofs])
-        cols = _cross(axes, v) * self.body.dof_is_rotation[dofs, None] * sign
+        cols = _cross(self._axis_rows[rows], v) * rotation * sign
         return cols.T @ coupling
 
 

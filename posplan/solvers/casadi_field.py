@@ -32,22 +32,20 @@ class DistanceCallback(ca.Callback):
         self.field = field
         self.error = None
 
-    def raise_error(self) -> None:
-        """Re-raise what the field raised during the last solve (IPOPT swallows it)."""
-        if self.error is not None:
-            raise self.error
-
     def evaluate(self, points: ca.DM) -> tuple[np.ndarray, np.ndarray]:
-        """Distances (n,) and gradients (n, 3) at the columns of ``points``."""
+        """Distances (n,) and gradients (n, 3) at the columns of ``points``. When the field
+        raises, its error is kept for the caller and the answer is NaN, which makes IPOPT
+        stop quietly (an exception would print CasADi's traceback on the terminal).
+        """
         assert self.field is not None
-        try:
-            d, grad = self.field(np.asarray(points, dtype=float).T.copy())
-            d = np.asarray(d, dtype=float).reshape(self.n)
-            grad = np.asarray(grad, dtype=float).reshape(self.n, 3)
-        except Exception as exc:  # the field is user code: keep its error for the boundary
-            self.error = exc
-            raise
-        return d, grad
+        if self.error is None:
+            try:
+                d, grad = self.field(np.asarray(points, dtype=float).T.copy())
+                return (np.asarray(d, dtype=float).reshape(self.n),
+                        np.asarray(grad, dtype=float).reshape(self.n, 3))
+            except Exception as exc:  # user code: the boundary reports it with its name
+                self.error = exc
+        return np.full(self.n, np.nan), np.full((self.n, 3), np.nan)
 
     def get_n_in(self) -> int:
         return 1

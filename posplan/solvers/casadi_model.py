@@ -53,11 +53,12 @@ from posplan.solvers.problem import (
     HalfSpace,
     PlacementProblem,
     PointGoal,
+    ProblemError,
     Region,
 )
 
 #: Weight ε [1/rad², 1/m²] of the pull towards the seed, relative to a goal of weight 1.
-REGULARISER = 1.0e-6
+REGULARISER = 1.0e-8
 
 #: How many compiled solvers each body keeps (the least recently used go first).
 CACHE_SIZE = 64
@@ -83,20 +84,26 @@ class CompiledNLP:
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def run(self, problem: PlacementProblem, p: np.ndarray, x0: np.ndarray
-            ) -> tuple[np.ndarray, dict, float, float]:
-        """Solve from ``x0``: the point, IPOPT's statistics, the objective and the total
-        constraint violation [in the rows' units] at the point.
+            ) -> tuple[np.ndarray, dict]:
+        """Solve from ``x0``: IPOPT's last point and its statistics. A distance callback
+        that raises makes a :class:`ProblemError` naming its constraint.
         """
-        for cb, c in zip(self.fields, problem.constraint(Clearance)):
+        clearances = problem.constraint(Clearance)
+        for cb, c in zip(self.fields, clearances):
             cb.use(c.distance)
-        out = self.solver(x0=x0, p=p, lbx=problem.lower, ubx=problem.upper, lbg=self.lbg,
-                          ubg=self.ubg)
-        for cb in self.fields:
-            cb.raise_error()
-        x = np.asarray(out["x"], dtype=float).ravel()
-        g = np.asarray(out["g"], dtype=float).ravel()
-        violation = float(np.sum(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)))
-        return x, self.solver.stats(), float(out["f"]), violation
+        try:
+            out = self.solver(x0=x0, p=p, lbx=problem.lower, ubx=problem.upper, lbg=self.lbg,
+                              ubg=self.ubg)
+        except RuntimeError:
+            if not any(cb.error for cb in self.fields):
+                raise
+            out = None
+        for cb, c in zip(self.fields, clearances):
+            if cb.error is not None:
+                raise ProblemError(f"constraint {c.name!r}: the distance callback raised "
+                                   f"{type(cb.error).__name__}: {cb.error}") from cb.error
+        assert out is not None
+        return np.asarray(out["x"], dtype=float).ravel(), self.solver.stats()
 
 
 @dataclass
@@ -255,7 +262,8 @@ class _Builder:
         p = ca.vertcat(*self.params)
         lbg, ubg = list(self.lbg), list(self.ubg)
         fields: list[DistanceCallback] = []
-        options = {"ipopt": dict(ipopt), "print_time": False, "error_on_fail": False}
+        options = {"ipopt": dict(ipopt), "print_time": False, "error_on_fail": False,
+                   "show_eval_warnings": False, "calc_lam_p": False}
         if not points:
             nlp = {"x": x, "p": p, "f": f, "g": g}
         else:

@@ -31,9 +31,6 @@ from posplan.solvers.registry import register
 #: The ways the goals enter the NLP.
 GOAL_MODES = ("objectives", "equalities")
 
-#: Weight of a constraint violation against the objective when ranking restarts' results.
-VIOLATION_WEIGHT = 1.0e4
-
 
 class CasadiNLP(Positioner):
     """IPOPT on the placement NLP, through CasADi.
@@ -83,8 +80,8 @@ class CasadiNLP(Positioner):
             "sb": "yes",
             "print_user_options": "no",
             "tol": self.tolerance,
-            "acceptable_tol": 1e-8,
-            "acceptable_iter": 5,
+            "acceptable_tol": 1e-6,
+            "acceptable_iter": 2,
             "constr_viol_tol": 1e-9,
             "acceptable_constr_viol_tol": 1e-8,
             "max_iter": self.max_iterations,
@@ -94,43 +91,64 @@ class CasadiNLP(Positioner):
         reason = self.unavailable()
         if reason:
             raise PosplanError(f"solver {self.key!r} is unavailable here: {reason}")
-        from posplan.solvers.casadi_model import compiled
-
         start = time.perf_counter()
         _check(problem)
-        try:
-            nlp = compiled(problem, self.goals_as, self.ipopt_options())
-        except RuntimeError as exc:  # CasADi refusing what it was given
-            raise ProblemError(f"casadi-nlp: cannot build the problem: {exc}") from exc
-        p = nlp.parameters(problem)
+        run = _Runs(problem, self.key, self.ipopt_options())
         x0 = np.array(problem.seed[list(problem.active)])
-        iterations = evaluations = restarts = 0
-        best: tuple[tuple[int, float], Placement] | None = None
+        best = run(self.goals_as, x0)
         rng = np.random.default_rng(self.seed)
-        start_x = x0
-        while True:
-            try:
-                x, stats, objective, violation = nlp.run(problem, p, start_x)
-            except RuntimeError as exc:
-                raise ProblemError(f"casadi-nlp: IPOPT failed on the problem: {exc}") from exc
-            except Exception as exc:  # a clearance callback's own error
-                raise ProblemError(f"casadi-nlp: a clearance distance callback raised "
-                                   f"{type(exc).__name__}: {exc}") from exc
-            iterations += int(stats.get("iter_count", 0))
-            evaluations += int(stats.get("n_call_nlp_f", 0))
-            if not np.all(np.isfinite(x)):
-                x, objective, violation = start_x, np.inf, np.inf
-            x = np.clip(x, problem.lower, problem.upper)  # IPOPT may overstep a bound by 1e-8
-            placement = judge(problem, problem.posture(x), self.key)
-            rank = (len(placement.failed), objective + VIOLATION_WEIGHT * violation)
-            if best is None or rank < best[0]:
-                best = (rank, placement)
-            if best[1].ok or restarts >= self.restarts:
-                break
+        restarts = 0
+        while not best.ok and restarts < self.restarts:
             restarts += 1
-            start_x = _scattered(problem, x0, rng, min(1.0, 0.25 * restarts))
-        return replace(best[1], iterations=iterations, evaluations=evaluations,
+            trial = run(self.goals_as, _scattered(problem, x0, rng, min(1.0, 0.25 * restarts)))
+            if _rank(trial) < _rank(best):
+                best = trial
+        if not best.ok and self.goals_as == "equalities":
+            # Unreachable equalities leave IPOPT at a point of least infeasibility, which may
+            # break the true constraints; the objective form from there gives the closest
+            # approach that keeps them, the more useful failure to report.
+            trial = run("objectives", best.posture[list(problem.active)])
+            if _rank(trial) < _rank(best):
+                best = trial
+        return replace(best, iterations=run.iterations, evaluations=run.evaluations,
                        seconds=time.perf_counter() - start, restarts=restarts)
+
+
+class _Runs:
+    """IPOPT runs on one problem from given starts, each judged; counts the work."""
+
+    def __init__(self, problem: PlacementProblem, key: str, ipopt: dict[str, object]) -> None:
+        self.problem, self.key, self.ipopt = problem, key, ipopt
+        self.iterations = self.evaluations = 0
+
+    def __call__(self, goals_as: str, x0: np.ndarray) -> Placement:
+        from posplan.solvers.casadi_model import compiled
+
+        problem = self.problem
+        try:
+            nlp = compiled(problem, goals_as, self.ipopt)
+            x, stats = nlp.run(problem, nlp.parameters(problem), x0)
+        except RuntimeError as exc:  # CasADi refusing what it was given
+            raise ProblemError(f"casadi-nlp: IPOPT cannot run the problem: {exc}") from exc
+        self.iterations += int(stats.get("iter_count", 0))
+        self.evaluations += int(stats.get("n_call_nlp_f", 0))
+        if not np.all(np.isfinite(x)):
+            x = x0
+        # IPOPT may overstep a bound by its relaxation (1e-8); the limits are exact.
+        x = np.clip(x, problem.lower, problem.upper)
+        return judge(problem, problem.posture(x), self.key)
+
+
+def _rank(placement: Placement) -> tuple[int, float]:
+    """Fewer unmet conditions first, then the smaller total shortfall [m or rad] of those."""
+    balance = placement.problem.balance
+    shortfall = 0.0
+    for name in placement.failed:
+        value = placement.residuals[name]
+        if balance is not None and name == balance.name:
+            value = balance.margin - value  # a margin is short when it is below the required
+        shortfall += value
+    return len(placement.failed), shortfall
 
 
 def _scattered(problem: PlacementProblem, x0: np.ndarray, rng: np.random.Generator,

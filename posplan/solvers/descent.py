@@ -23,12 +23,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 from posplan.solvers.problem import VECTOR_SCALE, FeetFixed, PointGoal
 from posplan.solvers.remedy import allocate
 from posplan.solvers.terms import HARD, Potentials, TermValue
 
-System = Callable[[list[TermValue], np.ndarray], tuple[np.ndarray, np.ndarray]]
+System = Callable[[list[TermValue]], tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass
@@ -104,7 +105,6 @@ def descend(
             # longer trap the descent, and the plain model converges faster from here.
             systems = (_plain,)
         x, terms, cost = found
-        damping = max(damping / 4.0, 1e-10)
         done = met(pot, terms)
         if moved < 1e-13:
             break
@@ -120,16 +120,17 @@ def _search(
     damping: float,
 ) -> tuple[tuple[np.ndarray, list[TermValue], float] | None, float, int]:
     """Raise the damping until ``system``'s step lowers the sum: the new point, the damping
-    that found it and the evaluations spent; ``None`` when no damping up to 10¹⁰ does.
+    for the next step (from the ratio of the actual to the predicted decrease) and the
+    evaluations spent; ``None`` when no damping up to 10¹⁰ lowers it.
     """
     lower, upper = pot.problem.lower, pot.problem.upper
     n_goals = len(pot.problem.goals)
-    goals = terms[:n_goals]
+    H, g = system(terms[:n_goals])
     rows = _Rows(terms[n_goals:], len(x))
     at_lower, at_upper = x <= lower + 1e-12, x >= upper - 1e-12
     spent = 0
     while damping < 1e10:
-        step, free = _bounded_step(system, goals, rows, at_lower, at_upper, damping)
+        step, free = _bounded_step(H, g, rows, at_lower, at_upper, damping)
         if step is None:
             break
         trial = x.copy()
@@ -138,7 +139,7 @@ def _search(
         trial_terms = pot.evaluate(trial)
         spent += 1
         trial_cost = pot.cost(trial_terms)
-        if trial_cost >= cost:
+        if trial_cost >= cost and rows.size:
             # A second-order correction: the linearised constraints held, the real ones
             # drifted (turning the pelvis moves the other foot quadratically).
             corrected = _corrected(trial, trial_terms[n_goals:], free, lower, upper)
@@ -149,7 +150,12 @@ def _search(
                     trial, trial_terms = corrected, corrected_terms
                     trial_cost = pot.cost(trial_terms)
         if trial_cost < cost:
-            return (trial, trial_terms, trial_cost), damping, spent
+            Hf = H if free.all() else H[free][:, free]
+            predicted = -(g[free] @ step + 0.5 * step @ Hf @ step)
+            gain = (cost - trial_cost) / predicted if predicted > 0 else 0.0
+            # Nielsen's rule: trust the model more when it predicted well.
+            damping = damping / 3.0 if gain > 0.75 else damping * 2.0 if gain < 0.25 else damping
+            return (trial, trial_terms, trial_cost), max(damping, 1e-10), spent
         damping *= 8.0
     return None, 1e-4, spent
 
@@ -166,40 +172,52 @@ class _Rows:
         self.eq_r = np.concatenate([t.r for t in eq]) if eq else np.zeros(0)
         self.G = np.vstack([t.G for t in ineq]) if ineq else np.zeros((0, n))  # type: ignore
         self.g = np.concatenate([t.g for t in ineq]) if ineq else np.zeros(0)  # type: ignore
+        self.size = len(self.eq_r) + len(self.g)
 
     def system(self, on: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if not on.any():
+            return self.eq_J[:, free], self.eq_r
         C = np.vstack([self.eq_J[:, free], self.G[on][:, free]])
         return C, np.concatenate([self.eq_r, self.g[on]])
 
 
 def _bounded_step(
-    system: System,
-    goals: list[TermValue],
+    H: np.ndarray,
+    g: np.ndarray,
     rows: _Rows,
     at_lower: np.ndarray,
     at_upper: np.ndarray,
     damping: float,
 ) -> tuple[np.ndarray | None, np.ndarray]:
-    """The step over the parameters not held at a limit, honouring the constraint rows that
-    are violated or that the step would violate: a parameter at its limit joins the step
-    unless the step would push it further out; a one-sided row joins once the step's
-    linearisation crosses it.
+    """The step of the model ½δᵀHδ + gᵀδ over the parameters not held at a limit,
+    honouring the constraint rows that are violated or that the step would violate: a
+    parameter at its limit joins the step unless the step would push it further out; a
+    one-sided row joins once the step's linearisation crosses it.
     """
     free = np.ones(len(at_lower), dtype=bool)
     on = rows.g > 0
+    bounded = at_lower | at_upper
     for _ in range(8):
         if not free.any():
             return None, free
-        H, g = system(goals, free)
-        C, c = rows.system(on, free)
-        step = _constrained_step(H, g, C, c, damping)
-        outward = (at_lower[free] & (step < 0)) | (at_upper[free] & (step > 0))
-        crossing = ~on & (rows.g + rows.G[:, free] @ step > 0)
+        all_free = free.all()
+        Hf = H if all_free else H[free][:, free]
+        gf = g if all_free else g[free]
+        if rows.size:
+            C, c = rows.system(on, free)
+            step = _constrained_step(Hf, gf, C, c, damping)
+        else:
+            step = _constrained_step(Hf, gf, _NO_ROWS, _NO_VALUES, damping)
+        outward = bounded[free] & ((at_lower[free] & (step < 0)) | (at_upper[free] & (step > 0)))
+        crossing = (~on & (rows.g + rows.G[:, free] @ step > 0)) if len(rows.g) else on
         if not outward.any() and not crossing.any():
             return step, free
         free[np.flatnonzero(free)[outward]] = False
-        on |= crossing
+        on = on | crossing
     return None, free
+
+
+_NO_ROWS, _NO_VALUES = np.zeros((0, 0)), np.zeros(0)
 
 
 def _corrected(x: np.ndarray, constraints: list[TermValue], free: np.ndarray,
@@ -227,9 +245,13 @@ def _constrained_step(H: np.ndarray, g: np.ndarray, C: np.ndarray, c: np.ndarray
     n = len(g)
     # Levenberg's damping, λ I, not Marquardt's λ diag(JᵀJ): the goals' scales are alike,
     # and a diagonal scaling would hold back coupled motions such as the pelvis with the legs.
-    A = H + damping * np.eye(n)
+    A = H.copy()
+    A.flat[:: n + 1] += damping
     if len(c) == 0:
-        return -np.linalg.solve(A, g)
+        # H + λI is symmetric positive definite: LAPACK's Cholesky solver, without numpy's
+        # per-call checks (this is the inner loop of every small chain).
+        _, step, info = dposv(A, g)
+        return -step if info == 0 else -np.linalg.lstsq(A, g, rcond=None)[0]
     U, S, Vt = np.linalg.svd(C, full_matrices=True)
     rank = int(np.sum(S > S[0] * 1e-9)) if len(S) and S[0] > 0 else 0
     particular = -(Vt[:rank].T @ ((U[:, :rank].T @ c) / S[:rank]))
@@ -240,25 +262,28 @@ def _constrained_step(H: np.ndarray, g: np.ndarray, C: np.ndarray, c: np.ndarray
     return particular + N @ z
 
 
-def _plain(goals: list[TermValue], free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The goals' Gauss–Newton model over the free parameters: JᵀJ and Jᵀr."""
-    J = np.vstack([t.J[:, free] for t in goals])
-    r = np.concatenate([t.r for t in goals])
+def _plain(goals: list[TermValue]) -> tuple[np.ndarray, np.ndarray]:
+    """The goals' Gauss–Newton model: JᵀJ and Jᵀr."""
+    if len(goals) == 1:
+        J, r = goals[0].J, goals[0].r
+    else:
+        J = np.vstack([t.J for t in goals])
+        r = np.concatenate([t.r for t in goals])
     return J.T @ J, J.T @ r
 
 
-def _remedied(goals: list[TermValue], free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _remedied(goals: list[TermValue]) -> tuple[np.ndarray, np.ndarray]:
     """The goals' model after the §3.3 joint allocation: each goal's Jacobian columns for
     joints it lost are zeroed, and its gradient is rescaled to its original magnitude.
     """
     live = [t for t in goals if np.any(t.r)]
     if len(live) < 2:
-        return _plain(goals, free)
-    mask, scale = allocate([t.force[free] for t in live])
-    n = int(free.sum())
+        return _plain(goals)
+    mask, scale = allocate([t.force for t in live])
+    n = live[0].J.shape[1]
     H, g = np.zeros((n, n)), np.zeros(n)
     for t, m, s in zip(live, mask, scale):
-        Jm = t.J[:, free] * m
+        Jm = t.J * m
         H += Jm.T @ Jm
         g += s * (Jm.T @ t.r)
     return H, g
