@@ -77,7 +77,8 @@ class ActiveKinematics:
 
     def _gather(self) -> None:
         """The active degrees of freedom's world axes and anchors as two arrays."""
-        pairs = [self.axes[d] for d in self.active_dofs]
+        # A degree of freedom that moves none of the problem's points is never walked.
+        pairs = [self.axes.get(d, _UNUSED) for d in self.active_dofs]
         if pairs:
             self._axis_rows = np.array([a for a, _ in pairs])
             self._anchor_rows = np.array([c for _, c in pairs])
@@ -139,6 +140,9 @@ class ActiveKinematics:
             return np.zeros((3, len(self.active)))
         cols = _cross(self._axis_rows[rows], v) * rotation * sign
         return cols.T @ coupling
+
+
+_UNUSED = (np.zeros(3), np.zeros(3))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

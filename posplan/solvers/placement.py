@@ -29,7 +29,7 @@ from posplan.solvers.problem import (
     Region,
     VectorGoal,
 )
-from posplan.solvers.terms import region_violation
+from posplan.solvers.terms import region_signed, region_violation
 
 
 class PoseLike(Protocol):
@@ -59,6 +59,7 @@ class Placement:
     evaluations: int = 0
     seconds: float = 0.0
     restarts: int = 0
+    blocking: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -69,7 +70,10 @@ class Placement:
         if self.ok:
             return f"{self.backend}: every goal and constraint met"
         parts = [f"{name} ({_describe(name, self.residuals[name])})" for name in self.failed]
-        return f"{self.backend}: could not meet " + ", ".join(parts)
+        text = f"{self.backend}: could not meet " + ", ".join(parts)
+        if self.blocking:
+            text += "; held back by " + ", ".join(self.blocking)
+        return text
 
     def pose(self) -> Pose:
         return Pose(self.problem.body, self.posture, hands=False)
@@ -147,6 +151,29 @@ def judge(problem: PlacementProblem, q: np.ndarray, backend: str, pose: PoseLike
             residuals[c.name] = shortfall
             if shortfall > c.tolerance:
                 failed.append(c.name)
+    blocking = tuple(_blocking(problem, pose)) if failed_goals else ()
     return Placement(problem, np.asarray(q, dtype=float), residuals,
-                     tuple(failed_goals + failed), backend,
+                     tuple(failed_goals + failed), backend, blocking=blocking,
                      **{k: v for k, v in stats.items() if v is not None})  # type: ignore[arg-type]
+
+
+#: How close [m] to its boundary a met constraint must be to count as holding a goal back.
+BLOCKING_DISTANCE = 2e-3
+
+
+def _blocking(problem: PlacementProblem, pose: PoseLike) -> list[str]:
+    out = []
+    for c in problem.constraints:
+        if isinstance(c, Region):
+            if region_signed(c, pose.point(c.point))[0] > -BLOCKING_DISTANCE:
+                out.append(c.name)
+        elif isinstance(c, Clearance):
+            pts = np.array([pose.point(n) for n in c.points])
+            d, _ = c.distance(pts)
+            radius = np.asarray(c.radius or [0.0] * len(pts))
+            if np.min(np.asarray(d) - radius - c.margin) < BLOCKING_DISTANCE:
+                out.append(c.name)
+        elif isinstance(c, Balance) and problem.polygon is not None:
+            if polygon_margin(pose.com(), problem.polygon) - c.margin < BLOCKING_DISTANCE:
+                out.append(c.name)
+    return out
