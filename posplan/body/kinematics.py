@@ -47,19 +47,28 @@ class NumpyOps:
         return np.zeros(3)
 
     def __init__(self) -> None:
-        self._templates: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._axes: dict[bytes, tuple[int, float, tuple[np.ndarray, ...]]] = {}
 
     def rotation(self, axis: np.ndarray, angle: float) -> np.ndarray:
-        # Rodrigues' formula regrouped, R = a aᵀ + cos θ (I − a aᵀ) + sin θ [a]ₓ, with the
-        # three matrices kept per axis (the figure has only a handful of distinct axes).
         key = axis.tobytes()
-        t = self._templates.get(key)
-        if t is None:
-            x, y, z = axis
+        known = self._axes.get(key)
+        if known is None:
+            column, sign = _principal(axis)
             outer = np.outer(axis, axis)
+            x, y, z = axis
             skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-            t = self._templates[key] = (outer, np.eye(3) - outer, skew)
-        return t[0] + cos(angle) * t[1] + sin(angle) * t[2]
+            known = self._axes[key] = (column, sign, (outer, np.eye(3) - outer, skew))
+        column, sign, (outer, rest, skew) = known
+        c, s = cos(angle), sin(angle) * sign
+        # About ±x, ±y or ±z the matrix is written out; any other axis takes Rodrigues'
+        # formula regrouped, R = a aᵀ + cos θ (I − a aᵀ) + sin θ [a]ₓ.
+        if column == 0:
+            return np.array(((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c)))
+        if column == 1:
+            return np.array(((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c)))
+        if column == 2:
+            return np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
+        return outer + c * rest + sin(angle) * skew
 
     def compose(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return a @ b

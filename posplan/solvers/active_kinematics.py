@@ -54,11 +54,21 @@ class ActiveKinematics:
         self._per_joint: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.frames: dict[int, tuple[np.ndarray, np.ndarray]] = dict(self.static)
         self.axes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._last: np.ndarray | None = None
+        self._theta_base = body.coupling @ self.base
+        self._coupling_all = np.ascontiguousarray(body.coupling[:, self.active])
+        self._base_active = self.base[self.active]
+        #: When false, Jacobians come back as zeros: a trial step only needs the residuals.
+        self.want_jacobians = True
+        self._zeros = np.zeros((3, len(self.active)))
+        self._zeros.setflags(write=False)
 
     def update(self, x: np.ndarray) -> None:
         """Recompute the moving joints' frames for active parameter values ``x``."""
-        theta = self.body.coupling[:, self.active] @ (x - self.base[self.active]) + (
-            self.body.coupling @ self.base)
+        if self._last is not None and np.array_equal(self._last, x):
+            return
+        self._last = np.array(x, dtype=float)
+        theta = self._theta_base + self._coupling_all @ (x - self._base_active)
         if self.root_foot is None or self.static:
             self.frames, self.axes = walk(self.body, theta, NUMPY, self.moving, self.static)
             self._gather()
@@ -119,22 +129,28 @@ class ActiveKinematics:
                     rows.append(k)
                     signs.append(1.0)
             idx = np.array(rows, dtype=int)
+            rotation = self.body.dof_is_rotation[self.active_dofs[idx], None]
             cached = (idx, self._coupling[idx], np.array(signs)[:, None],
-                      self.body.dof_is_rotation[self.active_dofs[idx], None])
+                      True if rotation.all() else rotation)
             self._per_joint[joint] = cached
         return cached
 
     def point_jacobian(self, joint: int, x: np.ndarray) -> np.ndarray:
         """∂x/∂q_active of world point ``x`` fixed in ``joint``'s frame (3 × n)."""
+        if not self.want_jacobians:
+            return self._zeros
         rows, coupling, sign, rotation = self._dofs_of(joint)
         if len(rows) == 0:
             return np.zeros((3, len(self.active)))
         axes = self._axis_rows[rows]
-        cols = np.where(rotation, _cross(axes, x - self._anchor_rows[rows]), axes) * sign
+        moment = _cross(axes, x - self._anchor_rows[rows])
+        cols = (moment if rotation is True else np.where(rotation, moment, axes)) * sign
         return cols.T @ coupling
 
     def direction_jacobian(self, joint: int, v: np.ndarray) -> np.ndarray:
         """∂v/∂q_active of a world direction ``v`` fixed in ``joint``'s frame (3 × n)."""
+        if not self.want_jacobians:
+            return self._zeros
         rows, coupling, sign, rotation = self._dofs_of(joint)
         if len(rows) == 0:
             return np.zeros((3, len(self.active)))

@@ -41,8 +41,10 @@ class DistanceCallback(ca.Callback):
         if self.error is None:
             try:
                 d, grad = self.field(np.asarray(points, dtype=float).T.copy())
-                return (np.asarray(d, dtype=float).reshape(self.n),
-                        np.asarray(grad, dtype=float).reshape(self.n, 3))
+                return (
+                    np.asarray(d, dtype=float).reshape(self.n),
+                    np.asarray(grad, dtype=float).reshape(self.n, 3),
+                )
             except Exception as exc:  # user code: the boundary reports it with its name
                 self.error = exc
         return np.full(self.n, np.nan), np.full((self.n, 3), np.nan)
@@ -65,8 +67,9 @@ class DistanceCallback(ca.Callback):
     def has_jacobian(self) -> bool:
         return True
 
-    def get_jacobian(self, name: str, inames: list[str], onames: list[str], opts: dict
-                     ) -> ca.Function:
+    def get_jacobian(
+        self, name: str, inames: list[str], onames: list[str], opts: dict
+    ) -> ca.Function:
         # CasADi keeps only a reference: the Python object must outlive the solver.
         self._jacobian = _DistanceJacobian(self, name, opts)
         return self._jacobian

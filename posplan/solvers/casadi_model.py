@@ -28,8 +28,10 @@ solver (kept per body by :class:`NLPCache`).
   :class:`casadi.Callback` with its Jacobian (its Hessian is not known, so such problems use
   IPOPT's limited-memory Hessian; all others get exact Hessians).
 
-A regulariser ε ‖x − x_seed‖² (ε = :data:`REGULARISER`) keeps the Hessian definite along the
-directions no goal constrains, and prefers the solution nearest the seed.
+A regulariser ε ‖x − x_seed‖² (ε = :data:`REGULARISER`) adds curvature along the directions no
+goal or constraint holds (a redundant chain's self-motion) and breaks ties towards the seed.
+It is kept small: at ε = 1e-6 IPOPT spent most of a whole-body solve, after the goals were
+met, moving along the self-motion to shave the regulariser (often to its iteration limit).
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from posplan.solvers.problem import (
     Balance,
     Box,
     Clearance,
+    Goal,
     HalfSpace,
     PlacementProblem,
     PointGoal,
@@ -57,7 +60,7 @@ from posplan.solvers.problem import (
     Region,
 )
 
-#: Weight ε [1/rad², 1/m²] of the pull towards the seed, relative to a goal of weight 1.
+#: Weight ε [m²/rad², 1] of the pull towards the seed, relative to a point goal of weight 1.
 REGULARISER = 1.0e-8
 
 #: How many compiled solvers each body keeps (the least recently used go first).
@@ -83,8 +86,9 @@ class CompiledNLP:
         parts = [np.asarray(fill(problem), dtype=float).ravel() for fill in self.fills]
         return np.concatenate(parts) if parts else np.zeros(0)
 
-    def run(self, problem: PlacementProblem, p: np.ndarray, x0: np.ndarray
-            ) -> tuple[np.ndarray, dict]:
+    def run(
+        self, problem: PlacementProblem, p: np.ndarray, x0: np.ndarray
+    ) -> tuple[np.ndarray, dict]:
         """Solve from ``x0``: IPOPT's last point and its statistics. A distance callback
         that raises makes a :class:`ProblemError` naming its constraint.
         """
@@ -92,16 +96,19 @@ class CompiledNLP:
         for cb, c in zip(self.fields, clearances):
             cb.use(c.distance)
         try:
-            out = self.solver(x0=x0, p=p, lbx=problem.lower, ubx=problem.upper, lbg=self.lbg,
-                              ubg=self.ubg)
+            out = self.solver(
+                x0=x0, p=p, lbx=problem.lower, ubx=problem.upper, lbg=self.lbg, ubg=self.ubg
+            )
         except RuntimeError:
             if not any(cb.error for cb in self.fields):
                 raise
             out = None
         for cb, c in zip(self.fields, clearances):
             if cb.error is not None:
-                raise ProblemError(f"constraint {c.name!r}: the distance callback raised "
-                                   f"{type(cb.error).__name__}: {cb.error}") from cb.error
+                raise ProblemError(
+                    f"constraint {c.name!r}: the distance callback raised "
+                    f"{type(cb.error).__name__}: {cb.error}"
+                ) from cb.error
         assert out is not None
         return np.asarray(out["x"], dtype=float).ravel(), self.solver.stats()
 
@@ -126,19 +133,18 @@ def structure(problem: PlacementProblem, goals_as: str) -> tuple:
     """What decides the NLP's shape: the active set, the goal kinds and names, the fixed
     feet, the number of support half-planes, the regions' shapes and the clearance points.
     """
-    goals = tuple((type(g).__name__, getattr(g, "point", None) or g.vector)
-                  for g in problem.goals)
-    feet = tuple((side, joint, offsets.tobytes())
-                 for side, (joint, offsets, _) in sorted(problem.feet.items()))
+    goals = tuple((type(g).__name__, getattr(g, "point", None) or g.vector) for g in problem.goals)
+    feet = tuple(
+        (side, joint, offsets.tobytes())
+        for side, (joint, offsets, _) in sorted(problem.feet.items())
+    )
     support = None if problem.support is None else len(problem.support[1])
-    regions = tuple((c.point, type(c.shape).__name__, c.keep)
-                    for c in problem.constraint(Region))
+    regions = tuple((c.point, type(c.shape).__name__, c.keep) for c in problem.constraint(Region))
     clearances = tuple(c.points for c in problem.constraint(Clearance))
     return (problem.active, goals_as, goals, feet, support, regions, clearances)
 
 
-def compiled(problem: PlacementProblem, goals_as: str, ipopt: dict[str, object]
-             ) -> CompiledNLP:
+def compiled(problem: PlacementProblem, goals_as: str, ipopt: dict[str, object]) -> CompiledNLP:
     """The solver for ``problem``'s shape, compiled on first use."""
     cache = nlp_cache(problem.body)
     key = (structure(problem, goals_as), tuple(sorted(ipopt.items())))
@@ -197,7 +203,7 @@ class _Builder:
             self.lbg.append(lower)
             self.ubg.append(upper)
 
-    def _goal(self, i: int, goal: PointGoal | object, equality: bool) -> None:
+    def _goal(self, i: int, goal: Goal, equality: bool) -> None:
         w = self.param(1, lambda pb: np.array([pb.goals[i].weight]))
         if isinstance(goal, PointGoal):
             target = self.param(3, lambda pb: np.asarray(pb.goals[i].target, dtype=float))
@@ -207,7 +213,7 @@ class _Builder:
             else:
                 self.f += w * ca.sumsqr(error)
             return
-        v = self.sk.vector_expr(goal.vector)  # type: ignore[attr-defined]
+        v = self.sk.vector_expr(goal.vector)
         frame = self.param(9, lambda pb: _frame(pb.goals[i].direction))
         d = frame[6:9]
         if equality:
@@ -262,8 +268,13 @@ class _Builder:
         p = ca.vertcat(*self.params)
         lbg, ubg = list(self.lbg), list(self.ubg)
         fields: list[DistanceCallback] = []
-        options = {"ipopt": dict(ipopt), "print_time": False, "error_on_fail": False,
-                   "show_eval_warnings": False, "calc_lam_p": False}
+        options = {
+            "ipopt": dict(ipopt),
+            "print_time": False,
+            "error_on_fail": False,
+            "show_eval_warnings": False,
+            "calc_lam_p": False,
+        }
         if not points:
             nlp = {"x": x, "p": p, "f": f, "g": g}
         else:
@@ -271,7 +282,7 @@ class _Builder:
             xm, pm = ca.MX.sym("x", n), ca.MX.sym("p", p.numel())
             f_m, g_m, *rest = inner(xm, pm)
             pieces = [g_m]
-            for pts, need in zip(rest[:len(points)], rest[len(points):]):
+            for pts, need in zip(rest[: len(points)], rest[len(points) :]):
                 cb = DistanceCallback(f"field{len(fields)}", pts.shape[1])
                 fields.append(cb)
                 pieces.append(cb(pts) - need)

@@ -47,16 +47,24 @@ class CasadiNLP(Positioner):
     #: Why IPOPT cannot run here ("" when it can), probed once.
     _reason: ClassVar[str | None] = None
 
-    def __init__(self, goals_as: str = "objectives", restarts: int = 5, seed: int = 0,
-                 max_iterations: int = 200, tolerance: float = 1e-10) -> None:
+    def __init__(
+        self,
+        goals_as: str = "objectives",
+        restarts: int = 5,
+        seed: int = 0,
+        max_iterations: int = 200,
+        tolerance: float = 1e-10,
+    ) -> None:
         if goals_as not in GOAL_MODES:
-            raise ProblemError(f"goals_as: expected one of {', '.join(GOAL_MODES)}, "
-                               f"got {goals_as!r}")
+            raise ProblemError(
+                f"goals_as: expected one of {', '.join(GOAL_MODES)}, got {goals_as!r}"
+            )
         if not (isinstance(restarts, int) and restarts >= 0):
             raise ProblemError(f"restarts: expected a whole number ≥ 0, got {restarts!r}")
         if not (isinstance(max_iterations, int) and max_iterations > 0):
-            raise ProblemError(f"max_iterations: expected a positive whole number, "
-                               f"got {max_iterations!r}")
+            raise ProblemError(
+                f"max_iterations: expected a positive whole number, got {max_iterations!r}"
+            )
         if not (isinstance(tolerance, float | int) and 0 < tolerance < 1):
             raise ProblemError(f"tolerance: expected a number in (0, 1), got {tolerance!r}")
         self.goals_as = goals_as
@@ -110,8 +118,13 @@ class CasadiNLP(Positioner):
             trial = run("objectives", best.posture[list(problem.active)])
             if _rank(trial) < _rank(best):
                 best = trial
-        return replace(best, iterations=run.iterations, evaluations=run.evaluations,
-                       seconds=time.perf_counter() - start, restarts=restarts)
+        return replace(
+            best,
+            iterations=run.iterations,
+            evaluations=run.evaluations,
+            seconds=time.perf_counter() - start,
+            restarts=restarts,
+        )
 
 
 class _Runs:
@@ -151,8 +164,9 @@ def _rank(placement: Placement) -> tuple[int, float]:
     return len(placement.failed), shortfall
 
 
-def _scattered(problem: PlacementProblem, x0: np.ndarray, rng: np.random.Generator,
-               spread: float) -> np.ndarray:
+def _scattered(
+    problem: PlacementProblem, x0: np.ndarray, rng: np.random.Generator, spread: float
+) -> np.ndarray:
     """A restart posture: each bounded parameter moved ``spread`` of the way from the seed
     towards a uniform draw within its limits; the pelvis's translation (bounded only by
     ±1000 m) stays where it is.
@@ -181,26 +195,35 @@ def _check(problem: PlacementProblem) -> None:
             d, grad = c.distance(points)
             d, grad = np.asarray(d, dtype=float), np.asarray(grad, dtype=float)
         except Exception as exc:
-            raise ProblemError(f"constraint {c.name!r}: the distance callback raised "
-                               f"{type(exc).__name__}: {exc}") from exc
+            raise ProblemError(
+                f"constraint {c.name!r}: the distance callback raised {type(exc).__name__}: {exc}"
+            ) from exc
         n = len(points)
         if d.shape != (n,) or grad.shape != (n, 3):
-            raise ProblemError(f"constraint {c.name!r}: the distance callback must return "
-                               f"distances of shape ({n},) and gradients of shape ({n}, 3), "
-                               f"got {d.shape} and {grad.shape}")
+            raise ProblemError(
+                f"constraint {c.name!r}: the distance callback must return "
+                f"distances of shape ({n},) and gradients of shape ({n}, 3), "
+                f"got {d.shape} and {grad.shape}"
+            )
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(grad))):
-            raise ProblemError(f"constraint {c.name!r}: the distance callback returned a "
-                               "non-finite value at the seed posture")
+            raise ProblemError(
+                f"constraint {c.name!r}: the distance callback returned a "
+                "non-finite value at the seed posture"
+            )
 
 
 def _probe() -> str:
-    """"" when CasADi imports and can create an IPOPT solver, else the reason."""
+    """The empty string when CasADi imports and can create an IPOPT solver, else why not."""
     try:
         import casadi as ca
 
         x = ca.SX.sym("x")
-        ca.nlpsol("probe", "ipopt", {"x": x, "f": x**2},
-                  {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False})
+        ca.nlpsol(
+            "probe",
+            "ipopt",
+            {"x": x, "f": x**2},
+            {"ipopt": {"print_level": 0, "sb": "yes"}, "print_time": False},
+        )
     except ImportError as exc:
         return f"casadi is not installed ({exc}); install it with `pip install casadi`"
     except RuntimeError as exc:

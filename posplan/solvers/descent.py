@@ -136,7 +136,9 @@ def _search(
         trial = x.copy()
         trial[free] += step
         np.clip(trial, lower, upper, out=trial)
-        trial_terms = pot.evaluate(trial)
+        # Residuals only: most trials are rejected, and an accepted one is evaluated again
+        # with Jacobians (its kinematics are cached, so that costs only the Jacobians).
+        trial_terms = pot.evaluate(trial, jacobians=bool(rows.size))
         spent += 1
         trial_cost = pot.cost(trial_terms)
         if trial_cost >= cost and rows.size:
@@ -155,6 +157,8 @@ def _search(
             gain = (cost - trial_cost) / predicted if predicted > 0 else 0.0
             # Nielsen's rule: trust the model more when it predicted well.
             damping = damping / 3.0 if gain > 0.75 else damping * 2.0 if gain < 0.25 else damping
+            if not rows.size:
+                trial_terms = pot.evaluate(trial)
             return (trial, trial_terms, trial_cost), max(damping, 1e-10), spent
         damping *= 8.0
     return None, 1e-4, spent

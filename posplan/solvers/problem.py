@@ -277,6 +277,8 @@ def _check_constraint(body: Body, c: Constraint) -> None:
                    else (*c.shape.lower, *c.shape.upper))
         if not all(isfinite(v) for v in numbers):
             raise ProblemError(f"constraint {c.name!r}: the region has a non-finite number")
+        if isinstance(c.shape, HalfSpace) and np.linalg.norm(c.shape.normal) < 1e-12:
+            raise ProblemError(f"constraint {c.name!r}: the half-space's normal is zero")
         if isinstance(c.shape, Box) and any(a > b for a, b in zip(c.shape.lower, c.shape.upper)):
             raise ProblemError(f"constraint {c.name!r}: the box's lower corner exceeds its upper")
     if isinstance(c, Clearance) and c.radius and len(c.radius) != len(c.points):

@@ -115,9 +115,12 @@ class Potentials:
 
     # -- evaluation -----------------------------------------------------------------------
 
-    def evaluate(self, x: np.ndarray) -> list[TermValue]:
-        """Every potential's residual and Jacobian at ``x``."""
+    def evaluate(self, x: np.ndarray, jacobians: bool = True) -> list[TermValue]:
+        """Every potential's residual and, unless ``jacobians`` is false (their Jacobians
+        are then zero), its Jacobian at ``x``.
+        """
         self.kin.update(x)
+        self.kin.want_jacobians = jacobians
         out = [self._goal(g) for g in self.problem.goals]
         w = np.sqrt(HARD)
         for side, (joint, offsets, targets) in self.problem.feet.items():
@@ -139,6 +142,7 @@ class Potentials:
         reads, without walking the whole figure.
         """
         self.kin.update(x)
+        self.kin.want_jacobians = True
         return ActivePose(self)
 
     def cost(self, terms: list[TermValue]) -> float:

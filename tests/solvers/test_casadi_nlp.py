@@ -88,8 +88,10 @@ def test_goals_as_equalities_reach_points_and_vectors_exactly(body: Body) -> Non
     target = reach(body)
     problem = placement_problem(
         body,
-        [PointGoal("left_hand", tuple(target), pivot="toes"),
-         VectorGoal("left_palm_vector", (0.0, 0.0, -1.0), pivot="toes")],
+        [
+            PointGoal("left_hand", tuple(target), pivot="toes"),
+            VectorGoal("left_palm_vector", (0.0, 0.0, -1.0), pivot="toes"),
+        ],
         WHOLE,
     )
     result = solver.solve(problem)
@@ -101,20 +103,23 @@ def test_goals_as_equalities_reach_points_and_vectors_exactly(body: Body) -> Non
 
 def test_unreachable_equalities_fail_naming_only_the_goal(body: Body) -> None:
     result = CasadiNLP(goals_as="equalities", restarts=1).solve(
-        placement_problem(body, [PointGoal("left_hand", (2.5, 0.2, 1.0), pivot="toes")], WHOLE))
+        placement_problem(body, [PointGoal("left_hand", (2.5, 0.2, 1.0), pivot="toes")], WHOLE)
+    )
     assert result.failed == ("left_hand",)
     assert result.residuals["feet fixed"] < 1e-6
     assert result.residuals["balance"] > -1e-6
 
 
 def test_clearance_moves_the_elbow_out_of_a_sphere_while_the_hand_reaches_past_it(
-        body: Body) -> None:
+    body: Body,
+) -> None:
     solver = CasadiNLP()
     target = reach(body)
     free = solver.solve(placement_problem(body, [arm_goal(target)], ARM))
     elbow = free.pose().point("left_elbow")
-    ball = Clearance("ball", sphere(elbow, 0.06), ("left_elbow", "left_wrist"), (0.0, 0.0),
-                     margin=0.01)
+    ball = Clearance(
+        "ball", sphere(elbow, 0.06), ("left_elbow", "left_wrist"), (0.0, 0.0), margin=0.01
+    )
     result = solver.solve(placement_problem(body, [arm_goal(target)], [*ARM, ball]))
     assert result.ok, result.message
     pose = result.pose()
@@ -127,8 +132,7 @@ def test_a_target_inside_a_sphere_leaves_the_hand_on_its_surface(body: Body) -> 
     target = reach(body)
     centre = target + [0.04, 0.0, 0.0]
     ball = Clearance("ball", sphere(centre, 0.05), ("left_hand",))
-    result = CasadiNLP(restarts=1).solve(placement_problem(body, [arm_goal(target)],
-                                                           [*ARM, ball]))
+    result = CasadiNLP(restarts=1).solve(placement_problem(body, [arm_goal(target)], [*ARM, ball]))
     assert result.failed == ("left_hand",)
     assert np.linalg.norm(result.pose().point("left_hand") - centre) >= 0.05 - 1e-4
     assert result.residuals["left_hand"] == pytest.approx(0.01, abs=1e-3)
@@ -137,8 +141,9 @@ def test_a_target_inside_a_sphere_leaves_the_hand_on_its_surface(body: Body) -> 
 def test_a_ceiling_stops_the_hand_below_it(body: Body) -> None:
     target = reach(body)
     ceiling = Region("ceiling", "left_hand", HalfSpace((0, 0, 2), 2 * (target[2] - 0.1)))
-    result = CasadiNLP(restarts=1).solve(placement_problem(body, [arm_goal(target)],
-                                                           [*ARM, ceiling]))
+    result = CasadiNLP(restarts=1).solve(
+        placement_problem(body, [arm_goal(target)], [*ARM, ceiling])
+    )
     assert result.failed == ("left_hand",)
     assert result.pose().point("left_hand")[2] <= target[2] - 0.1 + 1e-4
     assert result.residuals["left_hand"] == pytest.approx(0.1, abs=1e-3)
@@ -147,18 +152,17 @@ def test_a_ceiling_stops_the_hand_below_it(body: Body) -> None:
 def test_a_floor_half_space_kept_outside_is_respected(body: Body) -> None:
     target = reach(body)
     below = Region("shelf", "left_hand", HalfSpace((0, 0, 1), target[2] + 0.05), keep="outside")
-    result = CasadiNLP(restarts=1).solve(placement_problem(body, [arm_goal(target)],
-                                                           [*ARM, below]))
+    result = CasadiNLP(restarts=1).solve(placement_problem(body, [arm_goal(target)], [*ARM, below]))
     assert result.failed == ("left_hand",)
     assert result.pose().point("left_hand")[2] >= target[2] + 0.05 - 1e-4
 
 
 def test_a_box_kept_outside_pushes_the_hand_through_a_face(body: Body) -> None:
     target = reach(body)
-    box = Region("box", "left_hand", Box(tuple(target - 0.05), tuple(target + 0.05)),
-                 keep="outside")
-    result = CasadiNLP(restarts=1).solve(placement_problem(body, [arm_goal(target)],
-                                                           [*ARM, box]))
+    box = Region(
+        "box", "left_hand", Box(tuple(target - 0.05), tuple(target + 0.05)), keep="outside"
+    )
+    result = CasadiNLP(restarts=1).solve(placement_problem(body, [arm_goal(target)], [*ARM, box]))
     assert result.failed == ("left_hand",)
     hand = result.pose().point("left_hand")
     outside_by = np.max(np.concatenate([target - 0.05 - hand, hand - target - 0.05]))
@@ -168,27 +172,33 @@ def test_a_box_kept_outside_pushes_the_hand_through_a_face(body: Body) -> None:
 
 def test_a_box_kept_inside_holds_the_hand(body: Body) -> None:
     target = reach(body)
-    box = Region("tray", "left_hand", Box(tuple(target - [0.0, 0.1, 0.1]),
-                                          tuple(target + [0.1, 0.1, 0.1])))
+    box = Region(
+        "tray", "left_hand", Box(tuple(target - [0.0, 0.1, 0.1]), tuple(target + [0.1, 0.1, 0.1]))
+    )
     solver = CasadiNLP(restarts=1)
-    inside = solver.solve(placement_problem(body, [arm_goal(target + [0.02, 0, 0])],
-                                            [*ARM, box]))
+    inside = solver.solve(placement_problem(body, [arm_goal(target + [0.02, 0, 0])], [*ARM, box]))
     assert inside.ok, inside.message
-    short = solver.solve(placement_problem(body, [arm_goal(target - [0.05, 0, 0])],
-                                           [*ARM, box]))
+    short = solver.solve(placement_problem(body, [arm_goal(target - [0.05, 0, 0])], [*ARM, box]))
     assert short.failed == ("left_hand",)
     assert short.pose().point("left_hand")[0] >= target[0] - 1e-4
     assert short.residuals["left_hand"] == pytest.approx(0.05, abs=1e-3)
 
 
-@pytest.mark.parametrize(("target", "margin"), [
-    ((0.42, 0.15, 0.5), 0.01),  # at the knee, in front
-    ((0.65, 0.15, 0.1), 0.1),  # on the floor, far ahead: the margin binds
-])
+@pytest.mark.parametrize(
+    ("target", "margin"),
+    [
+        ((0.42, 0.15, 0.5), 0.01),  # at the knee, in front
+        ((0.65, 0.15, 0.1), 0.1),  # on the floor, far ahead: the margin binds
+    ],
+)
 def test_whole_body_reach_keeps_the_feet_and_the_balance(
-        body: Body, target: tuple[float, float, float], margin: float) -> None:
-    problem = placement_problem(body, [PointGoal("left_hand", target, pivot="toes")],
-                                (FeetFixed(), Balance(margin=margin), JointLimits()))
+    body: Body, target: tuple[float, float, float], margin: float
+) -> None:
+    problem = placement_problem(
+        body,
+        [PointGoal("left_hand", target, pivot="toes")],
+        (FeetFixed(), Balance(margin=margin), JointLimits()),
+    )
     result = CasadiNLP().solve(problem)
     assert result.ok, result.message
     pose = result.pose()
@@ -236,8 +246,9 @@ def test_the_registry_makes_it_and_it_is_available() -> None:
 
 
 def test_a_bad_goal_mode_is_named() -> None:
-    with pytest.raises(ProblemError, match="goals_as: expected one of objectives, equalities, "
-                                           "got 'penalties'"):
+    with pytest.raises(
+        ProblemError, match="goals_as: expected one of objectives, equalities, got 'penalties'"
+    ):
         CasadiNLP(goals_as="penalties")
 
 
@@ -246,13 +257,17 @@ def test_a_distance_callback_of_the_wrong_shape_is_named(body: Body) -> None:
         return np.zeros(len(points) + 1), np.zeros((len(points), 3))
 
     wall = Clearance("wall", flat, ("left_hand",))
-    with pytest.raises(ProblemError, match=r"constraint 'wall': the distance callback must "
-                                           r"return distances of shape \(1,\)"):
+    with pytest.raises(
+        ProblemError,
+        match=r"constraint 'wall': the distance callback must "
+        r"return distances of shape \(1,\)",
+    ):
         CasadiNLP().solve(placement_problem(body, [arm_goal(reach(body))], [*ARM, wall]))
 
 
 def test_a_distance_callback_that_raises_mid_solve_is_named(
-        body: Body, capfd: pytest.CaptureFixture[str]) -> None:
+    body: Body, capfd: pytest.CaptureFixture[str]
+) -> None:
     calls = []
 
     def fragile(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -262,14 +277,17 @@ def test_a_distance_callback_that_raises_mid_solve_is_named(
         return np.ones(len(points)), np.tile([1.0, 0.0, 0.0], (len(points), 1))
 
     wall = Clearance("wall", fragile, ("left_hand",))
-    with pytest.raises(ProblemError, match="constraint 'wall': the distance callback raised "
-                                           "ValueError: mesh not loaded"):
+    with pytest.raises(
+        ProblemError,
+        match="constraint 'wall': the distance callback raised ValueError: mesh not loaded",
+    ):
         CasadiNLP().solve(placement_problem(body, [arm_goal(reach(body))], [*ARM, wall]))
     assert capfd.readouterr() == ("", "")
 
 
 def test_a_half_space_without_a_normal_is_named(body: Body) -> None:
     nothing = Region("nothing", "left_hand", HalfSpace((0, 0, 0), 1.0))
-    with pytest.raises(ProblemError, match="constraint 'nothing': the half-space normal must "
-                                           "not be zero"):
+    with pytest.raises(
+        ProblemError, match="constraint 'nothing': the half-space normal must not be zero"
+    ):
         CasadiNLP().solve(placement_problem(body, [arm_goal(reach(body))], [*ARM, nothing]))

@@ -1,0 +1,512 @@
+"""Benchmark: the body positioners' success and speed (paper §3.2–3.3), beside ikpy on an arm.
+
+Three measurements, printed as one JSON object (progress goes to stderr):
+
+- ``arm``: the figure's left arm as a 7-DOF chain (shoulder 3, elbow 1, forearm 1, wrist 2)
+  under its joint limits, pivot at the shoulder. ``--targets`` postures drawn uniformly within
+  the seven limits with a fixed seed give reachable hand targets; every backend starts from the
+  neutral posture, position only. Success is a final hand error under 1 mm. ikpy solves the
+  same targets in the same run on a chain built from the body's own joint offsets and axes;
+  before any timing the script checks that its forward kinematics reproduce the body's hand
+  positions to 1e-9 m, and stops if they do not;
+- ``body``: the whole figure with both feet fixed, balance required and joint limits, reaching
+  with the left hand to the floor (z 0.03–0.08 m), the knee, the shoulder and overhead
+  (z 1.9–2.1 m), 0.2–0.6 m in front and 0–0.4 m to the left. Each target is the hand of a
+  witness posture built so that it meets every constraint (feet fixed by construction, balance
+  and limits checked by the common judge), so every target is reachable. Success is the
+  backend's placement meeting every goal and constraint;
+- ``local_minima``: the §3.3 set (multi-goal problems that trap plain weighted-sum descent),
+  solved by ``scipy-ik`` with one start and no polish, with and without the remedy.
+
+Times are wall-clock (``time.perf_counter``) around ``solve`` alone; building the problem is
+timed apart (``build_median_ms``) and each backend's first solve, which may compile, is a
+warm-up outside the figures. Backends run interleaved target by target so that a change in
+the machine's load hits all of them alike.
+
+Run it with ``python benchmarks/ik.py`` (a few minutes; ``--quick`` for a smoke run). It needs
+the ``bench`` extra for ikpy. It measures only: it is never part of the test run's pass or fail.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import platform
+import sys
+import time
+from collections import Counter
+from importlib.metadata import PackageNotFoundError, version
+
+import numpy as np
+
+#: Success threshold on the hand's final position error [m].
+TOLERANCE = 1e-3
+#: The arm's degrees of freedom, in chain order, that pivot ``shoulder`` must select.
+ARM = (
+    "LeftArm.flexion",
+    "LeftArm.abduction",
+    "LeftArm.medial_rotation",
+    "LeftForeArm.flexion",
+    "LeftForeArmRoll.pronation",
+    "LeftHand.flexion",
+    "LeftHand.radial_deviation",
+)
+#: The upper-body parameters a body witness draws uniformly within their limits.
+UPPER = (
+    "torso.flexion",
+    "torso.left_bend",
+    "torso.left_rotation",
+    "LeftShoulder.elevation",
+    "LeftShoulder.protraction",
+    *ARM,
+)
+#: Where the left hand reaches on the floor plan [m]: forward x and leftward y.
+BOX_X, BOX_Y = (0.2, 0.6), (0.0, 0.4)
+#: Most draws a body witness may take per accepted target before the script gives up.
+MAX_DRAWS = 3000
+
+
+def log(message: str) -> None:
+    print(f"[ik] {message}", file=sys.stderr, flush=True)
+
+
+class Tally:
+    """One backend's solves: their times [s], successes and side figures."""
+
+    def __init__(self) -> None:
+        self.seconds: list[float] = []
+        self.ok: list[bool] = []
+        self.warmup: float | None = None
+        self.iterations: list[int] = []
+        self.restarts: list[int] = []
+        self.inside: list[bool] = []
+        self.behind = 0
+        self.failed: Counter[str] = Counter()
+        self.by_height: dict[str, list[bool]] = {}
+
+    def add(self, seconds: float, ok: bool, placement=None, inside: bool = True) -> None:
+        if self.warmup is None:  # the first solve may compile: a warm-up, kept apart
+            self.warmup = seconds
+            return
+        self.seconds.append(seconds)
+        self.ok.append(ok)
+        self.inside.append(inside)
+        if placement is not None:
+            self.iterations.append(placement.iterations)
+            self.restarts.append(placement.restarts)
+            self.failed.update(placement.failed)
+
+    def summary(self) -> dict[str, object]:
+        ms = np.asarray(self.seconds) * 1000.0
+        out: dict[str, object] = {
+            "success": _r(np.mean(self.ok), 4),
+            "median_ms": _r(np.median(ms), 3),
+            "p95_ms": _r(np.percentile(ms, 95), 3),
+            "n": len(self.ok),
+            "within_limits": _r(np.mean(self.inside), 4),
+            "warmup_ms": _r((self.warmup or 0.0) * 1000.0, 3),
+        }
+        if self.iterations:
+            out["mean_iterations"] = _r(np.mean(self.iterations), 2)
+            out["mean_restarts"] = _r(np.mean(self.restarts), 3)
+        return out
+
+
+def _r(value: float, digits: int) -> float:
+    return round(float(value), digits)
+
+
+def _timed(fn, *args, **kwargs):
+    start = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - start
+
+
+# -- the arm ------------------------------------------------------------------------------
+
+
+def arm_problem(body, target):
+    from posplan.solvers.problem import JointLimits, PointGoal, placement_problem
+
+    goal = PointGoal("left_hand", tuple(map(float, target)), pivot="shoulder", tolerance=TOLERANCE)
+    return placement_problem(body, [goal], [JointLimits()])
+
+
+def arm_targets(body, n: int, rng: np.random.Generator) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """The arm's parameter indices, ``n`` postures of them and the hand targets [m]."""
+    from posplan.body import Pose
+
+    active = list(arm_problem(body, (0.3, 0.3, 1.2)).active)
+    names = tuple(body.params[i].name for i in active)
+    if names != ARM:
+        raise SystemExit(f"pivot 'shoulder' selects {names}, expected the 7-DOF arm {ARM}")
+    x = rng.uniform(body.lower[active], body.upper[active], size=(n, len(active)))
+    q = body.neutral()
+    targets = []
+    for row in x:
+        q[active] = row
+        targets.append(Pose(body, q, hands=False).point("left_hand"))
+    return active, x, np.array(targets)
+
+
+def ikpy_chain(body, active: list[int]):
+    """An ikpy chain with the body's arm kinematics, and its base's world position [m].
+
+    The base is the arm's parent joint (the clavicle) at the neutral posture, whose world
+    frame is the identity there; each degree of freedom is one revolute link about its axis,
+    the first of each joint translated by the joint's offset, then a fixed link to the hand.
+    """
+    from ikpy.chain import Chain
+    from ikpy.link import OriginLink, URDFLink
+
+    from posplan.body import Pose
+
+    dofs = [int(np.flatnonzero(body.dof_param == i)[0]) for i in active]
+    if any(
+        np.count_nonzero(body.coupling[:, i]) != 1 or body.coupling[d, i] != 1.0
+        for d, i in zip(dofs, active)
+    ):
+        raise SystemExit("the arm's parameters must each drive one degree of freedom")
+    neutral = Pose(body, body.neutral(), hands=False)
+    first = int(body.dof_joint[dofs[0]])
+    parent = int(body.parent[first])
+    if not np.allclose(neutral.rotations[parent], np.eye(3), atol=1e-12):
+        raise SystemExit("the shoulder's parent frame is not the world frame at neutral")
+    links, seen = [OriginLink()], set()
+    for d, i in zip(dofs, active):
+        joint = int(body.dof_joint[d])
+        offset = np.zeros(3) if joint in seen else np.array(body.offsets[joint])
+        seen.add(joint)
+        links.append(
+            URDFLink(
+                body.params[i].name,
+                offset,
+                np.zeros(3),
+                rotation=np.array(body.dof_axis[d]),
+                bounds=(float(body.lower[i]), float(body.upper[i])),
+            )
+        )
+    hand = body.point("left_hand")
+    if hand.joint != int(body.dof_joint[dofs[-1]]):
+        raise SystemExit("the hand point is not on the arm's last joint")
+    links.append(URDFLink("left_hand", np.array(hand.offset), np.zeros(3), joint_type="fixed"))
+    chain = Chain(links, active_links_mask=[False] + [True] * len(active) + [False])
+    return chain, neutral.positions[parent].copy()
+
+
+def _ikpy_hand(chain, joints) -> np.ndarray:
+    return np.asarray(chain.forward_kinematics(joints))[:3, 3]
+
+
+def run_arm(body, backends: list[str], n: int, seed: int, skipped: dict) -> dict:
+    from posplan.body import Pose
+    from posplan.solvers.registry import positioner
+
+    rng = np.random.default_rng(seed)
+    active, x, targets = arm_targets(body, n + 1, rng)  # the extra one is the warm-up
+    shoulder_x = Pose(body, body.neutral(), hands=False).positions[body.joint("LeftArm")][0]
+    lower, upper = body.lower[active] - 1e-9, body.upper[active] + 1e-9
+    solvers = {name: positioner(name) for name in backends if name != "ikpy"}
+    chain = base = None
+    if "ikpy" in backends:
+        try:
+            chain, base = ikpy_chain(body, active)
+        except ImportError as exc:
+            skipped["ikpy"] = f"cannot import ikpy ({exc}); install the 'bench' extra"
+        else:
+            worst = max(
+                float(np.linalg.norm(_ikpy_hand(chain, [0.0, *row, 0.0]) + base - t))
+                for row, t in zip(x, targets)
+            )
+            if worst > 1e-9:
+                raise SystemExit(f"the ikpy chain misses the body's hand by {worst:.3g} m")
+            log(f"arm: ikpy chain reproduces the body's hand to {worst:.1e} m")
+    start = [0.0, *body.neutral()[active], 0.0]
+    tallies = {name: Tally() for name in [*solvers, *(["ikpy"] if chain is not None else [])]}
+    builds: list[float] = []
+    gc.collect()
+    for k, target in enumerate(targets):
+        problem, built = _timed(arm_problem, body, target)
+        builds.append(built)
+        errors = {}
+        for name, solver in solvers.items():
+            placement, seconds = _timed(solver.solve, problem)
+            hand = Pose(body, placement.posture, hands=False).point("left_hand")
+            errors[name] = float(np.linalg.norm(hand - target))
+            inside = body.within_limits(placement.posture)
+            tallies[name].add(seconds, errors[name] < TOLERANCE, placement, inside)
+        if chain is not None:
+            joints, seconds = _timed(
+                chain.inverse_kinematics, target_position=target - base, initial_position=start
+            )
+            errors["ikpy"] = float(np.linalg.norm(_ikpy_hand(chain, joints) + base - target))
+            angles = np.asarray(joints[1:-1])
+            inside = bool(np.all(lower <= angles) and np.all(angles <= upper))
+            tallies["ikpy"].add(seconds, errors["ikpy"] < TOLERANCE, inside=inside)
+        for name, error in errors.items():
+            # Single-start failures gather behind the shoulder's frontal plane: count them.
+            tallies[name].behind += k > 0 and error >= TOLERANCE and target[0] < shoulder_x
+        if k and k % max(1, n // 10) == 0:
+            log(f"arm: {k}/{n} targets")
+    out: dict[str, object] = {}
+    for name, tally in tallies.items():
+        out[name] = {**tally.summary(), "failures_behind_shoulder": int(tally.behind)}
+    out["build_median_ms"] = _r(np.median(builds[1:]) * 1000.0, 3)
+    if "ikpy" in out and solvers:
+        fastest = min(out[s]["median_ms"] for s in solvers)
+        out["ikpy_vs_fastest_posplan"] = _r(out["ikpy"]["median_ms"] / fastest, 2)
+    return out
+
+
+# -- the whole figure ---------------------------------------------------------------------
+
+
+def height_classes(body) -> dict[str, tuple[float, float]]:
+    """Each class's band of hand heights [m]: the knee and shoulder from the neutral figure."""
+    from posplan.body import Pose
+
+    pose = Pose(body, body.neutral(), hands=False)
+    knee = float(pose.positions[body.joint("LeftLeg")][2])
+    shoulder = float(pose.point("left_shoulder")[2])
+    return {
+        "floor": (0.03, 0.08),
+        "knee": (knee - 0.05, knee + 0.05),
+        "shoulder": (shoulder - 0.05, shoulder + 0.05),
+        "overhead": (1.9, 2.1),
+    }
+
+
+def body_problem(body, target):
+    from posplan.solvers.problem import PointGoal, placement_problem
+
+    return placement_problem(
+        body, [PointGoal("left_hand", tuple(map(float, target)), pivot="toes", tolerance=TOLERANCE)]
+    )
+
+
+def _witness(body, rng: np.random.Generator, z: float, squat: float) -> np.ndarray | None:
+    """A posture with both feet where neutral has them and the left hand at height ``z``.
+
+    Both legs bend alike in the sagittal plane: the shank leans by the dorsiflexion κ, the
+    knee flexes by f₂, so the hip joint (on the pelvis's y axis) sits where the two segments
+    end and the foot stays flat. The upper body is drawn within its limits; the pelvis pitch,
+    a rotation about the hip axis that the hip flexion undoes for the thighs, is then solved in
+    closed form to put the hand at ``z``. None when no pitch within the limits does.
+    """
+    from posplan.body import Pose
+
+    p, q = body.param_index, body.neutral()
+    ankle = Pose(body, q, hands=False).positions[body.joint("LeftFoot")]
+    thigh, shank = -body.offsets[body.joint("LeftLeg")][2], -body.offsets[body.joint("LeftFoot")][2]
+    kappa, f2 = rng.uniform(-0.3, 0.35), rng.uniform(0.0, squat)
+    tau = kappa - f2  # the thigh's lean from the vertical
+    hip = (
+        ankle[0] + shank * np.sin(kappa) + thigh * np.sin(tau),
+        ankle[2] + shank * np.cos(kappa) + thigh * np.cos(tau),
+    )
+    q[p["Hips.x"]], q[p["Hips.z"]] = hip
+    upper = [p[n] for n in UPPER]
+    q[upper] = rng.uniform(body.lower[upper], body.upper[upper])
+    for side in ("Left", "Right"):
+        q[p[f"{side}Leg.flexion"]], q[p[f"{side}Foot.dorsiflexion"]] = f2, kappa
+    v = Pose(body, q, hands=False).point("left_hand") - np.array([hip[0], 0.0, hip[1]])
+    rho = float(np.hypot(v[0], v[2]))
+    if abs(z - hip[1]) > rho:
+        return None
+    beta = np.arctan2(v[0], v[2])  # pitch φ turns (vx, vz) to height ρ cos(φ + β)
+    flex = p["LeftUpLeg.flexion"]
+    pitches = [
+        float((s * np.arccos((z - hip[1]) / rho) - beta + np.pi) % (2 * np.pi) - np.pi)
+        for s in (1.0, -1.0)
+    ]
+    pitches = [
+        phi
+        for phi in pitches
+        if body.lower[p["Hips.pitch"]] <= phi <= body.upper[p["Hips.pitch"]]
+        and body.lower[flex] <= phi - tau <= body.upper[flex]
+    ]
+    if not pitches:
+        return None
+    phi = pitches[int(rng.integers(len(pitches)))]
+    q[p["Hips.pitch"]] = phi
+    for side in ("Left", "Right"):
+        q[p[f"{side}UpLeg.flexion"]] = phi - tau
+    return q
+
+
+def body_targets(body, per_class: int, seed: int) -> tuple[list[tuple[str, np.ndarray]], dict]:
+    """``per_class`` reachable hand targets per height class, from witness postures."""
+    from posplan.body import Pose
+    from posplan.solvers.placement import judge
+
+    rng = np.random.default_rng(seed)
+    out: list[tuple[str, np.ndarray]] = []
+    draws: dict[str, int] = {}
+    for cls, (lo, hi) in height_classes(body).items():
+        got, draws[cls] = 0, 0
+        while got < per_class:
+            draws[cls] += 1
+            if draws[cls] > MAX_DRAWS * per_class:
+                raise SystemExit(f"body: found only {got} {cls} targets in {draws[cls]} draws")
+            q = _witness(body, rng, rng.uniform(lo, hi), 1.5 if cls in ("floor", "knee") else 0.5)
+            if q is None:
+                continue
+            pose = Pose(body, q, hands=False)
+            hand = pose.point("left_hand")
+            if not (BOX_X[0] <= hand[0] <= BOX_X[1] and BOX_Y[0] <= hand[1] <= BOX_Y[1]):
+                continue
+            verdict = judge(body_problem(body, hand), q, "witness", pose)
+            if "feet fixed" in verdict.failed or "left_hand" in verdict.failed:
+                raise SystemExit(f"body: a witness posture is wrong: {verdict.message}")
+            if verdict.ok:
+                out.append((cls, hand))
+                got += 1
+    return out, draws
+
+
+def run_body(body, backends: list[str], per_class: int, seed: int) -> dict:
+    from posplan.solvers.registry import positioner
+
+    (targets, draws), generated = _timed(body_targets, body, per_class, seed)
+    log(f"body: {len(targets)} witness targets in {generated:.1f} s")
+    solvers = {name: positioner(name) for name in backends if name != "ikpy"}
+    tallies = {name: Tally() for name in solvers}
+    builds = []
+    gc.collect()
+    for k, (cls, target) in enumerate([targets[0], *targets]):  # the first is the warm-up
+        problem, built = _timed(body_problem, body, target)
+        builds.append(built)
+        for name, solver in solvers.items():
+            placement, seconds = _timed(solver.solve, problem)
+            tallies[name].add(seconds, placement.ok, placement)
+            if k:
+                tallies[name].by_height.setdefault(cls, []).append(placement.ok)
+        if k and k % max(1, len(targets) // 10) == 0:
+            log(f"body: {k}/{len(targets)} targets")
+    out: dict[str, object] = {}
+    for name, tally in tallies.items():
+        heights = {c: _r(np.mean(v), 4) for c, v in tally.by_height.items()}
+        out[name] = {**tally.summary(), "by_height": heights, "failed": dict(tally.failed)}
+    out["build_median_ms"] = _r(np.median(builds[1:]) * 1000.0, 3)
+    bands = {c: [round(a, 3), round(b, 3)] for c, (a, b) in height_classes(body).items()}
+    out["targets"] = {"per_height": per_class, "heights_m": bands, "draws": draws,
+                      "generation_s": round(generated, 2)}  # fmt: skip
+    return out
+
+
+# -- the §3.3 set -------------------------------------------------------------------------
+
+
+def run_local_minima(body, quick: bool) -> dict:
+    try:
+        from posplan.solvers.local_minima import problems
+    except ImportError as exc:
+        return {
+            "with_remedy": None,
+            "without_remedy": None,
+            "skipped": f"cannot import posplan.solvers.local_minima: {exc}",
+        }
+    from posplan.solvers.scipy_ik import ScipyIK
+
+    cases = list(problems(body, count=6) if quick else problems(body))
+    out: dict[str, object] = {"n": len(cases)}
+    for key, remedy in (("with_remedy", True), ("without_remedy", False)):
+        solver = ScipyIK(remedy=remedy, restarts=0, polish=False)
+        results = [_timed(solver.solve, p) for p in cases]
+        out[key] = round(float(np.mean([r.ok for r, _ in results])), 4) if cases else None
+        out[f"{key}_median_ms"] = (
+            round(float(np.median([s for _, s in results])) * 1000, 3) if cases else None
+        )
+    log(f"local minima: {len(cases)} problems")
+    return out
+
+
+# -- the run ------------------------------------------------------------------------------
+
+
+def _version(name: str) -> str | None:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return None
+
+
+def choose_backends(wanted: str | None, skipped: dict) -> list[str]:
+    from posplan.solvers.registry import solver_infos
+
+    infos = {r.name: r for r in solver_infos()}
+    names = (
+        [*infos, "ikpy"] if wanted is None else [w.strip() for w in wanted.split(",") if w.strip()]
+    )
+    chosen = []
+    for name in names:
+        if name != "ikpy" and name not in infos:
+            raise SystemExit(
+                f"--backends: unknown backend {name!r}; known: {', '.join([*infos, 'ikpy'])}"
+            )
+        if name in infos and not infos[name].available:
+            skipped[name] = infos[name].reason
+        else:
+            chosen.append(name)
+    return chosen
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--targets", type=int, default=1000, help="arm targets")
+    parser.add_argument(
+        "--body-targets",
+        type=int,
+        default=25,
+        help="whole-figure targets per height class (four classes)",
+    )
+    parser.add_argument("--backends", help="comma list of backends (default: all, and ikpy)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the target draws")
+    parser.add_argument("--quick", action="store_true", help="a few targets, for a smoke run")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.targets, args.body_targets = min(args.targets, 20), min(args.body_targets, 2)
+    if args.targets < 1 or args.body_targets < 1:
+        parser.error("--targets and --body-targets must be at least 1")
+    from posplan.body import build_body
+
+    body = build_body()
+    skipped: dict[str, str] = {}
+    backends = choose_backends(args.backends, skipped)
+    log(
+        f"backends: {', '.join(backends)}" + (f"; skipped: {', '.join(skipped)}" if skipped else "")
+    )
+    started = time.perf_counter()
+    arm = run_arm(body, backends, args.targets, args.seed, skipped)
+    body_out = run_body(body, backends, args.body_targets, args.seed + 1)
+    minima = run_local_minima(body, args.quick)
+    report = {
+        "arm": arm,
+        "body": body_out,
+        "local_minima": minima,
+        "skipped": skipped,
+        "machine": {
+            "python": sys.version.split()[0],
+            "cpu_count": os.cpu_count(),
+            "machine": platform.machine(),
+            **{p: _version(p) for p in ("numpy", "scipy", "casadi", "ikpy")},
+        },
+        "settings": {
+            "targets": args.targets,
+            "body_targets_per_height": args.body_targets,
+            "seed": args.seed,
+            "tolerance_m": TOLERANCE,
+            "stature_m": body.measures.stature,
+            "backends": backends,
+            "ikpy_options": "defaults",
+            "seconds": round(time.perf_counter() - started, 1),
+        },
+    }
+    print(json.dumps(report, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
