@@ -1,30 +1,25 @@
 """Benchmark: the body positioners' success and speed (paper §3.2–3.3), beside ikpy on an arm.
 
-Three measurements, printed as one JSON object (progress goes to stderr):
+Prints one JSON object (progress goes to stderr) with three parts:
 
-- ``arm``: the figure's left arm as a 7-DOF chain (shoulder 3, elbow 1, forearm 1, wrist 2)
-  under its joint limits, pivot at the shoulder. ``--targets`` postures drawn uniformly within
-  the seven limits with a fixed seed give reachable hand targets; every backend starts from the
-  neutral posture, position only. Success is a final hand error under 1 mm. ikpy solves the
-  same targets in the same run on a chain built from the body's own joint offsets and axes;
-  before any timing the script checks that its forward kinematics reproduce the body's hand
-  positions to 1e-9 m, and stops if they do not;
-- ``body``: the whole figure with both feet fixed, balance required and joint limits, reaching
-  with the left hand to the floor (z 0.03–0.08 m), the knee, the shoulder and overhead
-  (z 1.9–2.1 m), 0.2–0.6 m in front and 0–0.4 m to the left. Each target is the hand of a
-  witness posture built so that it meets every constraint (feet fixed by construction, balance
-  and limits checked by the common judge), so every target is reachable. Success is the
-  backend's placement meeting every goal and constraint;
-- ``local_minima``: the §3.3 set (multi-goal problems that trap plain weighted-sum descent),
-  solved by ``scipy-ik`` with one start and no polish, with and without the remedy.
+- ``arm``: the left arm as a 7-DOF chain (shoulder 3, elbow 1, forearm 1, wrist 2) under its
+  joint limits, pivot at the shoulder; ``--targets`` hand targets from postures drawn within
+  the limits with a fixed seed, each solved from the neutral posture, position only. Success
+  is a final hand error under 1 mm. ikpy solves the same targets in the same run on a chain
+  built from the body's offsets and axes, whose forward kinematics are checked to match the
+  body's to 1e-9 m before any timing;
+- ``body``: the whole figure, feet fixed, balance and joint limits, the left hand to the floor,
+  the knee, the shoulder and overhead, in front and to the left. Each target is the hand of a
+  witness posture that meets every constraint, so all are reachable. Success is the placement
+  meeting every goal and constraint;
+- ``local_minima``: the §3.3 set solved by ``scipy-ik`` (one start, no polish) with and
+  without the remedy.
 
-Times are wall-clock (``time.perf_counter``) around ``solve`` alone; building the problem is
-timed apart (``build_median_ms``) and each backend's first solve, which may compile, is a
-warm-up outside the figures. Backends run interleaved target by target so that a change in
-the machine's load hits all of them alike.
-
-Run it with ``python benchmarks/ik.py`` (a few minutes; ``--quick`` for a smoke run). It needs
-the ``bench`` extra for ikpy. It measures only: it is never part of the test run's pass or fail.
+Times are wall-clock around ``solve`` alone (problem building is ``build_median_ms``); each
+backend's first solve, which may compile, is a warm-up kept apart; backends run interleaved
+target by target so that a change in the machine's load hits all alike. Run it with
+``python benchmarks/ik.py`` (a few minutes; ``--quick`` for a smoke run; ikpy comes with the
+``bench`` extra). It measures only: it is never part of the test run's pass or fail.
 """
 
 from __future__ import annotations
@@ -44,22 +39,14 @@ import numpy as np
 #: Success threshold on the hand's final position error [m].
 TOLERANCE = 1e-3
 #: The arm's degrees of freedom, in chain order, that pivot ``shoulder`` must select.
-ARM = (
-    "LeftArm.flexion",
-    "LeftArm.abduction",
-    "LeftArm.medial_rotation",
-    "LeftForeArm.flexion",
-    "LeftForeArmRoll.pronation",
-    "LeftHand.flexion",
-    "LeftHand.radial_deviation",
+ARM = tuple(
+    "LeftArm.flexion LeftArm.abduction LeftArm.medial_rotation LeftForeArm.flexion "
+    "LeftForeArmRoll.pronation LeftHand.flexion LeftHand.radial_deviation".split()
 )
 #: The upper-body parameters a body witness draws uniformly within their limits.
 UPPER = (
-    "torso.flexion",
-    "torso.left_bend",
-    "torso.left_rotation",
-    "LeftShoulder.elevation",
-    "LeftShoulder.protraction",
+    *"torso.flexion torso.left_bend torso.left_rotation LeftShoulder.elevation "
+    "LeftShoulder.protraction".split(),
     *ARM,
 )
 #: Where the left hand reaches on the floor plan [m]: forward x and leftward y.
@@ -78,11 +65,11 @@ class Tally:
     def __init__(self) -> None:
         self.seconds: list[float] = []
         self.ok: list[bool] = []
-        self.warmup: float | None = None
+        self.inside: list[bool] = []
         self.iterations: list[int] = []
         self.restarts: list[int] = []
-        self.inside: list[bool] = []
-        self.behind = 0
+        self.warmup: float | None = None
+        self.behind = 0  # failures on targets behind the shoulder's frontal plane
         self.failed: Counter[str] = Counter()
         self.by_height: dict[str, list[bool]] = {}
 
@@ -101,13 +88,10 @@ class Tally:
     def summary(self) -> dict[str, object]:
         ms = np.asarray(self.seconds) * 1000.0
         out: dict[str, object] = {
-            "success": _r(np.mean(self.ok), 4),
-            "median_ms": _r(np.median(ms), 3),
-            "p95_ms": _r(np.percentile(ms, 95), 3),
-            "n": len(self.ok),
+            "success": _r(np.mean(self.ok), 4), "median_ms": _r(np.median(ms), 3),
+            "p95_ms": _r(np.percentile(ms, 95), 3), "n": len(self.ok),
             "within_limits": _r(np.mean(self.inside), 4),
-            "warmup_ms": _r((self.warmup or 0.0) * 1000.0, 3),
-        }
+            "warmup_ms": _r((self.warmup or 0.0) * 1000.0, 3)}  # fmt: skip
         if self.iterations:
             out["mean_iterations"] = _r(np.mean(self.iterations), 2)
             out["mean_restarts"] = _r(np.mean(self.restarts), 3)
@@ -127,18 +111,22 @@ def _timed(fn, *args, **kwargs):
 # -- the arm ------------------------------------------------------------------------------
 
 
-def arm_problem(body, target):
-    from posplan.solvers.problem import JointLimits, PointGoal, placement_problem
+def hand_problem(body, target, arm: bool):
+    """The left hand at ``target`` [m]: the arm alone under its limits, or the whole figure
+    from the toes with the default constraints (feet fixed, balance, joint limits).
+    """
+    from posplan.solvers import problem as pp
 
-    goal = PointGoal("left_hand", tuple(map(float, target)), pivot="shoulder", tolerance=TOLERANCE)
-    return placement_problem(body, [goal], [JointLimits()])
+    goal = pp.PointGoal("left_hand", tuple(map(float, target)),
+                        pivot="shoulder" if arm else "toes", tolerance=TOLERANCE)  # fmt: skip
+    return pp.placement_problem(body, [goal], *([[pp.JointLimits()]] if arm else []))
 
 
 def arm_targets(body, n: int, rng: np.random.Generator) -> tuple[list[int], np.ndarray, np.ndarray]:
     """The arm's parameter indices, ``n`` postures of them and the hand targets [m]."""
     from posplan.body import Pose
 
-    active = list(arm_problem(body, (0.3, 0.3, 1.2)).active)
+    active = list(hand_problem(body, (0.3, 0.3, 1.2), arm=True).active)
     names = tuple(body.params[i].name for i in active)
     if names != ARM:
         raise SystemExit(f"pivot 'shoulder' selects {names}, expected the 7-DOF arm {ARM}")
@@ -164,10 +152,8 @@ def ikpy_chain(body, active: list[int]):
     from posplan.body import Pose
 
     dofs = [int(np.flatnonzero(body.dof_param == i)[0]) for i in active]
-    if any(
-        np.count_nonzero(body.coupling[:, i]) != 1 or body.coupling[d, i] != 1.0
-        for d, i in zip(dofs, active)
-    ):
+    if any(np.count_nonzero(body.coupling[:, i]) != 1 or body.coupling[d, i] != 1.0
+           for d, i in zip(dofs, active)):  # fmt: skip
         raise SystemExit("the arm's parameters must each drive one degree of freedom")
     neutral = Pose(body, body.neutral(), hands=False)
     first = int(body.dof_joint[dofs[0]])
@@ -179,15 +165,9 @@ def ikpy_chain(body, active: list[int]):
         joint = int(body.dof_joint[d])
         offset = np.zeros(3) if joint in seen else np.array(body.offsets[joint])
         seen.add(joint)
-        links.append(
-            URDFLink(
-                body.params[i].name,
-                offset,
-                np.zeros(3),
-                rotation=np.array(body.dof_axis[d]),
-                bounds=(float(body.lower[i]), float(body.upper[i])),
-            )
-        )
+        bounds = (float(body.lower[i]), float(body.upper[i]))
+        axis = np.array(body.dof_axis[d])
+        links.append(URDFLink(body.params[i].name, offset, np.zeros(3), axis, bounds=bounds))
     hand = body.point("left_hand")
     if hand.joint != int(body.dof_joint[dofs[-1]]):
         raise SystemExit("the hand point is not on the arm's last joint")
@@ -228,7 +208,7 @@ def run_arm(body, backends: list[str], n: int, seed: int, skipped: dict) -> dict
     builds: list[float] = []
     gc.collect()
     for k, target in enumerate(targets):
-        problem, built = _timed(arm_problem, body, target)
+        problem, built = _timed(hand_problem, body, target, True)
         builds.append(built)
         errors = {}
         for name, solver in solvers.items():
@@ -270,20 +250,8 @@ def height_classes(body) -> dict[str, tuple[float, float]]:
     pose = Pose(body, body.neutral(), hands=False)
     knee = float(pose.positions[body.joint("LeftLeg")][2])
     shoulder = float(pose.point("left_shoulder")[2])
-    return {
-        "floor": (0.03, 0.08),
-        "knee": (knee - 0.05, knee + 0.05),
-        "shoulder": (shoulder - 0.05, shoulder + 0.05),
-        "overhead": (1.9, 2.1),
-    }
-
-
-def body_problem(body, target):
-    from posplan.solvers.problem import PointGoal, placement_problem
-
-    return placement_problem(
-        body, [PointGoal("left_hand", tuple(map(float, target)), pivot="toes", tolerance=TOLERANCE)]
-    )
+    return {"floor": (0.03, 0.08), "knee": (knee - 0.05, knee + 0.05),
+            "shoulder": (shoulder - 0.05, shoulder + 0.05), "overhead": (1.9, 2.1)}  # fmt: skip
 
 
 def _witness(body, rng: np.random.Generator, z: float, squat: float) -> np.ndarray | None:
@@ -302,10 +270,8 @@ def _witness(body, rng: np.random.Generator, z: float, squat: float) -> np.ndarr
     thigh, shank = -body.offsets[body.joint("LeftLeg")][2], -body.offsets[body.joint("LeftFoot")][2]
     kappa, f2 = rng.uniform(-0.3, 0.35), rng.uniform(0.0, squat)
     tau = kappa - f2  # the thigh's lean from the vertical
-    hip = (
-        ankle[0] + shank * np.sin(kappa) + thigh * np.sin(tau),
-        ankle[2] + shank * np.cos(kappa) + thigh * np.cos(tau),
-    )
+    hip = (ankle[0] + shank * np.sin(kappa) + thigh * np.sin(tau),
+           ankle[2] + shank * np.cos(kappa) + thigh * np.cos(tau))  # fmt: skip
     q[p["Hips.x"]], q[p["Hips.z"]] = hip
     upper = [p[n] for n in UPPER]
     q[upper] = rng.uniform(body.lower[upper], body.upper[upper])
@@ -317,16 +283,11 @@ def _witness(body, rng: np.random.Generator, z: float, squat: float) -> np.ndarr
         return None
     beta = np.arctan2(v[0], v[2])  # pitch φ turns (vx, vz) to height ρ cos(φ + β)
     flex = p["LeftUpLeg.flexion"]
-    pitches = [
-        float((s * np.arccos((z - hip[1]) / rho) - beta + np.pi) % (2 * np.pi) - np.pi)
-        for s in (1.0, -1.0)
-    ]
-    pitches = [
-        phi
-        for phi in pitches
-        if body.lower[p["Hips.pitch"]] <= phi <= body.upper[p["Hips.pitch"]]
-        and body.lower[flex] <= phi - tau <= body.upper[flex]
-    ]
+    pitches = [float((s * np.arccos((z - hip[1]) / rho) - beta + np.pi) % (2 * np.pi) - np.pi)
+               for s in (1.0, -1.0)]  # fmt: skip
+    pitches = [phi for phi in pitches
+               if body.lower[p["Hips.pitch"]] <= phi <= body.upper[p["Hips.pitch"]]
+               and body.lower[flex] <= phi - tau <= body.upper[flex]]  # fmt: skip
     if not pitches:
         return None
     phi = pitches[int(rng.integers(len(pitches)))]
@@ -357,7 +318,7 @@ def body_targets(body, per_class: int, seed: int) -> tuple[list[tuple[str, np.nd
             hand = pose.point("left_hand")
             if not (BOX_X[0] <= hand[0] <= BOX_X[1] and BOX_Y[0] <= hand[1] <= BOX_Y[1]):
                 continue
-            verdict = judge(body_problem(body, hand), q, "witness", pose)
+            verdict = judge(hand_problem(body, hand, False), q, "witness", pose)
             if "feet fixed" in verdict.failed or "left_hand" in verdict.failed:
                 raise SystemExit(f"body: a witness posture is wrong: {verdict.message}")
             if verdict.ok:
@@ -376,7 +337,7 @@ def run_body(body, backends: list[str], per_class: int, seed: int) -> dict:
     builds = []
     gc.collect()
     for k, (cls, target) in enumerate([targets[0], *targets]):  # the first is the warm-up
-        problem, built = _timed(body_problem, body, target)
+        problem, built = _timed(hand_problem, body, target, False)
         builds.append(built)
         for name, solver in solvers.items():
             placement, seconds = _timed(solver.solve, problem)
@@ -403,22 +364,21 @@ def run_local_minima(body, quick: bool) -> dict:
     try:
         from posplan.solvers.local_minima import problems
     except ImportError as exc:
-        return {
-            "with_remedy": None,
-            "without_remedy": None,
-            "skipped": f"cannot import posplan.solvers.local_minima: {exc}",
-        }
+        return {"with_remedy": None, "without_remedy": None,
+                "skipped": f"cannot import posplan.solvers.local_minima: {exc}"}  # fmt: skip
     from posplan.solvers.scipy_ik import ScipyIK
 
     cases = list(problems(body, count=6) if quick else problems(body))
     out: dict[str, object] = {"n": len(cases)}
     for key, remedy in (("with_remedy", True), ("without_remedy", False)):
         solver = ScipyIK(remedy=remedy, restarts=0, polish=False)
-        results = [_timed(solver.solve, p) for p in cases]
-        out[key] = round(float(np.mean([r.ok for r, _ in results])), 4) if cases else None
-        out[f"{key}_median_ms"] = (
-            round(float(np.median([s for _, s in results])) * 1000, 3) if cases else None
-        )
+        tally = Tally()
+        tally.warmup = 0.0  # one start, no compiling: every solve counts
+        for problem in cases:
+            placement, seconds = _timed(solver.solve, problem)
+            tally.add(seconds, placement.ok, placement)
+        out[key] = tally.summary()["success"] if cases else None
+        out[f"{key}_median_ms"] = tally.summary()["median_ms"] if cases else None
     log(f"local minima: {len(cases)} problems")
     return out
 
@@ -429,7 +389,7 @@ def run_local_minima(body, quick: bool) -> dict:
 def _version(name: str) -> str | None:
     try:
         return version(name)
-    except PackageNotFoundError:
+    except PackageNotFoundError:  # an optional peer that is not installed
         return None
 
 
@@ -437,15 +397,12 @@ def choose_backends(wanted: str | None, skipped: dict) -> list[str]:
     from posplan.solvers.registry import solver_infos
 
     infos = {r.name: r for r in solver_infos()}
-    names = (
-        [*infos, "ikpy"] if wanted is None else [w.strip() for w in wanted.split(",") if w.strip()]
-    )
+    names = [*infos, "ikpy"] if wanted is None else [w.strip() for w in wanted.split(",")]
     chosen = []
     for name in names:
         if name != "ikpy" and name not in infos:
-            raise SystemExit(
-                f"--backends: unknown backend {name!r}; known: {', '.join([*infos, 'ikpy'])}"
-            )
+            known = ", ".join([*infos, "ikpy"])
+            raise SystemExit(f"--backends: unknown backend {name!r}; known: {known}")
         if name in infos and not infos[name].available:
             skipped[name] = infos[name].reason
         else:
@@ -456,12 +413,8 @@ def choose_backends(wanted: str | None, skipped: dict) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--targets", type=int, default=1000, help="arm targets")
-    parser.add_argument(
-        "--body-targets",
-        type=int,
-        default=25,
-        help="whole-figure targets per height class (four classes)",
-    )
+    parser.add_argument("--body-targets", type=int, default=25,
+                        help="whole-figure targets per height class (four classes)")  # fmt: skip
     parser.add_argument("--backends", help="comma list of backends (default: all, and ikpy)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the target draws")
     parser.add_argument("--quick", action="store_true", help="a few targets, for a smoke run")
@@ -475,35 +428,20 @@ def main(argv: list[str] | None = None) -> int:
     body = build_body()
     skipped: dict[str, str] = {}
     backends = choose_backends(args.backends, skipped)
-    log(
-        f"backends: {', '.join(backends)}" + (f"; skipped: {', '.join(skipped)}" if skipped else "")
-    )
+    log(f"backends: {', '.join(backends)}; skipped: {', '.join(skipped) or 'none'}")
     started = time.perf_counter()
     arm = run_arm(body, backends, args.targets, args.seed, skipped)
     body_out = run_body(body, backends, args.body_targets, args.seed + 1)
     minima = run_local_minima(body, args.quick)
-    report = {
-        "arm": arm,
-        "body": body_out,
-        "local_minima": minima,
-        "skipped": skipped,
-        "machine": {
-            "python": sys.version.split()[0],
-            "cpu_count": os.cpu_count(),
-            "machine": platform.machine(),
-            **{p: _version(p) for p in ("numpy", "scipy", "casadi", "ikpy")},
-        },
-        "settings": {
-            "targets": args.targets,
-            "body_targets_per_height": args.body_targets,
-            "seed": args.seed,
-            "tolerance_m": TOLERANCE,
-            "stature_m": body.measures.stature,
-            "backends": backends,
-            "ikpy_options": "defaults",
-            "seconds": round(time.perf_counter() - started, 1),
-        },
-    }
+    machine = {"python": sys.version.split()[0], "cpu_count": os.cpu_count(),
+               "machine": platform.machine(),
+               **{p: _version(p) for p in ("numpy", "scipy", "casadi", "ikpy")}}  # fmt: skip
+    settings = {"targets": args.targets, "body_targets_per_height": args.body_targets,
+                "seed": args.seed, "tolerance_m": TOLERANCE, "stature_m": body.measures.stature,
+                "backends": backends, "ikpy_options": "defaults",
+                "seconds": round(time.perf_counter() - started, 1)}  # fmt: skip
+    report = {"arm": arm, "body": body_out, "local_minima": minima, "skipped": skipped,
+              "machine": machine, "settings": settings}  # fmt: skip
     print(json.dumps(report, indent=2))
     return 0
 

@@ -224,6 +224,8 @@ class _Builder:
 
     def _feet(self) -> None:
         for side, (joint, offsets, _) in sorted(self.problem.feet.items()):
+            if not self.problem.moves(joint):
+                continue  # no active parameter moves this foot: the equalities are constant
             targets = self.param(9, lambda pb, side=side: pb.feet[side][2])
             # The sole points are offsets in the foot's frame, not named control points.
             points = ca.horzcat(*[self.sk._local_point(joint, o) for o in offsets])

@@ -224,6 +224,33 @@ def _bounded_step(
 _NO_ROWS, _NO_VALUES = np.zeros((0, 0)), np.zeros(0)
 
 
+def restore(pot: Potentials, x: np.ndarray, steps: int = 6) -> np.ndarray:
+    """``x`` moved back onto the constraints it violates slightly, the goals left to fall
+    where they may: the penalties of an unreachable goal stretch its constraints by about
+    the goal's force over :data:`~posplan.solvers.terms.HARD`, and the answer must still
+    honour them.
+    """
+    n_goals = len(pot.problem.goals)
+
+    def violation(terms: list[TermValue]) -> float:
+        return float(sum(t.potential for t in terms[n_goals:]))
+
+    terms = pot.evaluate(x)
+    worst = violation(terms)
+    free = np.ones(len(x), dtype=bool)
+    for _ in range(steps):
+        if worst == 0.0:
+            break
+        moved = _corrected(x, terms[n_goals:], free, pot.problem.lower, pot.problem.upper)
+        if moved is None:
+            break
+        trial_terms = pot.evaluate(moved)
+        if violation(trial_terms) >= worst:
+            break
+        x, terms, worst = moved, trial_terms, violation(trial_terms)
+    return x
+
+
 def _corrected(x: np.ndarray, constraints: list[TermValue], free: np.ndarray,
                lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
     """``x`` moved by the least-norm step that zeroes the violated constraint rows' first-order
@@ -231,7 +258,7 @@ def _corrected(x: np.ndarray, constraints: list[TermValue], free: np.ndarray,
     """
     rows = _Rows(constraints, len(x))
     C, c = rows.system(rows.g > 0, free)
-    if not len(c) or not np.any(c):
+    if not len(c) or not np.any(c) or not C.any():
         return None
     step = np.linalg.lstsq(C, -c, rcond=None)[0]
     out = x.copy()

@@ -93,7 +93,8 @@ class Placement:
 
 def _describe(name: str, value: float) -> str:
     if name == "balance":
-        return f"margin {value * 1000:.1f} mm"
+        return f"margin {value * 1000:.2g} mm" if abs(value) < 1e-4 else (
+            f"margin {value * 1000:.1f} mm")
     return f"residual {value:.4g}"
 
 

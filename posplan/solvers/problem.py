@@ -182,6 +182,13 @@ class PlacementProblem:
         found = self.constraint(Balance)
         return found[0] if found else None
 
+    def moves(self, joint: int) -> bool:
+        """Whether some active parameter moves ``joint``'s frame."""
+        body = self.body
+        owners = {int(body.dof_joint[d]) for d in range(len(body.dofs))
+                  if body.dof_param[d] in self.active}
+        return bool(owners & body.ancestors[joint])
+
     def posture(self, x: np.ndarray) -> np.ndarray:
         """The full posture for values ``x`` of the active parameters."""
         q = self.seed.copy()
@@ -278,7 +285,7 @@ def _check_constraint(body: Body, c: Constraint) -> None:
         if not all(isfinite(v) for v in numbers):
             raise ProblemError(f"constraint {c.name!r}: the region has a non-finite number")
         if isinstance(c.shape, HalfSpace) and np.linalg.norm(c.shape.normal) < 1e-12:
-            raise ProblemError(f"constraint {c.name!r}: the half-space's normal is zero")
+            raise ProblemError(f"constraint {c.name!r}: the half-space normal must not be zero")
         if isinstance(c.shape, Box) and any(a > b for a, b in zip(c.shape.lower, c.shape.upper)):
             raise ProblemError(f"constraint {c.name!r}: the box's lower corner exceeds its upper")
     if isinstance(c, Clearance) and c.radius and len(c.radius) != len(c.points):

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from posplan.solvers.backend import Positioner
-from posplan.solvers.descent import Descent, descend, met
+from posplan.solvers.descent import Descent, descend, met, restore
 from posplan.solvers.placement import Placement, judge
 from posplan.solvers.problem import PlacementProblem
 from posplan.solvers.registry import register
@@ -72,6 +72,10 @@ class ScipyIK(Positioner):
             evaluations += trial.evaluations
             if (not trial.met, trial.cost) < (not best.met, best.cost):
                 best = trial
+        if not best.met:
+            restored = restore(pot, best.x)
+            terms = pot.evaluate(restored)
+            best = Descent(restored, terms, pot.cost(terms), met(pot, terms), 0, 0)
         return judge(problem, pot.posture(best.x), self.key, pot.pose_at(best.x),
                      iterations=iterations,
                      evaluations=evaluations, seconds=time.perf_counter() - start,

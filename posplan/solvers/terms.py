@@ -130,6 +130,13 @@ class Potentials:
             out.append(TermValue(f"{side} foot fixed", False, r, J))
         if self.problem.support is not None:
             out.append(self._balance(w))
+        if self.kin.root_foot is not None:
+            # Rooted at a foot, the pelvis's pitch and roll follow from the leg and are no
+            # longer bounded: keep its up vector from pointing below the horizon, which is
+            # their ±90° limits.
+            up = self.kin.rotation(0)[:, 2]
+            G = -self.kin.direction_jacobian(0, up)[2]
+            out.append(TermValue.one_sided("joint limits", np.array([-w * up[2]]), w * G[None, :]))
         for c in self.problem.constraints:
             if isinstance(c, Region):
                 out.append(self._region(c, w))
