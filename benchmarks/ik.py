@@ -438,7 +438,7 @@ def main(argv: list[str] | None = None) -> int:
                **{p: _version(p) for p in ("numpy", "scipy", "casadi", "ikpy")}}  # fmt: skip
     settings = {"targets": args.targets, "body_targets_per_height": args.body_targets,
                 "seed": args.seed, "tolerance_m": TOLERANCE, "stature_m": body.measures.stature,
-                "backends": backends, "ikpy_options": "defaults",
+                "backends": [b for b in backends if b not in skipped], "ikpy_options": "defaults",
                 "seconds": round(time.perf_counter() - started, 1)}  # fmt: skip
     report = {"arm": arm, "body": body_out, "local_minima": minima, "skipped": skipped,
               "machine": machine, "settings": settings}  # fmt: skip

@@ -90,8 +90,9 @@ class ActiveKinematics:
         # A degree of freedom that moves none of the problem's points is never walked.
         pairs = [self.axes.get(d, _UNUSED) for d in self.active_dofs]
         if pairs:
-            self._axis_rows = np.array([a for a, _ in pairs])
-            self._anchor_rows = np.array([c for _, c in pairs])
+            # Stored as columns (3 × dofs), so that a Jacobian is one product away.
+            self._axis_cols = np.array([a for a, _ in pairs]).T
+            self._anchor_cols = np.array([c for _, c in pairs]).T
 
     def root_posture(self) -> np.ndarray:
         """The pelvis's six parameters (x, y, z [m], yaw, pitch, roll [rad]) of the frames
@@ -129,9 +130,12 @@ class ActiveKinematics:
                     rows.append(k)
                     signs.append(1.0)
             idx = np.array(rows, dtype=int)
-            rotation = self.body.dof_is_rotation[self.active_dofs[idx], None]
-            cached = (idx, self._coupling[idx], np.array(signs)[:, None],
-                      True if rotation.all() else rotation)
+            rotation = self.body.dof_is_rotation[self.active_dofs[idx]]
+            # The sign folds into the coupling rows; all rows taken need no index at all.
+            every = len(idx) == len(self.active_dofs)
+            cached = (slice(None) if every else idx,
+                      self._coupling[idx] * np.array(signs)[:, None],
+                      True if rotation.all() else rotation, len(idx))
             self._per_joint[joint] = cached
         return cached
 
@@ -139,33 +143,37 @@ class ActiveKinematics:
         """∂x/∂q_active of world point ``x`` fixed in ``joint``'s frame (3 × n)."""
         if not self.want_jacobians:
             return self._zeros
-        rows, coupling, sign, rotation = self._dofs_of(joint)
-        if len(rows) == 0:
+        rows, coupling, rotation, count = self._dofs_of(joint)
+        if count == 0:
             return np.zeros((3, len(self.active)))
-        axes = self._axis_rows[rows]
-        moment = _cross(axes, x - self._anchor_rows[rows])
-        cols = (moment if rotation is True else np.where(rotation, moment, axes)) * sign
-        return cols.T @ coupling
+        axes = self._axis_cols[:, rows]
+        moment = _cross_cols(axes, x[:, None] - self._anchor_cols[:, rows])
+        cols = moment if rotation is True else np.where(rotation, moment, axes)
+        return cols @ coupling
 
     def direction_jacobian(self, joint: int, v: np.ndarray) -> np.ndarray:
         """∂v/∂q_active of a world direction ``v`` fixed in ``joint``'s frame (3 × n)."""
         if not self.want_jacobians:
             return self._zeros
-        rows, coupling, sign, rotation = self._dofs_of(joint)
-        if len(rows) == 0:
+        rows, coupling, rotation, count = self._dofs_of(joint)
+        if count == 0:
             return np.zeros((3, len(self.active)))
-        cols = _cross(self._axis_rows[rows], v) * rotation * sign
-        return cols.T @ coupling
+        cols = _cross_cols(self._axis_cols[:, rows], v[:, None]) * rotation
+        return cols @ coupling
 
 
 _UNUSED = (np.zeros(3), np.zeros(3))
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise a × b for (k, 3) arrays (numpy's cross is slow on small arrays)."""
-    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-    b0, b1, b2 = (b[:, 0], b[:, 1], b[:, 2]) if b.ndim == 2 else b
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+def _cross_cols(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Column-wise a × b for (3, k) arrays, b possibly (3, 1) (numpy's cross is slow on
+    small arrays).
+    """
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
 
 
 def _static_frames(body: Body, base: np.ndarray, joints: frozenset[int]

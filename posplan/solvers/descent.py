@@ -134,6 +134,7 @@ def _search(
         if step is None:
             break
         trial = x.copy()
+        step *= min(1.0, 0.5 / max(float(np.max(np.abs(step))), 1e-300))
         trial[free] += step
         np.clip(trial, lower, upper, out=trial)
         # Residuals only: most trials are rejected, and an accepted one is evaluated again
