@@ -31,6 +31,7 @@ class Ops(Protocol):
     def identity(self) -> Any: ...
     def zero(self) -> Any: ...
     def rotation(self, axis: np.ndarray, angle: Any) -> Any: ...
+    def principal_rotation(self, column: int, sign: float, angle: Any) -> Any: ...
     def compose(self, a: Any, b: Any) -> Any: ...
     def apply(self, r: Any, v: Any) -> Any: ...
     def add(self, a: Any, b: Any) -> Any: ...
@@ -69,6 +70,15 @@ class NumpyOps:
         if column == 2:
             return np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
         return outer + c * rest + sin(angle) * skew
+
+    def principal_rotation(self, column: int, sign: float, angle: float) -> np.ndarray:
+        """A rotation about ``sign`` times the x, y or z axis (``column`` 0, 1 or 2)."""
+        c, s = cos(angle), sin(angle) * sign
+        if column == 0:
+            return np.array(((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c)))
+        if column == 1:
+            return np.array(((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c)))
+        return np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
 
     def compose(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return a @ b
@@ -117,7 +127,9 @@ def walk(
             world_axis = ops.apply(rot, axis) if column < 0 else rot[:, column] * sign
             axes[d] = (world_axis, pos)
             if rotates:
-                rot = ops.compose(rot, ops.rotation(axis, theta[d]))
+                turn = (ops.rotation(axis, theta[d]) if column < 0
+                        else ops.principal_rotation(column, sign, theta[d]))
+                rot = ops.compose(rot, turn)
             else:
                 pos = ops.add(pos, ops.scale(world_axis, theta[d]))
         frames[j] = (rot, pos)

@@ -71,6 +71,11 @@ class CasadiOps:
                 r[i, k] = const + cos_w * c + sin_w * s
         return r
 
+    def principal_rotation(self, column: int, sign: float, angle: Any) -> ca.SX:
+        axis = np.zeros(3)
+        axis[column] = sign
+        return self.rotation(axis, angle)
+
     def compose(self, a: ca.SX, b: ca.SX) -> ca.SX:
         return ca.mtimes(a, b)
 

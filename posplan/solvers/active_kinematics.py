@@ -43,12 +43,15 @@ class ActiveKinematics:
             base_frames, _ = walk(body, body.coupling @ self.base, NUMPY, sorted(needed))
             self.foot_pose = base_frames[root_foot]
             self.path = body.ancestors[root_foot] - {0}
+            self._leg_order = sorted(body.ancestors[root_foot])
+            self._root_dofs = np.flatnonzero(body.dof_joint == 0)
         moving_joints = set(body.dof_joint[is_active].tolist())
         moved_by = {j for j in needed if body.ancestors[j] & moving_joints}
         if root_foot is not None and moving_joints & self.path:
             moved_by = set(needed)  # the support leg moves the pelvis and all above it
         self.static = _static_frames(body, self.base, frozenset(needed - moved_by))
         self.moving = sorted(moved_by)
+        self._above_root = [j for j in self.moving if j != 0]
         self.active_dofs = np.flatnonzero(is_active)
         self._coupling = body.coupling[self.active_dofs][:, self.active]
         self._per_joint: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -60,6 +63,7 @@ class ActiveKinematics:
         self._base_active = self.base[self.active]
         #: When false, Jacobians come back as zeros: a trial step only needs the residuals.
         self.want_jacobians = True
+        self._com_weights: np.ndarray | None = None
         self._zeros = np.zeros((3, len(self.active)))
         self._zeros.setflags(write=False)
 
@@ -73,16 +77,16 @@ class ActiveKinematics:
             self.frames, self.axes = walk(self.body, theta, NUMPY, self.moving, self.static)
             self._gather()
             return
-        # Walk from a pelvis at the origin, then move the whole figure so that the support
-        # foot lands on its fixed pose: T = T_foot · T_rel⁻¹.
-        theta[self.body.dof_joint == 0] = 0.0
-        frames, axes = walk(self.body, theta, NUMPY, self.moving)
+        # Walk the support leg from a pelvis at the origin to find where the pelvis must be
+        # for the foot to land on its fixed pose, T = T_foot · T_rel⁻¹; then walk the figure
+        # from there.
+        theta[self._root_dofs] = 0.0
+        leg, _ = walk(self.body, theta, NUMPY, self._leg_order)
         foot_rot, foot_pos = self.foot_pose
-        rel_rot, rel_pos = frames[self.root_foot]
+        rel_rot, rel_pos = leg[self.root_foot]
         rot = foot_rot @ rel_rot.T
-        shift = foot_pos - rot @ rel_pos
-        self.frames = {j: (rot @ r, rot @ p + shift) for j, (r, p) in frames.items()}
-        self.axes = {d: (rot @ a, rot @ c + shift) for d, (a, c) in axes.items()}
+        root = {0: (rot, foot_pos - rot @ rel_pos)}
+        self.frames, self.axes = walk(self.body, theta, NUMPY, self._above_root, root)
         self._gather()
 
     def _gather(self) -> None:
@@ -91,8 +95,9 @@ class ActiveKinematics:
         pairs = [self.axes.get(d, _UNUSED) for d in self.active_dofs]
         if pairs:
             # Stored as columns (3 × dofs), so that a Jacobian is one product away.
-            self._axis_cols = np.array([a for a, _ in pairs]).T
-            self._anchor_cols = np.array([c for _, c in pairs]).T
+            both = np.array(pairs)
+            self._axis_cols = both[:, 0].T
+            self._anchor_cols = both[:, 1].T
 
     def root_posture(self) -> np.ndarray:
         """The pelvis's six parameters (x, y, z [m], yaw, pitch, roll [rad]) of the frames
@@ -160,6 +165,56 @@ class ActiveKinematics:
             return np.zeros((3, len(self.active)))
         cols = _cross_cols(self._axis_cols[:, rows], v[:, None]) * rotation
         return cols @ coupling
+
+
+    def com(self) -> tuple[np.ndarray, np.ndarray]:
+        """The whole-body centre of mass [m] and its Jacobian (3 × n), all segments at once:
+        ∂c/∂θ_k = a_k × (Σ_s w_sk x_s − W_k c_k) with w_sk = ±m_s/M for the segments that
+        degree of freedom k moves (and W_k = Σ_s w_sk).
+        """
+        body = self.body
+        if self._com_weights is None:
+            self._com_setup()
+        joints, offsets, masses = self._com_segments
+        rots = np.array([self.frames[j][0] for j in joints])
+        poss = np.array([self.frames[j][1] for j in joints])
+        points = poss + np.einsum("sij,sj->si", rots, offsets)
+        c = masses @ points / body.total_mass
+        if not self.want_jacobians:
+            return c, self._zeros
+        w = self._com_weights  # segments × active dofs
+        pulled = (w.T @ points).T  # 3 × dofs
+        total = w.sum(axis=0)
+        moment = _cross_cols(self._axis_cols, pulled - total * self._anchor_cols)
+        cols = np.where(self._com_rotation, moment, self._axis_cols * total)
+        return c, cols @ self._coupling
+
+    def _com_setup(self) -> None:
+        body = self.body
+        segments = body.segments
+        joints = [s.joint for s in segments]
+        self._com_segments = (joints, np.array([s.com for s in segments]),
+                              np.array([s.mass for s in segments]))
+        w = np.zeros((len(segments), len(self.active_dofs)))
+        for i, seg in enumerate(segments):
+            rows, _, _, _ = self._dofs_of(seg.joint)
+            signs = self._signs_of(seg.joint)
+            idx = np.arange(len(self.active_dofs))[rows]
+            w[i, idx] = seg.mass / body.total_mass * signs
+        self._com_weights = w
+        self._com_rotation = body.dof_is_rotation[self.active_dofs][None, :]
+
+    def _signs_of(self, joint: int) -> np.ndarray:
+        above = self.body.ancestors[joint]
+        out = []
+        for d in self.active_dofs:
+            owner = int(self.body.dof_joint[d])
+            if self.root_foot is not None and owner in self.path:
+                if owner not in above:
+                    out.append(-1.0)
+            elif owner in above:
+                out.append(1.0)
+        return np.array(out)
 
 
 _UNUSED = (np.zeros(3), np.zeros(3))

@@ -46,6 +46,10 @@ class Descent:
     evaluations: int
 
 
+#: The longest step [rad or m] any parameter takes in one iteration.
+MAX_STEP = 1.0
+
+
 def met(pot: Potentials, terms: list[TermValue]) -> bool:
     """Every goal within its tolerance and every penalty within its constraint's tolerance."""
     problem = pot.problem
@@ -134,7 +138,11 @@ def _search(
         if step is None:
             break
         trial = x.copy()
-        step *= min(1.0, 0.5 / max(float(np.max(np.abs(step))), 1e-300))
+        # A step of more than a radian in any parameter leaves the model's neighbourhood
+        # (from the straight-armed start the Gauss–Newton step is huge): shorten it.
+        longest = float(np.max(np.abs(step)))
+        if longest > MAX_STEP:
+            step = step * (MAX_STEP / longest)
         trial[free] += step
         np.clip(trial, lower, upper, out=trial)
         # Residuals only: most trials are rejected, and an accepted one is evaluated again
@@ -202,6 +210,8 @@ def _bounded_step(
     free = np.ones(len(at_lower), dtype=bool)
     on = rows.g > 0
     bounded = at_lower | at_upper
+    if not rows.size and not bounded.any():
+        return _constrained_step(H, g, _NO_ROWS, _NO_VALUES, damping), free
     for _ in range(8):
         if not free.any():
             return None, free

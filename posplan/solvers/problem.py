@@ -247,7 +247,8 @@ def _check_goal(body: Body, i: int, goal: Goal) -> None:
     where = f"goal {i} ({goal.label})"
     try:
         if isinstance(goal, PointGoal):
-            body.point(goal.point)
+            if goal.point != "com":  # the centre of mass is a control point of its own
+                body.point(goal.point)
             values = goal.target
         elif isinstance(goal, VectorGoal):
             body.vector(goal.vector)
@@ -296,7 +297,9 @@ def _check_constraint(body: Body, c: Constraint) -> None:
 
 def _part_joints(body: Body, goal: Goal) -> list[int]:
     if isinstance(goal, PointGoal):
-        return [body.point(goal.point).joint] if goal.point != "com" else [0]
+        if goal.point == "com":
+            return sorted({s.joint for s in body.segments})
+        return [body.point(goal.point).joint]
     cv = body.vector(goal.vector)
     if cv.between is None:
         return [cv.joint]

@@ -185,13 +185,7 @@ class Potentials:
         return v, self.kin.direction_jacobian(cv.joint, v)
 
     def com(self) -> tuple[np.ndarray, np.ndarray]:
-        body = self.problem.body
-        c, J = np.zeros(3), np.zeros((3, self.n))
-        for s in body.segments:
-            x = self.kin.point(s.joint, np.asarray(s.com))
-            c += s.mass * x
-            J += s.mass * self.kin.point_jacobian(s.joint, x)
-        return c / body.total_mass, J / body.total_mass
+        return self.kin.com()
 
     def _balance(self, w: float) -> TermValue:
         normals, offsets = self.problem.support  # type: ignore[misc]

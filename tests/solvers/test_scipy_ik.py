@@ -8,7 +8,7 @@ import pytest
 from posplan.body import Pose, build_body
 from posplan.solvers.active_kinematics import ActiveKinematics
 from posplan.solvers.local_minima import problems
-from posplan.solvers.problem import JointLimits, PointGoal, placement_problem
+from posplan.solvers.problem import Balance, FeetFixed, JointLimits, PointGoal, placement_problem
 from posplan.solvers.remedy import MAJOR, allocate, remedied_force
 from posplan.solvers.scipy_ik import ScipyIK
 from posplan.solvers.terms import Potentials
@@ -134,3 +134,28 @@ def test_restarts_find_targets_a_single_descent_misses() -> None:
         assert full.ok, full.message
         missed_once += not single.ok
     assert missed_once >= 1
+
+
+@pytest.mark.parametrize("rooted", [False, True])
+def test_whole_body_potentials_match_finite_differences(rooted) -> None:
+    # The centre of mass as a goal and in the balance rows, a hand goal, the fixed feet and,
+    # rooted at the foot, the pelvis kept upright: every row's Jacobian against the numbers.
+    problem = placement_problem(
+        BODY,
+        [PointGoal("com", (0.05, 0.02, 0.9), pivot="toes"),
+         PointGoal("left_hand", (0.4, 0.2, 0.5), pivot="toes")],
+        [FeetFixed(), Balance(), JointLimits()],
+    )
+    pot = Potentials(problem, rooted=rooted)
+    rng = np.random.default_rng(1)
+    x = np.clip(problem.seed[list(problem.active)] + rng.normal(0, 0.1, len(problem.active)),
+                problem.lower, problem.upper)
+
+    def rows(v: np.ndarray) -> np.ndarray:
+        return np.concatenate([t.g if t.g is not None else t.r for t in pot.evaluate(v)])
+
+    J = np.vstack([t.G if t.G is not None else t.J for t in pot.evaluate(x)])
+    h = 1e-6
+    numeric = np.column_stack([(rows(x + h * e) - rows(x - h * e)) / (2 * h)
+                               for e in np.eye(len(x))])
+    assert np.max(np.abs(numeric - J)) < 1e-6
