@@ -93,6 +93,73 @@ class NumpyOps:
         return v * s
 
 
+    def joint_turns(
+        self, body: Body, joints: tuple[int, ...], theta: np.ndarray
+    ) -> dict[int, tuple[np.ndarray, np.ndarray, list[int]]]:
+        """For each joint whose degrees of freedom are all rotations: the product of its
+        rotations, R = R₁ R₂ R₃, and each degree of freedom's axis in the joint's frame
+        before it turns (a₁, R₁ a₂, R₁ R₂ a₃, as columns), computed for all joints at once.
+        """
+        if len(joints) < BATCH_FROM:
+            return {}  # for a short chain the batch costs more than it saves
+        layout = _turn_layout(body, joints)
+        if layout is None:
+            return {}
+        owners, dof_ids, slots, outer, rest, skew, local_axes = layout
+        angles = np.append(np.asarray(theta, dtype=float), 0.0)[slots]  # padding reads 0
+        c, s = np.cos(angles)[..., None, None], np.sin(angles)[..., None, None]
+        turns = outer + c * rest + s * skew  # joints × 3 × 3 × 3
+        first, second, third = turns[:, 0], turns[:, 1], turns[:, 2]
+        two = first @ second
+        product = two @ third
+        axes = np.stack([local_axes[:, 0], np.einsum("jik,jk->ji", first, local_axes[:, 1]),
+                         np.einsum("jik,jk->ji", two, local_axes[:, 2])], axis=2)
+        return {j: (product[i], axes[i][:, : len(ids)], ids)
+                for i, (j, ids) in enumerate(zip(owners, dof_ids))}
+
+
+#: The number of joints from which :meth:`NumpyOps.joint_turns` batches their rotations.
+BATCH_FROM = 8
+
+
+def _turn_layout(body: Body, joints: tuple[int, ...]) -> tuple | None:
+    """The constant arrays :meth:`NumpyOps.joint_turns` needs for ``joints``, kept per body:
+    each joint's rotation degrees of freedom padded to three with a zero-angle slot, and
+    Rodrigues' three matrices for each slot's axis.
+    """
+    cache = body.__dict__.setdefault("_turn_layouts", {})
+    if joints in cache:
+        return cache[joints]
+    plan = _plan(body)
+    owners, dof_ids, slot_rows = [], [], []
+    for j in joints:
+        dofs = plan[j][2]
+        if not dofs or not all(rotates for _, _, rotates, _, _ in dofs) or len(dofs) > 3:
+            continue
+        owners.append(j)
+        dof_ids.append([d for d, *_ in dofs])
+        slot_rows.append([d for d, *_ in dofs] + [-1] * (3 - len(dofs)))
+    if not owners:
+        cache[joints] = None
+        return None
+    slots = np.array(slot_rows)
+    axes = np.where((slots >= 0)[..., None], body.dof_axis[np.maximum(slots, 0)], 0.0)
+    outer = np.einsum("jsi,jsk->jsik", axes, axes)
+    eye = np.broadcast_to(np.eye(3), outer.shape)
+    rest = np.where((slots >= 0)[..., None, None], eye - outer, 0.0)
+    outer = np.where((slots >= 0)[..., None, None], outer, eye)  # a padded slot turns by I
+    x, y, z = axes[..., 0], axes[..., 1], axes[..., 2]
+    zero = np.zeros_like(x)
+    skew = np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1),
+                     np.stack([-y, x, zero], -1)], -2)
+    theta_slots = np.where(slots >= 0, slots, len(body.dofs))  # the padding reads a zero
+    layout = (owners, dof_ids, theta_slots, outer, rest, skew, axes)
+    if len(cache) >= 64:
+        cache.pop(next(iter(cache)))
+    cache[joints] = layout
+    return layout
+
+
 NUMPY = NumpyOps()
 
 
@@ -115,6 +182,10 @@ def walk(
     frames: dict[int, tuple[Any, Any]] = dict(known or {})
     axes: dict[int, tuple[Any, Any]] = {}
     plan = _plan(body)
+    joints = tuple(joints)
+    # Numeric arithmetic may turn every joint's own rotations at once (the same products,
+    # batched); each joint then costs two products with its parent's frame.
+    batched = ops.joint_turns(body, joints, theta) if hasattr(ops, "joint_turns") else {}
     for j in joints:
         parent, offset, dofs = plan[j]
         if parent < 0:
@@ -122,6 +193,14 @@ def walk(
         else:
             prot, ppos = frames[parent]
             rot, pos = prot, ops.add(ppos, ops.apply(prot, offset))
+        turn = batched.get(j)
+        if turn is not None:
+            local, local_axes, ids = turn
+            world_axes = ops.compose(rot, local_axes)
+            for i, d in enumerate(ids):
+                axes[d] = (world_axes[:, i], pos)
+            frames[j] = (ops.compose(rot, local), pos)
+            continue
         for d, axis, rotates, column, sign in dofs:
             # A principal axis's world direction is a column of the frame's rotation.
             world_axis = ops.apply(rot, axis) if column < 0 else rot[:, column] * sign
