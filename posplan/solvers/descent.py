@@ -130,7 +130,7 @@ def _search(
     lower, upper = pot.problem.lower, pot.problem.upper
     n_goals = len(pot.problem.goals)
     H, g = system(terms[:n_goals])
-    rows = _Rows(terms[n_goals:], len(x))
+    rows = _Rows(terms[n_goals:], len(x)) if len(terms) > n_goals else _Rows.empty(len(x))
     at_lower, at_upper = x <= lower + 1e-12, x >= upper - 1e-12
     spent = 0
     while damping < 1e10:
@@ -161,8 +161,9 @@ def _search(
                     trial, trial_terms = corrected, corrected_terms
                     trial_cost = pot.cost(trial_terms)
         if trial_cost < cost:
-            Hf = H if free.all() else H[free][:, free]
-            predicted = -(g[free] @ step + 0.5 * step @ Hf @ step)
+            every = free.all()
+            Hf, gf = (H, g) if every else (H[free][:, free], g[free])
+            predicted = -(gf @ step + 0.5 * step @ Hf @ step)
             gain = (cost - trial_cost) / predicted if predicted > 0 else 0.0
             # Nielsen's rule: trust the model more when it predicted well.
             damping = damping / 3.0 if gain > 0.75 else damping * 2.0 if gain < 0.25 else damping
@@ -186,6 +187,14 @@ class _Rows:
         self.G = np.vstack([t.G for t in ineq]) if ineq else np.zeros((0, n))  # type: ignore
         self.g = np.concatenate([t.g for t in ineq]) if ineq else np.zeros(0)  # type: ignore
         self.size = len(self.eq_r) + len(self.g)
+
+    @classmethod
+    def empty(cls, n: int) -> _Rows:
+        """No constraint rows (kept per size: unconstrained chains ask for it every step)."""
+        found = _EMPTY_ROWS.get(n)
+        if found is None:
+            found = _EMPTY_ROWS[n] = cls([], n)
+        return found
 
     def system(self, on: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if not on.any():
@@ -233,6 +242,7 @@ def _bounded_step(
 
 
 _NO_ROWS, _NO_VALUES = np.zeros((0, 0)), np.zeros(0)
+_EMPTY_ROWS: dict[int, _Rows] = {}
 
 
 def restore(pot: Potentials, x: np.ndarray, steps: int = 6) -> np.ndarray:

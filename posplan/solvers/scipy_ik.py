@@ -62,11 +62,11 @@ class ScipyIK(Positioner):
             iterations += polished.iterations
             evaluations += polished.evaluations
             best = min(best, polished, key=lambda d: (not d.met, d.cost))
-        rng = np.random.default_rng(self.seed)
+        rng = np.random.default_rng(self.seed) if not best.met and self.restarts else None
         while not best.met and restarts < self.restarts:
             restarts += 1
             spread = min(1.0, 0.25 * restarts)
-            trial = descend(pot, _scattered(problem, x0, rng, spread), self.remedy,
+            trial = descend(pot, _scattered(problem, x0, rng, spread), self.remedy,  # type: ignore[arg-type]
                             self.max_iterations)
             iterations += trial.iterations
             evaluations += trial.evaluations

@@ -99,6 +99,8 @@ class Potentials:
         self.kin = ActiveKinematics(body, problem.active, problem.seed, joints, root_foot)
         self.n = len(problem.active)
         self._root_slots = [k for k, i in enumerate(problem.active) if i < 6]
+        self._targets = {id(g): np.asarray(g.target, dtype=float) for g in problem.goals
+                         if isinstance(g, PointGoal)}
 
     def posture(self, x: np.ndarray) -> np.ndarray:
         """The full posture for active values ``x``; rooted at a foot, the pelvis's
@@ -166,7 +168,7 @@ class Potentials:
         w = np.sqrt(goal.weight)
         if isinstance(goal, PointGoal):
             x, J = self._point(goal.point)
-            return TermValue(goal.label, True, w * (x - np.asarray(goal.target)), w * J)
+            return TermValue(goal.label, True, w * (x - self._targets[id(goal)]), w * J)
         v, J = self.vector(goal.vector)
         d = np.asarray(goal.direction, dtype=float)
         d = d / np.linalg.norm(d)
