@@ -86,8 +86,11 @@ def control_points(body: Body) -> dict[str, ControlPoint]:
         at(f"{side}_heel", f"{s}Foot", (ankle[0] - HEEL_BEHIND_ANKLE * foot, ankle[1], 0.0))
         ball = body.neutral_positions[body.joint_index[f"{s}ToeBase"]]
         at(f"{side}_ball", f"{s}Foot", ball)
-        at(f"{side}_toes", f"{s}ToeBase",
-           (ankle[0] + (1.0 - HEEL_BEHIND_ANKLE) * foot, ankle[1], 0.0))
+        at(
+            f"{side}_toes",
+            f"{s}ToeBase",
+            (ankle[0] + (1.0 - HEEL_BEHIND_ANKLE) * foot, ankle[1], 0.0),
+        )
     return out
 
 
@@ -102,11 +105,11 @@ def control_vectors(body: Body) -> dict[str, ControlVector]:
     }
     for side, s, sign in (("left", "Left", 1.0), ("right", "Right", -1.0)):
         hand = j[f"{s}Hand"]
-        out[f"{side}_palm_vector"] = ControlVector(f"{side}_palm_vector", hand,
-                                                   (0.0, -sign, 0.0))
+        out[f"{side}_palm_vector"] = ControlVector(f"{side}_palm_vector", hand, (0.0, -sign, 0.0))
         out[f"{side}_hand_vector"] = ControlVector(f"{side}_hand_vector", hand, (0.0, 0.0, -1.0))
-        out[f"{side}_foot_vector"] = ControlVector(f"{side}_foot_vector", j[f"{s}Foot"],
-                                                   (1.0, 0.0, 0.0))
+        out[f"{side}_foot_vector"] = ControlVector(
+            f"{side}_foot_vector", j[f"{s}Foot"], (1.0, 0.0, 0.0)
+        )
     return out
 
 

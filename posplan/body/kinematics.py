@@ -92,7 +92,6 @@ class NumpyOps:
     def scale(self, v: np.ndarray, s: float) -> np.ndarray:
         return v * s
 
-
     def joint_turns(
         self, body: Body, joints: tuple[int, ...], theta: np.ndarray
     ) -> dict[int, tuple[np.ndarray, np.ndarray, list[int]]]:
@@ -112,10 +111,18 @@ class NumpyOps:
         first, second, third = turns[:, 0], turns[:, 1], turns[:, 2]
         two = first @ second
         product = two @ third
-        axes = np.stack([local_axes[:, 0], np.einsum("jik,jk->ji", first, local_axes[:, 1]),
-                         np.einsum("jik,jk->ji", two, local_axes[:, 2])], axis=2)
-        return {j: (product[i], axes[i][:, : len(ids)], ids)
-                for i, (j, ids) in enumerate(zip(owners, dof_ids))}
+        axes = np.stack(
+            [
+                local_axes[:, 0],
+                np.einsum("jik,jk->ji", first, local_axes[:, 1]),
+                np.einsum("jik,jk->ji", two, local_axes[:, 2]),
+            ],
+            axis=2,
+        )
+        return {
+            j: (product[i], axes[i][:, : len(ids)], ids)
+            for i, (j, ids) in enumerate(zip(owners, dof_ids))
+        }
 
 
 #: The number of joints from which :meth:`NumpyOps.joint_turns` batches their rotations.
@@ -150,8 +157,9 @@ def _turn_layout(body: Body, joints: tuple[int, ...]) -> tuple | None:
     outer = np.where((slots >= 0)[..., None, None], outer, eye)  # a padded slot turns by I
     x, y, z = axes[..., 0], axes[..., 1], axes[..., 2]
     zero = np.zeros_like(x)
-    skew = np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1),
-                     np.stack([-y, x, zero], -1)], -2)
+    skew = np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2
+    )
     theta_slots = np.where(slots >= 0, slots, len(body.dofs))  # the padding reads a zero
     layout = (owners, dof_ids, theta_slots, outer, rest, skew, axes)
     if len(cache) >= 64:
@@ -206,8 +214,11 @@ def walk(
             world_axis = ops.apply(rot, axis) if column < 0 else rot[:, column] * sign
             axes[d] = (world_axis, pos)
             if rotates:
-                turn = (ops.rotation(axis, theta[d]) if column < 0
-                        else ops.principal_rotation(column, sign, theta[d]))
+                turn = (
+                    ops.rotation(axis, theta[d])
+                    if column < 0
+                    else ops.principal_rotation(column, sign, theta[d])
+                )
                 rot = ops.compose(rot, turn)
             else:
                 pos = ops.add(pos, ops.scale(world_axis, theta[d]))
@@ -215,8 +226,9 @@ def walk(
     return frames, axes
 
 
-def _plan(body: Body) -> list[tuple[int, np.ndarray, list[tuple[int, np.ndarray, bool, int,
-                                                             float]]]]:
+def _plan(
+    body: Body,
+) -> list[tuple[int, np.ndarray, list[tuple[int, np.ndarray, bool, int, float]]]]:
     """Per joint: its parent, its offset and its degrees of freedom (index, axis, whether a
     rotation, and for an axis along ±x, ±y or ±z its column and sign, else −1), read once
     from the body's arrays so that :func:`walk` does no indexing.
@@ -225,9 +237,19 @@ def _plan(body: Body) -> list[tuple[int, np.ndarray, list[tuple[int, np.ndarray,
     if cached is None:
         by_joint = _dofs_by_joint(body)
         cached = [
-            (int(body.parent[j]), body.offsets[j],
-             [(d, body.dof_axis[d], bool(body.dof_is_rotation[d]), *_principal(body.dof_axis[d]))
-              for d in by_joint[j]])
+            (
+                int(body.parent[j]),
+                body.offsets[j],
+                [
+                    (
+                        d,
+                        body.dof_axis[d],
+                        bool(body.dof_is_rotation[d]),
+                        *_principal(body.dof_axis[d]),
+                    )
+                    for d in by_joint[j]
+                ],
+            )
             for j in range(len(body.joints))
         ]
         body.__dict__["_walk_plan"] = cached

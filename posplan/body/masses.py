@@ -41,8 +41,9 @@ def mass_segments(body: Body) -> tuple[Segment, ...]:
     def add(name: str, segment: str, joint: str, com_world: np.ndarray) -> None:
         j = idx[joint]
         c = com_world - pos[j]
-        out.append(Segment(name, j, m.segment_mass(segment), (float(c[0]), float(c[1]),
-                                                               float(c[2]))))
+        out.append(
+            Segment(name, j, m.segment_mass(segment), (float(c[0]), float(c[1]), float(c[2])))
+        )
 
     def along(a: np.ndarray, b: np.ndarray, segment: str) -> np.ndarray:
         return a + m.com_fraction(segment) * (b - a)
@@ -52,8 +53,16 @@ def mass_segments(body: Body) -> tuple[Segment, ...]:
     c7 = vertex - (0.0, 0.0, m.length("head"))
     add("head", "head", "Head", along(vertex, c7, "head"))
     # The trunk, from the suprasternale down to the mid hip joint centre.
-    top = np.array([0.0, 0.0, pos[idx["Hips"]][2] + m.length("trunk_lower")
-                    + m.length("trunk_middle") + m.length("trunk_upper")])
+    top = np.array(
+        [
+            0.0,
+            0.0,
+            pos[idx["Hips"]][2]
+            + m.length("trunk_lower")
+            + m.length("trunk_middle")
+            + m.length("trunk_upper"),
+        ]
+    )
     for name in ("trunk_upper", "trunk_middle", "trunk_lower"):
         bottom = top - (0.0, 0.0, m.length(name))
         com = along(top, bottom, name)

@@ -55,8 +55,9 @@ class Body:
         self.params: tuple[ParamSpec, ...] = skeleton.params
         self.joint_index = {j.name: i for i, j in enumerate(self.joints)}
         self.param_index = {p.name: i for i, p in enumerate(self.params)}
-        self.parent = _frozen(np.array(
-            [-1 if j.parent is None else self.joint_index[j.parent] for j in self.joints]))
+        self.parent = _frozen(
+            np.array([-1 if j.parent is None else self.joint_index[j.parent] for j in self.joints])
+        )
         self.offsets = _frozen(np.array([j.offset for j in self.joints], dtype=float))
         dofs: list[tuple[int, Dof]] = [(i, d) for i, j in enumerate(self.joints) for d in j.dofs]
         self.dofs: tuple[Dof, ...] = tuple(d for _, d in dofs)
@@ -91,8 +92,9 @@ class Body:
         return self.coupling @ q
 
     def within_limits(self, q: np.ndarray, comfortable: bool = False, tol: float = 1e-9) -> bool:
-        lo, hi = (self.comfort_lower, self.comfort_upper) if comfortable else (self.lower,
-                                                                              self.upper)
+        lo, hi = (
+            (self.comfort_lower, self.comfort_upper) if comfortable else (self.lower, self.upper)
+        )
         return bool(np.all(q >= lo - tol) and np.all(q <= hi + tol))
 
     @property
@@ -101,8 +103,9 @@ class Body:
 
     def dof_count(self, hands: bool) -> int:
         """Joint degrees of freedom, the root's six excluded (as the paper counts them)."""
-        return sum(len(j.dofs) for j in self.joints if j.parent is not None
-                   and (hands or not j.hand))
+        return sum(
+            len(j.dofs) for j in self.joints if j.parent is not None and (hands or not j.hand)
+        )
 
     # -- names ----------------------------------------------------------------------------
 
@@ -170,8 +173,7 @@ class Body:
         return frozenset([0, *(self.joint_index[n] for n in names)])
 
     def _params_of(self, joints: set[int] | frozenset[int]) -> list[int]:
-        return sorted({int(self.dof_param[k]) for k, j in enumerate(self.dof_joint)
-                       if j in joints})
+        return sorted({int(self.dof_param[k]) for k, j in enumerate(self.dof_joint) if j in joints})
 
     def _neutral_positions(self) -> np.ndarray:
         pos = np.zeros((len(self.joints), 3))

@@ -132,8 +132,16 @@ class _Builder:
         self.joints: list[Joint] = []
         self.params: dict[str, ParamSpec] = {}
 
-    def limb(self, name: str, parent: str, offset: Vec, role: str, side: int, label: str,
-             hand: bool = False) -> None:
+    def limb(
+        self,
+        name: str,
+        parent: str,
+        offset: Vec,
+        role: str,
+        side: int,
+        label: str,
+        hand: bool = False,
+    ) -> None:
         ranges = {**LIMB_RANGES, **FINGER_RANGES}[role]
         axes = [a if side > 0 else mirror(a) for a in LEFT_AXES[role]]
         dofs = []
@@ -144,12 +152,20 @@ class _Builder:
         self.joints.append(Joint(name, parent, offset, tuple(dofs), label, hand))
 
     def region(self, region: str, prefix: str) -> None:
-        for neg, pos, limits, comfort in SPINE_RANGES[region]:
+        for _neg, pos, limits, comfort in SPINE_RANGES[region]:
             param = f"{prefix}.{pos}"
             self.params[param] = ParamSpec(param, "rotation", _rad(limits), _rad(comfort))
 
-    def vertebra(self, name: str, parent: str, offset: Vec, prefix: str, region: str,
-                 weights: tuple[float, float, float], label: str) -> None:
+    def vertebra(
+        self,
+        name: str,
+        parent: str,
+        offset: Vec,
+        prefix: str,
+        region: str,
+        weights: tuple[float, float, float],
+        label: str,
+    ) -> None:
         dofs = tuple(
             Dof(pos, neg, _f(axis), "rotation", f"{prefix}.{pos}", w)
             for (neg, pos, _, _), axis, w in zip(SPINE_RANGES[region], SPINE_AXES, weights)
@@ -179,10 +195,24 @@ def build_skeleton(m: Measures) -> Skeleton:
         parent, z = name, level_z
     c_weights = level_weights(CERVICAL_LEVELS)
     head_z = 0.915 * h
-    b.vertebra("Neck", parent, (0.0, 0.0, neck_z - z), "neck", "cervical", c_weights[0],
-               CERVICAL_LEVELS[0][0])
-    b.vertebra("Head", "Neck", (0.0, 0.0, head_z - neck_z), "neck", "cervical", c_weights[1],
-               CERVICAL_LEVELS[1][0])
+    b.vertebra(
+        "Neck",
+        parent,
+        (0.0, 0.0, neck_z - z),
+        "neck",
+        "cervical",
+        c_weights[0],
+        CERVICAL_LEVELS[0][0],
+    )
+    b.vertebra(
+        "Head",
+        "Neck",
+        (0.0, 0.0, head_z - neck_z),
+        "neck",
+        "cervical",
+        c_weights[1],
+        CERVICAL_LEVELS[1][0],
+    )
 
     for side, sname in ((1, "Left"), (-1, "Right")):
         _arm(b, m, side, sname, parent, z)
@@ -196,17 +226,22 @@ def _root(b: _Builder, hip_z: float) -> None:
     """The pelvis: the root, free in the world (three translations, then yaw, pitch, roll)."""
     big = 1.0e3
     dofs = []
-    for axis_name, axis, neutral in (("x", (1, 0, 0), 0.0), ("y", (0, 1, 0), 0.0),
-                                     ("z", (0, 0, 1), hip_z)):
+    for axis_name, axis, neutral in (
+        ("x", (1, 0, 0), 0.0),
+        ("y", (0, 1, 0), 0.0),
+        ("z", (0, 0, 1), hip_z),
+    ):
         param = f"Hips.{axis_name}"
         dofs.append(Dof(axis_name, axis_name, _f(axis), "translation", param))
         b.params[param] = ParamSpec(param, "translation", (-big, big), (-big, big), neutral)
-    for name, axis, limit in (("yaw", (0, 0, 1), 360.0), ("pitch", (0, 1, 0), 90.0),
-                              ("roll", (1, 0, 0), 90.0)):
+    for name, axis, limit in (
+        ("yaw", (0, 0, 1), 360.0),
+        ("pitch", (0, 1, 0), 90.0),
+        ("roll", (1, 0, 0), 90.0),
+    ):
         param = f"Hips.{name}"
         dofs.append(Dof(name, name, _f(axis), "rotation", param))
-        b.params[param] = ParamSpec(param, "rotation", _rad((-limit, limit)),
-                                    _rad((-limit, limit)))
+        b.params[param] = ParamSpec(param, "rotation", _rad((-limit, limit)), _rad((-limit, limit)))
     b.joints.append(Joint("Hips", None, (0.0, 0.0, 0.0), tuple(dofs), "pelvis"))
 
 
@@ -214,8 +249,14 @@ def _arm(b: _Builder, m: Measures, side: int, s: str, thorax: str, thorax_z: flo
     h = m.stature
     sc = (0.040 * h, side * 0.012 * h, 0.830 * h)
     gh = (0.0, side * SHOULDER_HALF_WIDTH * h, m.height("shoulder"))
-    b.limb(f"{s}Shoulder", thorax, (sc[0], sc[1], sc[2] - thorax_z), "clavicle", side,
-           "sternoclavicular")
+    b.limb(
+        f"{s}Shoulder",
+        thorax,
+        (sc[0], sc[1], sc[2] - thorax_z),
+        "clavicle",
+        side,
+        "sternoclavicular",
+    )
     b.limb(f"{s}Arm", f"{s}Shoulder", _sub(gh, sc), "shoulder", side, "glenohumeral")
     b.limb(f"{s}ForeArm", f"{s}Arm", (0.0, 0.0, -m.length("upper_arm")), "elbow", side, "elbow")
     half = m.length("forearm") / 2.0
@@ -231,14 +272,17 @@ def _leg(b: _Builder, m: Measures, side: int, s: str) -> None:
     b.limb(f"{s}Leg", f"{s}UpLeg", (0.0, 0.0, knee_z - hip_z), "knee", side, "knee")
     b.limb(f"{s}Foot", f"{s}Leg", (0.0, 0.0, ankle_z - knee_z), "ankle", side, "ankle")
     ball_x = (BALL_OF_FOOT - HEEL_BEHIND_ANKLE) * foot
-    b.limb(f"{s}ToeBase", f"{s}Foot", (ball_x, 0.0, -ankle_z), "toe", side,
-           "metatarsophalangeal")
+    b.limb(f"{s}ToeBase", f"{s}Foot", (ball_x, 0.0, -ankle_z), "toe", side, "metatarsophalangeal")
 
 
 #: Finger knuckle positions across the palm [fraction of stature, forward of the wrist] and
 #: lengths relative to the middle finger (approx.).
-FINGERS = (("Index", 0.011, 0.95), ("Middle", 0.004, 1.0), ("Ring", -0.004, 0.93),
-           ("Pinky", -0.011, 0.75))
+FINGERS = (
+    ("Index", 0.011, 0.95),
+    ("Middle", 0.004, 1.0),
+    ("Ring", -0.004, 0.93),
+    ("Pinky", -0.011, 0.75),
+)
 PHALANGES = (0.45, 0.30, 0.25)
 
 
@@ -253,8 +297,9 @@ def _fingers(b: _Builder, m: Measures, side: int, s: str) -> None:
             b.limb(name, parent, offset, role, side, f"{fname.lower()} {role}", hand=True)
             parent, offset = name, (0.0, 0.0, -share * finger * scale)
     parent, offset = hand, (0.012 * h, 0.0, -0.012 * h)
-    for k, (role, length) in enumerate((("thumb_cmc", 0.026), ("thumb_mcp", 0.018),
-                                        ("thumb_ip", 0.016))):
+    for k, (role, length) in enumerate(
+        (("thumb_cmc", 0.026), ("thumb_mcp", 0.018), ("thumb_ip", 0.016))
+    ):
         name = f"{hand}Thumb{k + 1}"
         b.limb(name, parent, offset, role, side, role.replace("_", " "), hand=True)
         parent, offset = name, (0.7 * length * h, 0.0, -0.7 * length * h)

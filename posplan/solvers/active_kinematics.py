@@ -20,7 +20,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from posplan.body import Body
-from posplan.body.kinematics import NUMPY, ancestor_dofs, walk
+from posplan.body.kinematics import NUMPY, walk
 
 
 class ActiveKinematics:
@@ -28,8 +28,14 @@ class ActiveKinematics:
     the frames of ``joints``, for postures that differ from ``base`` only in those parameters.
     """
 
-    def __init__(self, body: Body, active: Sequence[int], base: np.ndarray,
-                 joints: Iterable[int], root_foot: int | None = None) -> None:
+    def __init__(
+        self,
+        body: Body,
+        active: Sequence[int],
+        base: np.ndarray,
+        joints: Iterable[int],
+        root_foot: int | None = None,
+    ) -> None:
         self.body = body
         self.active = np.array(active, dtype=int)
         self.base = np.array(base, dtype=float)
@@ -138,9 +144,12 @@ class ActiveKinematics:
             rotation = self.body.dof_is_rotation[self.active_dofs[idx]]
             # The sign folds into the coupling rows; all rows taken need no index at all.
             every = len(idx) == len(self.active_dofs)
-            cached = (slice(None) if every else idx,
-                      self._coupling[idx] * np.array(signs)[:, None],
-                      True if rotation.all() else rotation, len(idx))
+            cached = (
+                slice(None) if every else idx,
+                self._coupling[idx] * np.array(signs)[:, None],
+                True if rotation.all() else rotation,
+                len(idx),
+            )
             self._per_joint[joint] = cached
         return cached
 
@@ -165,7 +174,6 @@ class ActiveKinematics:
             return np.zeros((3, len(self.active)))
         cols = _cross_cols(self._axis_cols[:, rows], v[:, None]) * rotation
         return cols @ coupling
-
 
     def com(self) -> tuple[np.ndarray, np.ndarray]:
         """The whole-body centre of mass [m] and its Jacobian (3 × n), all segments at once:
@@ -193,8 +201,11 @@ class ActiveKinematics:
         body = self.body
         segments = body.segments
         joints = [s.joint for s in segments]
-        self._com_segments = (joints, np.array([s.com for s in segments]),
-                              np.array([s.mass for s in segments]))
+        self._com_segments = (
+            joints,
+            np.array([s.com for s in segments]),
+            np.array([s.mass for s in segments]),
+        )
         w = np.zeros((len(segments), len(self.active_dofs)))
         for i, seg in enumerate(segments):
             rows, _, _, _ = self._dofs_of(seg.joint)
@@ -231,8 +242,9 @@ def _cross_cols(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def _static_frames(body: Body, base: np.ndarray, joints: frozenset[int]
-                   ) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+def _static_frames(
+    body: Body, base: np.ndarray, joints: frozenset[int]
+) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     """The frames of ``joints`` (closed under ancestors) in posture ``base``; the last few
     are remembered per body, since a planner poses many problems from the same seed.
     """

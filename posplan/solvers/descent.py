@@ -61,7 +61,7 @@ def met(pot: Potentials, terms: list[TermValue]) -> bool:
     tolerance = {c.name: getattr(c, "tolerance", 1e-4) for c in problem.constraints}
     feet = next((c.tolerance for c in problem.constraints if isinstance(c, FeetFixed)), 1e-3)
     hard = np.sqrt(HARD)
-    for term in terms[len(problem.goals):]:
+    for term in terms[len(problem.goals) :]:
         if term.name.endswith("foot fixed"):
             worst = np.max(np.linalg.norm(term.r.reshape(-1, 3), axis=1)) / hard
             if worst > 0.5 * feet:
@@ -84,7 +84,6 @@ def descend(
     sum (a minimum, perhaps a local one); see the module docstring.
     """
     lower, upper = pot.problem.lower, pot.problem.upper
-    n_goals = len(pot.problem.goals)
     x = np.clip(np.asarray(x0, dtype=float), lower, upper)
     terms = pot.evaluate(x)
     cost = pot.cost(terms)
@@ -272,8 +271,13 @@ def restore(pot: Potentials, x: np.ndarray, steps: int = 6) -> np.ndarray:
     return x
 
 
-def _corrected(x: np.ndarray, constraints: list[TermValue], free: np.ndarray,
-               lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+def _corrected(
+    x: np.ndarray,
+    constraints: list[TermValue],
+    free: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> np.ndarray | None:
     """``x`` moved by the least-norm step that zeroes the violated constraint rows' first-order
     residual there, or ``None`` when nothing is violated.
     """
@@ -287,8 +291,9 @@ def _corrected(x: np.ndarray, constraints: list[TermValue], free: np.ndarray,
     return np.clip(out, lower, upper, out=out)
 
 
-def _constrained_step(H: np.ndarray, g: np.ndarray, C: np.ndarray, c: np.ndarray,
-                      damping: float) -> np.ndarray:
+def _constrained_step(
+    H: np.ndarray, g: np.ndarray, C: np.ndarray, c: np.ndarray, damping: float
+) -> np.ndarray:
     """δ minimising ½ δᵀ(H + λI)δ + gᵀδ subject to C δ = −c, by the null-space method: the
     least-norm δ₀ with C δ₀ = −c, plus the best step within C's null space. The feet's rows
     depend on each other (three points fix a foot's six degrees of freedom), so C's rank is

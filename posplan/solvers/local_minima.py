@@ -30,8 +30,15 @@ from posplan.solvers.problem import (
 )
 
 #: The chain that moves: the pelvis and both legs (the paper's ankle, knee and hip).
-PELVIS_AND_LEGS = ("Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg",
-                   "RightFoot")
+PELVIS_AND_LEGS = (
+    "Hips",
+    "LeftUpLeg",
+    "LeftLeg",
+    "LeftFoot",
+    "RightUpLeg",
+    "RightLeg",
+    "RightFoot",
+)
 
 #: Ranges of the generating postures [deg]: ankle dorsiflexion, knee and hip flexion.
 ANKLE, KNEE, HIP = (0.0, 15.0), (20.0, 60.0), (40.0, 90.0)
@@ -85,5 +92,6 @@ def problem_for(body: Body, target: SquatBend) -> PlacementProblem:
         PointGoal("pelvis", target.pelvis, pivot="toes", name="lower the pelvis"),
         VectorGoal("pelvis_vector", direction, pivot="toes", name="bend the pelvis"),
     ]
-    return placement_problem(body, goals, [FeetFixed(), JointLimits()],
-                             active=list(PELVIS_AND_LEGS))
+    return placement_problem(
+        body, goals, [FeetFixed(), JointLimits()], active=list(PELVIS_AND_LEGS)
+    )

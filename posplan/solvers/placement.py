@@ -84,8 +84,9 @@ class Placement:
             "ok": self.ok,
             "failed": list(self.failed),
             "residuals": self.residuals,
-            "posture": dict(zip((p.name for p in self.problem.body.params),
-                                map(float, self.posture))),
+            "posture": dict(
+                zip((p.name for p in self.problem.body.params), map(float, self.posture))
+            ),
             "iterations": self.iterations,
             "seconds": self.seconds,
         }
@@ -93,13 +94,21 @@ class Placement:
 
 def _describe(name: str, value: float) -> str:
     if name == "balance":
-        return f"margin {value * 1000:.2g} mm" if abs(value) < 1e-4 else (
-            f"margin {value * 1000:.1f} mm")
+        return (
+            f"margin {value * 1000:.2g} mm"
+            if abs(value) < 1e-4
+            else (f"margin {value * 1000:.1f} mm")
+        )
     return f"residual {value:.4g}"
 
 
-def judge(problem: PlacementProblem, q: np.ndarray, backend: str, pose: PoseLike | None = None,
-          **stats: float) -> Placement:
+def judge(
+    problem: PlacementProblem,
+    q: np.ndarray,
+    backend: str,
+    pose: PoseLike | None = None,
+    **stats: float,
+) -> Placement:
     """The :class:`Placement` of posture ``q`` for ``problem``; ``pose`` may give the
     posture's kinematics when the backend already has them.
     """
@@ -122,9 +131,20 @@ def judge(problem: PlacementProblem, q: np.ndarray, backend: str, pose: PoseLike
             failed_goals.append(goal.label)
     for c in problem.constraints:
         if isinstance(c, FeetFixed):
-            moved = max((float(np.max(np.linalg.norm(
-                np.array([pose.local_point(j, o) for o in offsets]) - targets, axis=1)))
-                for j, offsets, targets in problem.feet.values()), default=0.0)
+            moved = max(
+                (
+                    float(
+                        np.max(
+                            np.linalg.norm(
+                                np.array([pose.local_point(j, o) for o in offsets]) - targets,
+                                axis=1,
+                            )
+                        )
+                    )
+                    for j, offsets, targets in problem.feet.values()
+                ),
+                default=0.0,
+            )
             residuals[c.name] = moved
             if moved > c.tolerance:
                 failed.append(c.name)
@@ -153,9 +173,15 @@ def judge(problem: PlacementProblem, q: np.ndarray, backend: str, pose: PoseLike
             if shortfall > c.tolerance:
                 failed.append(c.name)
     blocking = tuple(_blocking(problem, pose)) if failed_goals else ()
-    return Placement(problem, np.asarray(q, dtype=float), residuals,
-                     tuple(failed_goals + failed), backend, blocking=blocking,
-                     **{k: v for k, v in stats.items() if v is not None})  # type: ignore[arg-type]
+    return Placement(
+        problem,
+        np.asarray(q, dtype=float),
+        residuals,
+        tuple(failed_goals + failed),
+        backend,
+        blocking=blocking,
+        **{k: v for k, v in stats.items() if v is not None},
+    )  # type: ignore[arg-type]
 
 
 #: How close [m] to its boundary a met constraint must be to count as holding a goal back.

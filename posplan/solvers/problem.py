@@ -185,8 +185,11 @@ class PlacementProblem:
     def moves(self, joint: int) -> bool:
         """Whether some active parameter moves ``joint``'s frame."""
         body = self.body
-        owners = {int(body.dof_joint[d]) for d in range(len(body.dofs))
-                  if body.dof_param[d] in self.active}
+        owners = {
+            int(body.dof_joint[d])
+            for d in range(len(body.dofs))
+            if body.dof_param[d] in self.active
+        }
         return bool(owners & body.ancestors[joint])
 
     def posture(self, x: np.ndarray) -> np.ndarray:
@@ -221,8 +224,9 @@ def placement_problem(
         _check_constraint(body, c)
     chosen = _active(body, goals, active)
     comfortable = any(isinstance(c, JointLimits) and c.comfortable for c in constraints)
-    lo_all, hi_all = ((body.comfort_lower, body.comfort_upper) if comfortable
-                      else (body.lower, body.upper))
+    lo_all, hi_all = (
+        (body.comfort_lower, body.comfort_upper) if comfortable else (body.lower, body.upper)
+    )
     lower, upper = lo_all[chosen].copy(), hi_all[chosen].copy()
     seed = seed.copy()
     seed[chosen] = np.clip(seed[chosen], lower, upper)
@@ -234,13 +238,25 @@ def placement_problem(
     if pose is not None and wants_balance:
         polygon = support_polygon(pose)
         if len(polygon) < 3:
-            raise ProblemError("balance: no foot of the seed posture stands on the ground "
-                               "(z = 0), so there is no support polygon")
+            raise ProblemError(
+                "balance: no foot of the seed posture stands on the ground "
+                "(z = 0), so there is no support polygon"
+            )
         support = halfplanes(polygon)
     for array in (seed, lower, upper):
         array.setflags(write=False)
-    return PlacementProblem(body, tuple(goals), tuple(constraints), tuple(chosen), seed,
-                            lower, upper, feet, support, polygon)
+    return PlacementProblem(
+        body,
+        tuple(goals),
+        tuple(constraints),
+        tuple(chosen),
+        seed,
+        lower,
+        upper,
+        feet,
+        support,
+        polygon,
+    )
 
 
 def _check_goal(body: Body, i: int, goal: Goal) -> None:
@@ -261,8 +277,9 @@ def _check_goal(body: Body, i: int, goal: Goal) -> None:
         raise ProblemError(f"{where}: {exc}") from None
     field_name = "target" if isinstance(goal, PointGoal) else "direction"
     if len(values) != 3 or not all(isinstance(v, int | float) and isfinite(v) for v in values):
-        raise ProblemError(f"{where}: {field_name} must be three finite numbers, got "
-                           f"{tuple(values)!r}")
+        raise ProblemError(
+            f"{where}: {field_name} must be three finite numbers, got {tuple(values)!r}"
+        )
     if isinstance(goal, VectorGoal) and np.linalg.norm(values) < 1e-12:
         raise ProblemError(f"{where}: direction must not be the zero vector")
     if not (isfinite(goal.weight) and goal.weight > 0):
@@ -281,8 +298,11 @@ def _check_constraint(body: Body, c: Constraint) -> None:
     if isinstance(c, Region):
         if c.keep not in ("inside", "outside"):
             raise ProblemError(f"constraint {c.name!r}: keep must be 'inside' or 'outside'")
-        numbers = ((*c.shape.normal, c.shape.offset) if isinstance(c.shape, HalfSpace)
-                   else (*c.shape.lower, *c.shape.upper))
+        numbers = (
+            (*c.shape.normal, c.shape.offset)
+            if isinstance(c.shape, HalfSpace)
+            else (*c.shape.lower, *c.shape.upper)
+        )
         if not all(isfinite(v) for v in numbers):
             raise ProblemError(f"constraint {c.name!r}: the region has a non-finite number")
         if isinstance(c.shape, HalfSpace) and np.linalg.norm(c.shape.normal) < 1e-12:
@@ -331,8 +351,7 @@ def _fixed_feet(body: Body, pose: Pose) -> dict[str, tuple[int, np.ndarray, np.n
     feet = {}
     for side, sign in (("left", 1.0), ("right", -1.0)):
         heel, ball = body.point(f"{side}_heel"), body.point(f"{side}_ball")
-        offsets = np.array([heel.offset, ball.offset,
-                            np.add(ball.offset, (0.0, sign * half, 0.0))])
+        offsets = np.array([heel.offset, ball.offset, np.add(ball.offset, (0.0, sign * half, 0.0))])
         targets = np.array([pose.local_point(heel.joint, o) for o in offsets])
         feet[side] = (heel.joint, offsets, targets)
     return feet

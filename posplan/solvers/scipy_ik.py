@@ -41,8 +41,15 @@ class ScipyIK(Positioner):
     key = "scipy-ik"
     description = "potential functions minimised under joint limits (Zhao & Badler), §3.3 remedy"
 
-    def __init__(self, remedy: bool = True, restarts: int = 10, polish: bool = True,
-                 seed: int = 0, max_iterations: int = 200, rooted: bool = True) -> None:
+    def __init__(
+        self,
+        remedy: bool = True,
+        restarts: int = 10,
+        polish: bool = True,
+        seed: int = 0,
+        max_iterations: int = 200,
+        rooted: bool = True,
+    ) -> None:
         self.remedy = remedy
         self.restarts = restarts
         self.polish = polish
@@ -66,8 +73,12 @@ class ScipyIK(Positioner):
         while not best.met and restarts < self.restarts:
             restarts += 1
             spread = min(1.0, 0.25 * restarts)
-            trial = descend(pot, _scattered(problem, x0, rng, spread), self.remedy,  # type: ignore[arg-type]
-                            self.max_iterations)
+            trial = descend(
+                pot,
+                _scattered(problem, x0, rng, spread),
+                self.remedy,  # type: ignore[arg-type]
+                self.max_iterations,
+            )
             iterations += trial.iterations
             evaluations += trial.evaluations
             if (not trial.met, trial.cost) < (not best.met, best.cost):
@@ -76,14 +87,21 @@ class ScipyIK(Positioner):
             restored = restore(pot, best.x)
             terms = pot.evaluate(restored)
             best = Descent(restored, terms, pot.cost(terms), met(pot, terms), 0, 0)
-        return judge(problem, pot.posture(best.x), self.key, pot.pose_at(best.x),
-                     iterations=iterations,
-                     evaluations=evaluations, seconds=time.perf_counter() - start,
-                     restarts=restarts)
+        return judge(
+            problem,
+            pot.posture(best.x),
+            self.key,
+            pot.pose_at(best.x),
+            iterations=iterations,
+            evaluations=evaluations,
+            seconds=time.perf_counter() - start,
+            restarts=restarts,
+        )
 
 
-def _scattered(problem: PlacementProblem, x0: np.ndarray, rng: np.random.Generator,
-               spread: float) -> np.ndarray:
+def _scattered(
+    problem: PlacementProblem, x0: np.ndarray, rng: np.random.Generator, spread: float
+) -> np.ndarray:
     """A restart posture: each bounded parameter moved ``spread`` of the way from the seed
     to a uniform draw within its limits; the pelvis's translation stays where it is.
     """
@@ -105,11 +123,18 @@ def _polish(pot: Potentials, x: np.ndarray) -> Descent:
         return 0.5 * float(r @ r), J.T @ r
 
     bounds = list(zip(pot.problem.lower, pot.problem.upper))
-    result = minimize(fun, x, jac=True, method="L-BFGS-B", bounds=bounds,
-                      options={"maxiter": 500, "ftol": 1e-16, "gtol": 1e-12})
+    result = minimize(
+        fun,
+        x,
+        jac=True,
+        method="L-BFGS-B",
+        bounds=bounds,
+        options={"maxiter": 500, "ftol": 1e-16, "gtol": 1e-12},
+    )
     terms = pot.evaluate(result.x)
-    return Descent(result.x, terms, pot.cost(terms), met(pot, terms), int(result.nit),
-                   evaluations + 1)
+    return Descent(
+        result.x, terms, pot.cost(terms), met(pot, terms), int(result.nit), evaluations + 1
+    )
 
 
 register(ScipyIK, builtin=True)

@@ -80,8 +80,9 @@ class Potentials:
                 joints.add(0 if goal.point == "com" else body.point(goal.point).joint)
             else:
                 cv = body.vector(goal.vector)
-                joints.update([cv.joint] if cv.between is None
-                              else [body.point(n).joint for n in cv.between])
+                joints.update(
+                    [cv.joint] if cv.between is None else [body.point(n).joint for n in cv.between]
+                )
         for joint, _, _ in problem.feet.values():
             joints.add(joint)
         for c in problem.constraints:
@@ -90,17 +91,20 @@ class Potentials:
             elif isinstance(c, Clearance):
                 joints.update(body.point(n).joint for n in c.points)
         self.uses_com = problem.support is not None or any(
-            isinstance(g, PointGoal) and g.point == "com" for g in problem.goals)
+            isinstance(g, PointGoal) and g.point == "com" for g in problem.goals
+        )
         if self.uses_com:
             joints.update(s.joint for s in body.segments)
         moves_root = any(body.dof_joint[body.dof_param == i][0] == 0 for i in problem.active)
-        root_foot = (body.joint_index["LeftFoot"] if rooted and problem.feet and moves_root
-                     else None)
+        root_foot = body.joint_index["LeftFoot"] if rooted and problem.feet and moves_root else None
         self.kin = ActiveKinematics(body, problem.active, problem.seed, joints, root_foot)
         self.n = len(problem.active)
         self._root_slots = [k for k, i in enumerate(problem.active) if i < 6]
-        self._targets = {id(g): np.asarray(g.target, dtype=float) for g in problem.goals
-                         if isinstance(g, PointGoal)}
+        self._targets = {
+            id(g): np.asarray(g.target, dtype=float)
+            for g in problem.goals
+            if isinstance(g, PointGoal)
+        }
 
     def posture(self, x: np.ndarray) -> np.ndarray:
         """The full posture for active values ``x``; rooted at a foot, the pelvis's

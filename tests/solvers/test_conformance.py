@@ -50,8 +50,9 @@ WHOLE_BODY_TARGETS = {
     "knee": (0.45, 0.25, 0.45),
     "shoulder": (0.45, 0.30, 1.40),
     "overhead": (0.15, 0.25, 2.05),
-    "torso bent": reachable_by_posture(torso__flexion=40, LeftArm__flexion=70,
-                                       LeftForeArm__flexion=30),
+    "torso bent": reachable_by_posture(
+        torso__flexion=40, LeftArm__flexion=70, LeftForeArm__flexion=30
+    ),
 }
 
 
@@ -84,8 +85,9 @@ def test_reachable_hand_target_is_reached_with_feet_fixed_and_balance(backend, w
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_arm_targets_with_the_shoulder_as_pivot(backend) -> None:
     rng = np.random.default_rng(7)
-    problem0 = placement_problem(BODY, [PointGoal("left_hand", (0, 0, 1), pivot="shoulder")],
-                                 [JointLimits()])
+    problem0 = placement_problem(
+        BODY, [PointGoal("left_hand", (0, 0, 1), pivot="shoulder")], [JointLimits()]
+    )
     active = list(problem0.active)
     assert len(active) == 7
     solver = positioner(backend)
@@ -93,8 +95,9 @@ def test_arm_targets_with_the_shoulder_as_pivot(backend) -> None:
         q = BODY.neutral()
         q[active] = rng.uniform(BODY.lower[active], BODY.upper[active])
         target = tuple(Pose(BODY, q, hands=False).point("left_hand"))
-        problem = placement_problem(BODY, [PointGoal("left_hand", target, pivot="shoulder")],
-                                    [JointLimits()])
+        problem = placement_problem(
+            BODY, [PointGoal("left_hand", target, pivot="shoulder")], [JointLimits()]
+        )
         placement = solver.solve(problem)
         assert placement.ok, placement.message
         moved = np.flatnonzero(placement.posture != BODY.neutral())
@@ -105,8 +108,9 @@ def test_arm_targets_with_the_shoulder_as_pivot(backend) -> None:
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_unreachable_target_fails_naming_the_hand_goal(backend) -> None:
     target = tuple(SHOULDER + (1.2, 0.0, 0.0))
-    problem = placement_problem(BODY, [PointGoal("left_hand", target, pivot="shoulder")],
-                                [JointLimits()])
+    problem = placement_problem(
+        BODY, [PointGoal("left_hand", target, pivot="shoulder")], [JointLimits()]
+    )
     placement = positioner(backend).solve(problem)
     assert not placement.ok
     assert placement.failed == ("left_hand",)
@@ -142,8 +146,11 @@ def test_target_inside_a_forbidden_region_fails_naming_the_region(backend) -> No
 def test_a_ceiling_region_is_respected_on_the_way_to_a_reachable_target(backend) -> None:
     target = (0.45, 0.25, 0.45)
     ceiling = Region("under the table top", "left_hand", HalfSpace((0, 0, 1), 0.60))
-    problem = placement_problem(BODY, [PointGoal("left_hand", target, pivot="toes")],
-                                [FeetFixed(), Balance(), JointLimits(), ceiling])
+    problem = placement_problem(
+        BODY,
+        [PointGoal("left_hand", target, pivot="toes")],
+        [FeetFixed(), Balance(), JointLimits(), ceiling],
+    )
     placement = positioner(backend).solve(problem)
     assert placement.ok, placement.message
     assert Pose(BODY, placement.posture, hands=False).point("left_hand")[2] <= 0.60 + 1e-4

@@ -28,11 +28,16 @@ def names(problem) -> set[str]:
 
 
 def test_the_shoulder_pivot_moves_the_seven_arm_parameters() -> None:
-    problem = placement_problem(BODY, [PointGoal("left_hand", (0.3, 0.3, 1.0),
-                                                 pivot="shoulder")], [JointLimits()])
+    problem = placement_problem(
+        BODY, [PointGoal("left_hand", (0.3, 0.3, 1.0), pivot="shoulder")], [JointLimits()]
+    )
     assert names(problem) == {
-        "LeftArm.flexion", "LeftArm.abduction", "LeftArm.medial_rotation",
-        "LeftForeArm.flexion", "LeftForeArmRoll.pronation", "LeftHand.flexion",
+        "LeftArm.flexion",
+        "LeftArm.abduction",
+        "LeftArm.medial_rotation",
+        "LeftForeArm.flexion",
+        "LeftForeArmRoll.pronation",
+        "LeftHand.flexion",
         "LeftHand.radial_deviation",
     }
     assert problem.feet == {} and problem.support is None
@@ -41,22 +46,29 @@ def test_the_shoulder_pivot_moves_the_seven_arm_parameters() -> None:
 def test_the_toes_pivot_moves_the_pelvis_both_legs_the_torso_and_the_arm() -> None:
     problem = placement_problem(BODY, [PointGoal("left_hand", (0.4, 0.2, 0.3), pivot="toes")])
     chosen = names(problem)
-    assert {"Hips.x", "Hips.pitch", "torso.flexion", "LeftShoulder.elevation",
-            "RightLeg.flexion", "LeftFoot.dorsiflexion"} <= chosen
+    assert {
+        "Hips.x",
+        "Hips.pitch",
+        "torso.flexion",
+        "LeftShoulder.elevation",
+        "RightLeg.flexion",
+        "LeftFoot.dorsiflexion",
+    } <= chosen
     assert not any(n.startswith(("RightArm", "neck", "LeftToeBase")) for n in chosen)
     assert set(problem.feet) == {"left", "right"}
     assert problem.polygon is not None and len(problem.polygon) == 4
 
 
 def test_comfortable_limits_bound_the_active_parameters() -> None:
-    problem = placement_problem(BODY, [PointGoal("left_hand", (0.3, 0.3, 1.0),
-                                                 pivot="shoulder")],
-                                [JointLimits(comfortable=True)])
+    problem = placement_problem(
+        BODY,
+        [PointGoal("left_hand", (0.3, 0.3, 1.0), pivot="shoulder")],
+        [JointLimits(comfortable=True)],
+    )
     elbow = list(problem.active).index(BODY.param_index["LeftForeArm.flexion"])
     assert problem.lower[elbow] == pytest.approx(math.radians(60))
     # The seed is clipped into them.
-    assert problem.seed[BODY.param_index["LeftForeArm.flexion"]] == pytest.approx(
-        math.radians(60))
+    assert problem.seed[BODY.param_index["LeftForeArm.flexion"]] == pytest.approx(math.radians(60))
 
 
 def test_problem_arrays_are_read_only() -> None:
@@ -68,12 +80,18 @@ def test_problem_arrays_are_read_only() -> None:
 @pytest.mark.parametrize(
     ("goal", "message"),
     [
-        (PointGoal("left_hnad", (0, 0, 1)), "goal 1 (left_hnad): unknown control point "
-         "'left_hnad'; did you mean 'left_hand'?"),
-        (PointGoal("left_hand", (0, math.nan, 1)), "goal 1 (left_hand): target must be three "
-         "finite numbers"),
-        (PointGoal("left_hand", (0, 0, 1), pivot="elbw"), "goal 1 (left_hand): unknown pivot "
-         "'elbw'"),
+        (
+            PointGoal("left_hnad", (0, 0, 1)),
+            "goal 1 (left_hnad): unknown control point 'left_hnad'; did you mean 'left_hand'?",
+        ),
+        (
+            PointGoal("left_hand", (0, math.nan, 1)),
+            "goal 1 (left_hand): target must be three finite numbers",
+        ),
+        (
+            PointGoal("left_hand", (0, 0, 1), pivot="elbw"),
+            "goal 1 (left_hand): unknown pivot 'elbw'",
+        ),
         (PointGoal("left_hand", (0, 0, 1), weight=0), "weight must be a positive number"),
         (VectorGoal("view_vector", (0, 0, 0)), "direction must not be the zero vector"),
         (VectorGoal("veiw_vector", (1, 0, 0)), "did you mean 'view_vector'?"),
@@ -103,5 +121,6 @@ def test_balance_needs_a_foot_on_the_ground() -> None:
     seed = BODY.neutral()
     seed[BODY.param_index["Hips.z"]] += 0.5
     with pytest.raises(ProblemError, match="no foot of the seed posture stands on the ground"):
-        placement_problem(BODY, [PointGoal("left_hand", (0.3, 0.3, 1.5))],
-                          [FeetFixed(), Balance()], seed=seed)
+        placement_problem(
+            BODY, [PointGoal("left_hand", (0.3, 0.3, 1.5))], [FeetFixed(), Balance()], seed=seed
+        )

@@ -95,15 +95,21 @@ def test_rooted_jacobians_match_finite_differences() -> None:
 
     J = np.vstack([t.J for t in pot.evaluate(x)])
     h = 1e-6
-    numeric = np.column_stack([(residuals(x + h * e) - residuals(x - h * e)) / (2 * h)
-                               for e in np.eye(len(x))])
+    numeric = np.column_stack(
+        [(residuals(x + h * e) - residuals(x - h * e)) / (2 * h) for e in np.eye(len(x))]
+    )
     assert np.max(np.abs(numeric - J)) < 1e-5
 
 
 def test_rooted_at_the_left_foot_the_foot_does_not_move() -> None:
     problem = problems(BODY, count=1)[0]
-    kin = ActiveKinematics(BODY, problem.active, problem.seed, [BODY.joint_index["Head"]],
-                           root_foot=BODY.joint_index["LeftFoot"])
+    kin = ActiveKinematics(
+        BODY,
+        problem.active,
+        problem.seed,
+        [BODY.joint_index["Head"]],
+        root_foot=BODY.joint_index["LeftFoot"],
+    )
     before = kin.foot_pose
     x = problem.seed[list(problem.active)] + 0.2
     kin.update(np.clip(x, problem.lower, problem.upper))
@@ -113,22 +119,25 @@ def test_rooted_at_the_left_foot_the_foot_does_not_move() -> None:
     q = problem.posture(x)
     q[:6] = kin.root_posture()
     pose = Pose(BODY, q, hands=False)
-    assert np.allclose(pose.positions[BODY.joint_index["Head"]],
-                       kin.frames[BODY.joint_index["Head"]][1])
+    assert np.allclose(
+        pose.positions[BODY.joint_index["Head"]], kin.frames[BODY.joint_index["Head"]][1]
+    )
 
 
 def test_restarts_find_targets_a_single_descent_misses() -> None:
     rng = np.random.default_rng(11)
-    problem0 = placement_problem(BODY, [PointGoal("left_hand", (0, 0, 1), pivot="shoulder")],
-                                 [JointLimits()])
+    problem0 = placement_problem(
+        BODY, [PointGoal("left_hand", (0, 0, 1), pivot="shoulder")], [JointLimits()]
+    )
     active = list(problem0.active)
     missed_once = 0
     for _ in range(40):
         q = BODY.neutral()
         q[active] = rng.uniform(BODY.lower[active], BODY.upper[active])
         target = tuple(Pose(BODY, q, hands=False).point("left_hand"))
-        problem = placement_problem(BODY, [PointGoal("left_hand", target, pivot="shoulder")],
-                                    [JointLimits()])
+        problem = placement_problem(
+            BODY, [PointGoal("left_hand", target, pivot="shoulder")], [JointLimits()]
+        )
         single = ScipyIK(restarts=0, polish=False).solve(problem)
         full = ScipyIK().solve(problem)
         assert full.ok, full.message
@@ -142,20 +151,26 @@ def test_whole_body_potentials_match_finite_differences(rooted) -> None:
     # rooted at the foot, the pelvis kept upright: every row's Jacobian against the numbers.
     problem = placement_problem(
         BODY,
-        [PointGoal("com", (0.05, 0.02, 0.9), pivot="toes"),
-         PointGoal("left_hand", (0.4, 0.2, 0.5), pivot="toes")],
+        [
+            PointGoal("com", (0.05, 0.02, 0.9), pivot="toes"),
+            PointGoal("left_hand", (0.4, 0.2, 0.5), pivot="toes"),
+        ],
         [FeetFixed(), Balance(), JointLimits()],
     )
     pot = Potentials(problem, rooted=rooted)
     rng = np.random.default_rng(1)
-    x = np.clip(problem.seed[list(problem.active)] + rng.normal(0, 0.1, len(problem.active)),
-                problem.lower, problem.upper)
+    x = np.clip(
+        problem.seed[list(problem.active)] + rng.normal(0, 0.1, len(problem.active)),
+        problem.lower,
+        problem.upper,
+    )
 
     def rows(v: np.ndarray) -> np.ndarray:
         return np.concatenate([t.g if t.g is not None else t.r for t in pot.evaluate(v)])
 
     J = np.vstack([t.G if t.G is not None else t.J for t in pot.evaluate(x)])
     h = 1e-6
-    numeric = np.column_stack([(rows(x + h * e) - rows(x - h * e)) / (2 * h)
-                               for e in np.eye(len(x))])
+    numeric = np.column_stack(
+        [(rows(x + h * e) - rows(x - h * e)) / (2 * h) for e in np.eye(len(x))]
+    )
     assert np.max(np.abs(numeric - J)) < 1e-6
