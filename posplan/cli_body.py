@@ -13,11 +13,6 @@ import argparse
 import json
 import sys
 
-from posplan.body.kinematics import Pose
-from posplan.body.model import build_body
-from posplan.body.picture import check_target, draw_figure
-from posplan.body.report import figure_json, figure_table
-
 #: Where the picture goes without ``--picture``, in the current folder.
 DEFAULT_PICTURE = "posplan-body.png"
 
@@ -69,6 +64,12 @@ def _number(text: str) -> float:
 
 
 def cmd_body(args: argparse.Namespace) -> int:
+    # Imported here: numpy and matplotlib would slow every other posplan command's start.
+    from posplan.body.kinematics import Pose
+    from posplan.body.model import build_body
+    from posplan.body.picture import check_target, draw_figure
+    from posplan.body.report import figure_json, figure_table
+
     body = build_body(args.stature, args.mass, args.sex or "male", args.percentile)
     pose = Pose(body, body.neutral())
     picture = args.picture or (None if args.json else DEFAULT_PICTURE)
