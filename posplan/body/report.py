@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from posplan.body.model import Body
     from posplan.body.skeleton import Dof
 
-#: The paper's control points under the names the issue's JSON promises, first.
+#: The paper's control points under the names the JSON documents (docs/body.md), first.
 MAIN_POINTS = (
     "pelvis",
     "head",

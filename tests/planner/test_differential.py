@@ -83,7 +83,7 @@ def posplan_answers(program: Path, goal: str, capsys) -> list[str]:
 
 
 def test_the_corpus_is_big_enough():
-    """The issue asks for at least 30 programs with queries."""
+    """The differential suite covers at least 30 programs with queries."""
     assert len([p for p in PROGRAMS if queries(p)]) >= 30
 
 
