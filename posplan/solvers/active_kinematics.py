@@ -63,7 +63,7 @@ class ActiveKinematics:
         self._per_joint: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.frames: dict[int, tuple[np.ndarray, np.ndarray]] = dict(self.static)
         self.axes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._last: np.ndarray | None = None
+        self._last: bytes | None = None
         self._theta_base = body.coupling @ self.base
         self._coupling_all = np.ascontiguousarray(body.coupling[:, self.active])
         self._base_active = self.base[self.active]
@@ -75,9 +75,10 @@ class ActiveKinematics:
 
     def update(self, x: np.ndarray) -> None:
         """Recompute the moving joints' frames for active parameter values ``x``."""
-        if self._last is not None and np.array_equal(self._last, x):
+        key = x.tobytes()
+        if key == self._last:
             return
-        self._last = np.array(x, dtype=float)
+        self._last = key
         theta = self._theta_base + self._coupling_all @ (x - self._base_active)
         if self.root_foot is None or self.static:
             self.frames, self.axes = walk(self.body, theta, NUMPY, self.moving, self.static)

@@ -56,7 +56,8 @@ def met(pot: Potentials, terms: list[TermValue]) -> bool:
     for goal, term in zip(problem.goals, terms):
         scale = np.sqrt(goal.weight) * (1.0 if isinstance(goal, PointGoal) else VECTOR_SCALE)
         # For vectors ‖v − d‖ ≈ angle for small angles; the judge checks the exact angle.
-        if np.linalg.norm(term.r) > scale * goal.tolerance * 0.999:
+        limit = scale * goal.tolerance * 0.999
+        if float(term.r @ term.r) > limit * limit:
             return False
     tolerance = {c.name: getattr(c, "tolerance", 1e-4) for c in problem.constraints}
     feet = next((c.tolerance for c in problem.constraints if isinstance(c, FeetFixed)), 1e-3)
@@ -215,11 +216,13 @@ def _bounded_step(
     parameter at its limit joins the step unless the step would push it further out; a
     one-sided row joins once the step's linearisation crosses it.
     """
-    free = np.ones(len(at_lower), dtype=bool)
     on = rows.g > 0
     bounded = at_lower | at_upper
     if not rows.size and not bounded.any():
-        return _constrained_step(H, g, _NO_ROWS, _NO_VALUES, damping), free
+        return _constrained_step(H, g, _NO_ROWS, _NO_VALUES, damping), np.ones(len(g), bool)
+    # Start from the projected-gradient guess (a parameter at a limit whose gradient pushes it
+    # out stays there); the loop below corrects the guess where the step disagrees.
+    free = ~((at_lower & (g > 0)) | (at_upper & (g < 0)))
     for _ in range(8):
         if not free.any():
             return None, free
