@@ -6,11 +6,15 @@ of individual objective functions." The backend:
 
 1. descends on the weighted sum from the seed (:func:`~posplan.solvers.descent.descend`),
    with the §3.3 remedy when ``remedy`` is on;
-2. if that stops short, polishes the best point with SciPy's L-BFGS-B on the same sum (its
-   analytic gradient Σ J_iᵀ r_i, the joint limits as bounds);
-3. if still short, restarts from up to ``restarts`` postures drawn, with a fixed random seed,
-   ever further from the seed within the limits: a single-start local method fails on the
-   reachable targets its joint limits trap it away from.
+2. if that stops short, restarts from up to ``restarts`` postures drawn, with a fixed random
+   seed, ever further from the seed within the limits: a single-start local method fails on
+   the reachable targets its joint limits trap it away from;
+3. if still short, polishes the best point with SciPy's L-BFGS-B on the same sum (its
+   analytic gradient Σ J_iᵀ r_i, the joint limits as bounds), and moves it back onto any
+   constraint the unmet goals stretched.
+
+(Polishing a trapped descent where it stopped rescues nothing, the joint limits hold it
+there as they held the descent; it only refines the best answer to an unreachable goal.)
 
 It returns the best posture found, judged by :func:`~posplan.solvers.placement.judge`.
 """
@@ -64,25 +68,22 @@ class ScipyIK(Positioner):
         x0 = problem.seed[active]
         best = descend(pot, x0, self.remedy, self.max_iterations)
         iterations, evaluations, restarts = best.iterations, best.evaluations, 0
+        rng = None
+        while not best.met and restarts < self.restarts:
+            restarts += 1
+            rng = rng or np.random.default_rng(self.seed)
+            spread = min(1.0, 0.25 * restarts)
+            start_x = _scattered(problem, x0, rng, spread)
+            trial = descend(pot, start_x, self.remedy, self.max_iterations)
+            iterations += trial.iterations
+            evaluations += trial.evaluations
+            if (not trial.met, trial.cost) < (not best.met, best.cost):
+                best = trial
         if not best.met and self.polish:
             polished = _polish(pot, best.x)
             iterations += polished.iterations
             evaluations += polished.evaluations
             best = min(best, polished, key=lambda d: (not d.met, d.cost))
-        rng = np.random.default_rng(self.seed) if not best.met and self.restarts else None
-        while not best.met and restarts < self.restarts:
-            restarts += 1
-            spread = min(1.0, 0.25 * restarts)
-            trial = descend(
-                pot,
-                _scattered(problem, x0, rng, spread),
-                self.remedy,  # type: ignore[arg-type]
-                self.max_iterations,
-            )
-            iterations += trial.iterations
-            evaluations += trial.evaluations
-            if (not trial.met, trial.cost) < (not best.met, best.cost):
-                best = trial
         if not best.met:
             restored = restore(pot, best.x)
             terms = pot.evaluate(restored)
