@@ -50,6 +50,35 @@ class ControlVector:
     between: tuple[str, str] | None = None
 
 
+#: The pivot each control part moves about by default, per Tables 1–2: the pelvis and the
+#: pelvis vector about the toes, a hand and its vectors about its shoulder, a foot and its
+#: vector about the other foot's toes, the head, the eyes and their vectors about the waist.
+#: Parts the tables do not name move about the toes (the whole figure takes part).
+DEFAULT_PIVOTS = {
+    "pelvis": "toes",
+    "pelvis_vector": "toes",
+    "head": "waist",
+    "eyes": "waist",
+    "view_vector": "waist",
+    "head_vector": "waist",
+    **{
+        f"{side}_{part}": "shoulder"
+        for side in ("left", "right")
+        for part in ("hand", "fingertip", "wrist", "palm_vector", "hand_vector")
+    },
+    **{
+        f"{side}_{part}": f"{other}_toes"
+        for side, other in (("left", "right"), ("right", "left"))
+        for part in ("foot", "heel", "ball", "toes", "foot_vector")
+    },
+}
+
+
+def default_pivot(part: str) -> str:
+    """The pivot of Tables 1–2 for a control point or vector (``toes`` when they name none)."""
+    return DEFAULT_PIVOTS.get(part, "toes")
+
+
 def control_points(body: Body) -> dict[str, ControlPoint]:
     m = body.measures
     h = m.stature

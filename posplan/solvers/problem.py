@@ -19,6 +19,7 @@ import numpy as np
 
 from posplan.body import Body, BodyError, Pose
 from posplan.body.balance import halfplanes, support_polygon
+from posplan.body.control import default_pivot
 from posplan.errors import PosplanError
 
 
@@ -28,14 +29,16 @@ class ProblemError(PosplanError):
 
 @dataclass(frozen=True)
 class PointGoal:
-    """Bring control point ``point`` to ``target`` [m], moving the chain from ``pivot``.
+    """Bring control point ``point`` to ``target`` [m], moving the chain from ``pivot``
+    (by default the point's pivot of the paper's Table 1, :data:`~posplan.body.control.
+    DEFAULT_PIVOTS`).
 
     Potential: P = ½ w ‖x(q) − target‖² [m²]. Met when ‖x − target‖ ≤ ``tolerance`` [m].
     """
 
     point: str
     target: tuple[float, float, float]
-    pivot: str = "toes"
+    pivot: str = ""
     weight: float = 1.0
     tolerance: float = 1e-3
     name: str = ""
@@ -44,11 +47,15 @@ class PointGoal:
     def label(self) -> str:
         return self.name or self.point
 
+    @property
+    def pivot_name(self) -> str:
+        return self.pivot or default_pivot(self.point)
+
 
 @dataclass(frozen=True)
 class VectorGoal:
     """Align control vector ``vector`` with ``direction`` (normalised), moving the chain from
-    ``pivot``.
+    ``pivot`` (by default the vector's pivot of the paper's Table 2).
 
     Potential: P = ½ w ‖ℓ (v(q) − d)‖² with ℓ = :data:`VECTOR_SCALE` [m] turning directions
     into lengths comparable with point goals. Met when the angle between v and d is at most
@@ -57,7 +64,7 @@ class VectorGoal:
 
     vector: str
     direction: tuple[float, float, float]
-    pivot: str = "toes"
+    pivot: str = ""
     weight: float = 1.0
     tolerance: float = radians(1.0)
     name: str = ""
@@ -65,6 +72,10 @@ class VectorGoal:
     @property
     def label(self) -> str:
         return self.name or self.vector
+
+    @property
+    def pivot_name(self) -> str:
+        return self.pivot or default_pivot(self.vector)
 
 
 #: Length [m] that turns a unit-vector error into a position-like residual: about a forearm.
@@ -272,7 +283,7 @@ def _check_goal(body: Body, i: int, goal: Goal) -> None:
         else:
             raise ProblemError(f"{where}: expected a PointGoal or a VectorGoal")
         part = _part_joints(body, goal)[0]
-        body.pivot_joint(goal.pivot, part)
+        body.pivot_joint(goal.pivot_name, part)
     except BodyError as exc:
         raise ProblemError(f"{where}: {exc}") from None
     field_name = "target" if isinstance(goal, PointGoal) else "direction"
@@ -331,7 +342,7 @@ def _active(body: Body, goals: Sequence[Goal], active: Sequence[int | str] | Non
         chosen: set[int] = set()
         for goal in goals:
             for part in _part_joints(body, goal):
-                chosen.update(body.chain(part, body.pivot_joint(goal.pivot, part)))
+                chosen.update(body.chain(part, body.pivot_joint(goal.pivot_name, part)))
         return sorted(chosen)
     out: set[int] = set()
     for item in active:

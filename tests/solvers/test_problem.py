@@ -124,3 +124,19 @@ def test_balance_needs_a_foot_on_the_ground() -> None:
         placement_problem(
             BODY, [PointGoal("left_hand", (0.3, 0.3, 1.5))], [FeetFixed(), Balance()], seed=seed
         )
+
+
+@pytest.mark.parametrize(
+    ("goal", "pivot", "count"),
+    [
+        (PointGoal("left_hand", (0.3, 0.3, 1.0)), "shoulder", 7),  # Table 1: hand, shoulder
+        (PointGoal("pelvis", (0.0, 0.0, 0.8)), "toes", 20),  # pelvis, toes
+        (PointGoal("right_foot", (0.1, -0.1, 0.0)), "left_toes", 20),  # right foot, left toes
+        (VectorGoal("view_vector", (1.0, 0.0, -0.3)), "waist", 6),  # head and eyes, waist
+        (VectorGoal("left_palm_vector", (0.0, 1.0, 0.0)), "shoulder", 7),  # Table 2
+    ],
+)
+def test_goals_move_about_the_pivots_of_tables_1_and_2_by_default(goal, pivot, count) -> None:
+    problem = placement_problem(BODY, [goal], [JointLimits()])
+    assert goal.pivot_name == pivot
+    assert len(problem.active) == count
