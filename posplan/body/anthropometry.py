@@ -165,16 +165,25 @@ def measures(
         if not 0.0 < percentile < 100.0:
             raise BodyError(f"percentile: expected a value between 0 and 100, got {percentile:g}")
         z = NormalDist().inv_cdf(percentile / 100.0)
+    derived = []
     if stature is None:
         stature = mean_h + z * sd_h
+        derived.append("stature")
     if mass is None:
         mass = mean_m + z * sd_m
+        derived.append("mass")
     _check_finite("stature", stature)
     _check_finite("mass", mass)
-    if not 0.5 <= stature <= 2.6:
-        raise BodyError(f"stature: expected metres between 0.5 and 2.6, got {stature:g}")
-    if not 10.0 <= mass <= 400.0:
-        raise BodyError(f"mass: expected kilograms between 10 and 400, got {mass:g}")
+    for field, value, lo, hi, unit in (("stature", stature, 0.5, 2.6, "metres"),
+                                       ("mass", mass, 10.0, 400.0, "kilograms")):  # fmt: skip
+        if lo <= value <= hi:
+            continue
+        if field in derived and percentile is not None:
+            raise BodyError(
+                f"percentile: {percentile:g} gives a {field} of {value:.3g} {unit}, "
+                f"outside {lo:g}–{hi:g}; choose a percentile nearer the middle"
+            )
+        raise BodyError(f"{field}: expected {unit} between {lo:g} and {hi:g}, got {value:g}")
     return Measures(float(stature), float(mass), sex, percentile)
 
 

@@ -54,11 +54,15 @@ def met(pot: Potentials, terms: list[TermValue]) -> bool:
     """Every goal within its tolerance and every penalty within its constraint's tolerance."""
     problem = pot.problem
     for goal, term in zip(problem.goals, terms):
-        scale = np.sqrt(goal.weight) * (1.0 if isinstance(goal, PointGoal) else VECTOR_SCALE)
-        # For vectors ‖v − d‖ ≈ angle for small angles; the judge checks the exact angle.
-        limit = scale * goal.tolerance * 0.999
-        if float(term.r @ term.r) > limit * limit:
-            return False
+        if isinstance(goal, PointGoal):
+            limit = np.sqrt(goal.weight) * goal.tolerance * 0.999
+            if float(term.r @ term.r) > limit * limit:
+                return False
+        else:
+            # The residual is a chord, ‖v − d‖ = 2 sin(θ/2); the tolerance is on the angle θ.
+            chord = np.sqrt(float(term.r @ term.r)) / (np.sqrt(goal.weight) * VECTOR_SCALE)
+            if 2.0 * np.arcsin(min(1.0, chord / 2.0)) > goal.tolerance * 0.999:
+                return False
     tolerance = {c.name: getattr(c, "tolerance", 1e-4) for c in problem.constraints}
     feet = next((c.tolerance for c in problem.constraints if isinstance(c, FeetFixed)), 1e-3)
     hard = np.sqrt(HARD)

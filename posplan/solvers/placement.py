@@ -19,6 +19,7 @@ import numpy as np
 from posplan.body import Pose
 from posplan.body.balance import margin as polygon_margin
 from posplan.body.balance import support_polygon
+from posplan.solvers.checks import call_distance
 from posplan.solvers.problem import (
     Balance,
     Clearance,
@@ -127,7 +128,7 @@ def judge(
             cosine = float(pose.vector(goal.vector) @ (d / np.linalg.norm(d)))
             value = float(np.arccos(np.clip(cosine, -1.0, 1.0)))
         residuals[goal.label] = value
-        if value > goal.tolerance:
+        if not value <= goal.tolerance:  # a NaN residual is not met either
             failed_goals.append(goal.label)
     for c in problem.constraints:
         if isinstance(c, FeetFixed):
@@ -146,31 +147,31 @@ def judge(
                 default=0.0,
             )
             residuals[c.name] = moved
-            if moved > c.tolerance:
+            if not moved <= c.tolerance:
                 failed.append(c.name)
         elif isinstance(c, Balance):
             polygon = problem.polygon if problem.polygon is not None else support_polygon(pose)
             value = polygon_margin(pose.com(), polygon)
             residuals[c.name] = value
-            if value < c.margin - 1e-6:
+            if not value >= c.margin - 1e-6:
                 failed.append(c.name)
         elif isinstance(c, JointLimits):
             x = q[list(problem.active)]
             excess = float(np.max(np.maximum(problem.lower - x, x - problem.upper), initial=0.0))
             residuals[c.name] = excess
-            if excess > 1e-9:
+            if not excess <= 1e-9:
                 failed.append(c.name)
         elif isinstance(c, Region):
             residuals[c.name] = region_violation(c, pose.point(c.point))[0]
-            if residuals[c.name] > c.tolerance:
+            if not residuals[c.name] <= c.tolerance:
                 failed.append(c.name)
         elif isinstance(c, Clearance):
             pts = np.array([pose.point(n) for n in c.points])
-            d, _ = c.distance(pts)
+            d, _ = call_distance(c, pts)
             radius = np.asarray(c.radius or [0.0] * len(pts))
             shortfall = float(np.max(radius + c.margin - np.asarray(d)))
             residuals[c.name] = shortfall
-            if shortfall > c.tolerance:
+            if not shortfall <= c.tolerance:
                 failed.append(c.name)
     blocking = tuple(_blocking(problem, pose)) if failed_goals else ()
     return Placement(
@@ -196,7 +197,7 @@ def _blocking(problem: PlacementProblem, pose: PoseLike) -> list[str]:
                 out.append(c.name)
         elif isinstance(c, Clearance):
             pts = np.array([pose.point(n) for n in c.points])
-            d, _ = c.distance(pts)
+            d, _ = call_distance(c, pts)
             radius = np.asarray(c.radius or [0.0] * len(pts))
             if np.min(np.asarray(d) - radius - c.margin) < BLOCKING_DISTANCE:
                 out.append(c.name)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from posplan.solvers.active_kinematics import ActiveKinematics
+from posplan.solvers.checks import call_distance
 from posplan.solvers.problem import (
     VECTOR_SCALE,
     Box,
@@ -207,7 +208,7 @@ class Potentials:
 
     def _clearance(self, c: Clearance, w: float) -> TermValue:
         pts, jacs = zip(*(self._point(n) for n in c.points))
-        d, grad = c.distance(np.array(pts))
+        d, grad = call_distance(c, np.array(pts))
         radius = np.asarray(c.radius or [0.0] * len(pts))
         short = radius + c.margin - np.asarray(d)
         G = np.array([-(g @ jx) for g, jx in zip(np.asarray(grad), jacs)])

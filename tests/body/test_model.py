@@ -269,3 +269,8 @@ def test_arrays_are_read_only(body: Body) -> None:
         body.coupling[0, 0] = 2.0
     with pytest.raises(ValueError):
         body.lower[0] = 0.0
+
+
+def test_an_extreme_percentile_is_named_rather_than_the_measure_it_gives() -> None:
+    with pytest.raises(BodyError, match=r"percentile: 1e-09 gives a mass of -9\.73 kilograms"):
+        build_body(percentile=1e-9)

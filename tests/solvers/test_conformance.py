@@ -20,6 +20,7 @@ from posplan.solvers.problem import (
     JointLimits,
     PointGoal,
     Region,
+    VectorGoal,
     placement_problem,
 )
 from posplan.solvers.registry import positioner, solver_infos
@@ -163,3 +164,18 @@ def test_the_same_problem_gives_the_same_posture(backend) -> None:
     first = positioner(backend).solve(problem)
     second = positioner(backend).solve(problem)
     assert np.array_equal(first.posture, second.posture)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_loose_vector_goal_is_met_within_its_angle(backend) -> None:
+    # 30° of tolerance: met as an angle, not as the chord between the unit vectors.
+    tilt = 0.526
+    direction = (np.sin(tilt), 0.0, np.cos(tilt))
+    problem = placement_problem(
+        BODY,
+        [VectorGoal("head_vector", direction, pivot="neck", tolerance=np.radians(30))],
+        [JointLimits()],
+    )
+    placement = positioner(backend).solve(problem)
+    assert placement.ok, placement.message
+    assert placement.residuals["head_vector"] <= np.radians(30)

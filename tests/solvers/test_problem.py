@@ -11,7 +11,9 @@ from posplan.body import build_body
 from posplan.solvers.problem import (
     Balance,
     Box,
+    Clearance,
     FeetFixed,
+    HalfSpace,
     JointLimits,
     PointGoal,
     ProblemError,
@@ -86,7 +88,7 @@ def test_problem_arrays_are_read_only() -> None:
         ),
         (
             PointGoal("left_hand", (0, math.nan, 1)),
-            "goal 1 (left_hand): target must be three finite numbers",
+            "goal 1 (left_hand): target must be finite, got nan",
         ),
         (
             PointGoal("left_hand", (0, 0, 1), pivot="elbw"),
@@ -140,3 +142,133 @@ def test_goals_move_about_the_pivots_of_tables_1_and_2_by_default(goal, pivot, c
     problem = placement_problem(BODY, [goal], [JointLimits()])
     assert goal.pivot_name == pivot
     assert len(problem.active) == count
+
+
+def sphere(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    offset = points - np.array([0.4, 0.2, 1.0])
+    norm = np.linalg.norm(offset, axis=1)
+    return norm - 0.1, offset / norm[:, None]
+
+
+@pytest.mark.parametrize(
+    ("goals", "constraints", "kwargs", "message"),
+    [
+        (["hand"], [], {}, "goal 1: expected a PointGoal or a VectorGoal, got 'hand'"),
+        (
+            [PointGoal("left_hand", None)],
+            [],
+            {},
+            "goal 1 (left_hand): target must be three numbers, got None",
+        ),
+        ([PointGoal("left_hand", (0, 1))], [], {}, "target must be three numbers, got 2"),
+        ([PointGoal("left_hand", (0, 0, 1), weight="1")], [], {}, "weight must be a number"),
+        (
+            [PointGoal("left_hand", (0, 0, 1), tolerance=True)],
+            [],
+            {},
+            "tolerance must be a number, got True",
+        ),
+        ([PointGoal("left_hand", (0, 0, 1))], ["x"], {}, "constraint 1: expected FeetFixed"),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [FeetFixed(tolerance="a")],
+            {},
+            "constraint 'feet fixed': tolerance must be a number",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [Region("ceiling", "left_hand", HalfSpace((1.0, 0.0), 0.5))],
+            {},
+            "constraint 'ceiling': the half-space normal must be three numbers, got 2",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [Region("ceiling", "left_hand", HalfSpace((0, 0, 1), "1"))],
+            {},
+            "the half-space offset must be a number",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [Region("r", "left_hand", "a box")],
+            {},
+            "constraint 'r': shape must be a HalfSpace or a Box",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [Balance(margin="a")],
+            {},
+            "constraint 'balance': margin must be a number",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [Balance(), JointLimits()],
+            {},
+            "balance: needs FeetFixed as well",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1)), PointGoal("left_hand", (0, 0, 2))],
+            [],
+            {},
+            "the name 'left_hand' is used twice",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [FeetFixed(), Balance(), Region("balance", "left_hand", HalfSpace((0, 0, 1), 1))],
+            {},
+            "the name 'balance' is used twice",
+        ),
+        ([PointGoal("left_hand", (0, 0, 1), name="left foot fixed")], [], {}, "reserved"),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [JointLimits()],
+            {"active": []},
+            "active: no posture parameter is left",
+        ),
+        (
+            [PointGoal("left_hand", (0, 0, 1))],
+            [JointLimits()],
+            {"seed": ["a"] * 86},
+            "seed: expected 86 finite",
+        ),
+    ],
+)
+def test_bad_input_is_named(goals, constraints, kwargs, message) -> None:
+    with pytest.raises(ProblemError) as err:
+        placement_problem(BODY, goals, constraints, **kwargs)
+    assert message in str(err.value)
+
+
+def test_numpy_numbers_are_numbers() -> None:
+    target = np.array([0.3, 0.3, 1.0], dtype=np.float32)
+    problem = placement_problem(
+        BODY,
+        [PointGoal("left_hand", tuple(target))],
+        [JointLimits()],
+        active=[np.int64(BODY.param_index["LeftArm.flexion"])],
+    )
+    assert problem.active == (BODY.param_index["LeftArm.flexion"],)
+
+
+def test_a_distance_callback_that_fails_is_named_by_every_backend() -> None:
+    from posplan.solvers.registry import positioner, solver_infos
+
+    def broken(points):
+        raise ZeroDivisionError("no mesh")
+
+    def nan(points):
+        d, g = sphere(points)
+        return d * np.nan, g
+
+    for field, message in (
+        (broken, "raised ZeroDivisionError: no mesh"),
+        (nan, "returned (a )?non-finite"),
+    ):
+        problem = placement_problem(
+            BODY,
+            [PointGoal("left_hand", (0.3, 0.3, 1.0))],
+            [JointLimits(), Clearance("ball", field, ("left_hand",))],
+        )
+        for info in solver_infos():
+            if info.available:
+                with pytest.raises(ProblemError, match=f"constraint 'ball': .*{message}"):
+                    positioner(info.name).solve(problem)

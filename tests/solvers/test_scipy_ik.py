@@ -34,9 +34,10 @@ def test_the_knee_serves_the_lowering_and_the_hip_the_bending() -> None:
 def test_forces_that_agree_are_left_alone() -> None:
     forces = [np.array([1.0, 0.5, 0.0]), np.array([0.2, 1.0, -0.1])]
     mask, scale = allocate(forces)
+    # The third joint's components differ in sign, but −0.1 is below MAJOR of its force's
+    # peak (1.0): a minor contributor, so no conflict.
+    assert 0.1 < MAJOR
     assert mask.min() == 1.0 and scale.tolist() == [1.0, 1.0]
-    # A minor opposite component (below MAJOR of its force's peak) is no conflict either.
-    assert abs(-0.1) < MAJOR * 1.0
 
 
 def test_a_force_with_a_single_major_contributor_keeps_it() -> None:

@@ -1,0 +1,171 @@
+"""What a placement problem is made of: goals and constraints (paper §3.2; DESIGN.md §7).
+
+Goals are task-space conditions on the paper's control points and vectors (§2.1, Tables 1–2):
+a point at a position, a vector along a direction, each moved about a pivot. Constraints are
+what must hold while they are met: the feet fixed, the balance, the joint limits, regions and
+clearance from scene geometry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from math import radians
+
+import numpy as np
+
+from posplan.body import Body
+from posplan.body.control import default_pivot
+from posplan.errors import PosplanError
+
+
+class ProblemError(PosplanError):
+    """A placement problem that cannot be built: an unknown name, a bad number."""
+
+
+@dataclass(frozen=True)
+class PointGoal:
+    """Bring control point ``point`` to ``target`` [m], moving the chain from ``pivot``
+    (by default the point's pivot of the paper's Table 1, :data:`~posplan.body.control.
+    DEFAULT_PIVOTS`).
+
+    Potential: P = ½ w ‖x(q) − target‖² [m²]. Met when ‖x − target‖ ≤ ``tolerance`` [m].
+    """
+
+    point: str
+    target: tuple[float, float, float]
+    pivot: str = ""
+    weight: float = 1.0
+    tolerance: float = 1e-3
+    name: str = ""
+
+    @property
+    def label(self) -> str:
+        return self.name or self.point
+
+    @property
+    def pivot_name(self) -> str:
+        return self.pivot or default_pivot(self.point)
+
+
+@dataclass(frozen=True)
+class VectorGoal:
+    """Align control vector ``vector`` with ``direction`` (normalised), moving the chain from
+    ``pivot`` (by default the vector's pivot of the paper's Table 2).
+
+    Potential: P = ½ w ‖ℓ (v(q) − d)‖² with ℓ = :data:`VECTOR_SCALE` [m] turning directions
+    into lengths comparable with point goals. Met when the angle between v and d is at most
+    ``tolerance`` [rad].
+    """
+
+    vector: str
+    direction: tuple[float, float, float]
+    pivot: str = ""
+    weight: float = 1.0
+    tolerance: float = radians(1.0)
+    name: str = ""
+
+    @property
+    def label(self) -> str:
+        return self.name or self.vector
+
+    @property
+    def pivot_name(self) -> str:
+        return self.pivot or default_pivot(self.vector)
+
+
+#: Length [m] that turns a unit-vector error into a position-like residual: about a forearm.
+VECTOR_SCALE = 0.3
+
+Goal = PointGoal | VectorGoal
+
+
+@dataclass(frozen=True)
+class FeetFixed:
+    """Both feet stay where the seed posture puts them (flat, in place). Met when no sole
+    point moved more than ``tolerance`` [m].
+    """
+
+    tolerance: float = 1e-3
+    name: str = "feet fixed"
+
+
+@dataclass(frozen=True)
+class Balance:
+    """The ground projection of the centre of mass stays inside the support polygon of the
+    fixed feet with at least ``margin`` [m] to spare (paper §3.3).
+    """
+
+    margin: float = 0.0
+    name: str = "balance"
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Every active parameter within its maximal range, or its comfortable one."""
+
+    comfortable: bool = False
+    name: str = "joint limits"
+
+
+@dataclass(frozen=True)
+class HalfSpace:
+    """The points x with n · x ≤ offset (``normal`` need not be unit; it is normalised)."""
+
+    normal: tuple[float, float, float]
+    offset: float
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box, ``lower`` ≤ x ≤ ``upper`` [m]."""
+
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Region:
+    """Control point ``point`` must stay inside ``shape`` (``keep="inside"``) or out of it
+    (``keep="outside"``), e.g. "under the table top" or "away from the legs" (paper §3.2).
+    Met when the point is at most ``tolerance`` [m] on the wrong side.
+    """
+
+    name: str
+    point: str
+    shape: HalfSpace | Box
+    keep: str = "inside"
+    tolerance: float = 1e-4
+
+
+#: A signed-distance callback: world points (n, 3) → distances (n,) [m] and gradients (n, 3).
+DistanceField = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Control points ``points`` keep at least ``radius`` + ``margin`` [m] from the scene
+    geometry whose signed distance ``distance`` gives (positive outside the geometry).
+    """
+
+    name: str
+    distance: DistanceField
+    points: tuple[str, ...]
+    radius: tuple[float, ...] = ()
+    margin: float = 0.0
+    tolerance: float = 1e-4
+
+
+Constraint = FeetFixed | Balance | JointLimits | Region | Clearance
+
+
+def part_joints(body: Body, goal: Goal) -> list[int]:
+    """The joints whose frames carry a goal's control part (all segments' for ``com``)."""
+    if isinstance(goal, PointGoal):
+        if goal.point == "com":
+            return sorted({s.joint for s in body.segments})
+        return [body.point(goal.point).joint]
+    cv = body.vector(goal.vector)
+    if cv.between is None:
+        return [cv.joint]
+    return [body.point(n).joint for n in cv.between]
