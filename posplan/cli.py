@@ -19,6 +19,7 @@ from pathlib import Path
 from posplan import __version__
 from posplan.cli_body import add_body_command
 from posplan.cli_query import add_query_command
+from posplan.cli_scene import add_scene_command
 from posplan.cli_solvers import add_solvers_command
 from posplan.compiler import check_rules
 from posplan.compiler.imports import stdlib_dir
@@ -173,6 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_query_command(sub)
     add_body_command(sub)
     add_solvers_command(sub)
+    add_scene_command(sub)
 
     p = sub.add_parser("fmt", help="print rule files in canonical layout")
     p.add_argument("files", nargs="+", metavar="FILE")

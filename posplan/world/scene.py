@@ -77,11 +77,18 @@ class Part:
 
 @dataclass(frozen=True, eq=False)
 class SceneObject:
-    """A named thing made of parts, with its frame's world transform."""
+    """A named thing made of parts, with its frame's world transform.
+
+    ``kind`` is a free label from the task file ("furniture", "tool"; ``None`` when not
+    given); ``movable`` says the object may be picked up or pushed (a block), as opposed to
+    fixed furniture (the default).
+    """
 
     name: str
     parts: tuple[Part, ...]
     pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+    kind: str | None = None
+    movable: bool = False
 
     @cached_property
     def bounds(self) -> np.ndarray:

@@ -1,0 +1,189 @@
+"""``posplan scene TASK.toml``: what a task file describes (DESIGN.md §9; paper §1, figure 1).
+
+It loads the task (every check of :func:`posplan.world.taskfile.load_task`), then prints a
+summary: the goal and the rule files, the agent's placement and measures, and each object
+and part with its shape and world bounding box [m]. ``--json`` prints the same as one JSON
+object. Either way it writes ``scene.png`` (a top and a side view of the parts and of the
+agent's standing figure) into ``--out`` (default: the current folder), creating the folder.
+A bad task file exits 2 with one message naming the file, the entry and the field.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from posplan.body.kinematics import Pose
+    from posplan.world.scene import Part
+    from posplan.world.taskfile import Task
+
+#: The picture's file name inside ``--out``.
+PICTURE = "scene.png"
+
+
+def add_scene_command(sub: argparse._SubParsersAction) -> None:
+    help_text = "check a task file, summarise its scene and agent, and draw them"
+    p = sub.add_parser("scene", help=help_text, description=help_text)
+    p.add_argument("task", metavar="TASK.toml", help="the task file")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--out", metavar="DIR", default=".",
+                   help=f"write {PICTURE} into this folder (default: the current one)")  # fmt: skip
+    p.set_defaults(run=cmd_scene)
+
+
+def cmd_scene(args: argparse.Namespace) -> int:
+    # Imported here: numpy, trimesh and matplotlib would slow every other command's start.
+    from posplan.errors import UsageError
+    from posplan.world.picture import draw_scene
+    from posplan.world.taskfile import load_task
+
+    task = load_task(args.task)
+    pose = task.agent.standing_pose()
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise UsageError(f"{out}: is not a folder; --out names the folder to write into") from None
+    except OSError as exc:
+        raise UsageError(f"{out}: cannot be created: {exc.strerror}") from None
+    picture = draw_scene(task, pose, out / PICTURE)  # first, so a failure prints only the error
+    summary = scene_json(task, pose, picture)
+    if args.json:
+        sys.stdout.write(json.dumps(summary, indent=1) + "\n")
+    else:
+        sys.stdout.write(scene_text(summary) + "\n")
+        print(f"wrote {picture}", file=sys.stderr)
+    return 0
+
+
+def scene_json(task: Task, pose: Pose, picture: Path | None = None) -> dict[str, Any]:
+    """The summary as plain data: lengths [m], angles [deg], masses [kg]; bounds are world
+    axis-aligned boxes ``[[x, y, z]_min, [x, y, z]_max]``.
+    """
+    folder = task.path.parent
+    agent = task.agent
+    lo, hi = _figure_bounds(pose)
+    return {
+        "task": str(task.path),
+        "goal": task.goal,
+        "description": task.description,
+        "rules": [os.path.relpath(p, folder.resolve()) for p in task.rules],
+        "solver": task.solver,
+        "seed": task.seed,
+        "agent": {
+            "name": agent.name,
+            "position": list(agent.position),
+            "facing": agent.facing_deg,
+            "profiles": list(agent.profiles),
+            "sex": agent.sex,
+            "stature": agent.stature,
+            "mass": agent.mass,
+            "percentile": agent.percentile,
+            "eye_height": _round(float(pose.point("eyes")[2])),
+            "bounds": [_point(lo), _point(hi)],
+        },
+        "objects": [
+            {
+                "name": o.name,
+                "kind": o.kind,
+                "movable": o.movable,
+                "position": _point(o.pose[:3, 3]),
+                "yaw": _round(float(_yaw_deg(o.pose))),
+                "bounds": _bounds(o.bounds),
+                "parts": [_part_json(p) for p in o.parts],
+            }
+            for o in task.scene.objects
+        ],
+        "picture": None if picture is None else str(picture),
+    }
+
+
+def scene_text(summary: dict[str, Any]) -> str:
+    """The summary as aligned text."""
+    agent = summary["agent"]
+    lines = [f"task    {summary['task']}", f"goal    {summary['goal']}"]
+    if summary["description"]:
+        lines.append(f"about   {summary['description']}")
+    lines.append("rules   " + (", ".join(summary["rules"]) or "(the standard library only)"))
+    if summary["solver"] is not None or summary["seed"] is not None:
+        lines.append(f"solver  {summary['solver'] or '(default)'}, seed {summary['seed']}")
+    who = f"{agent['sex']}, {agent['stature']:.3f} m, {agent['mass']:.1f} kg"
+    if agent["percentile"] is not None:
+        who += f" (percentile {agent['percentile']:g})"
+    x, y = agent["position"]
+    lines += [
+        "",
+        f"agent {agent['name']!r}: {who}, eyes at {agent['eye_height']:.3f} m",
+        f"  stands at x {x:.3f}, y {y:.3f} m, facing {agent['facing']:g}° "
+        f"(0° faces +x); profiles: {', '.join(agent['profiles']) or 'none'}",
+        "",
+        f"objects ({len(summary['objects'])}), world bounds [m]:",
+    ]
+    rows = [("object", "part", "shape", "x", "y", "z")]
+    for o in summary["objects"]:
+        label = o["name"] + (" (movable)" if o["movable"] else "")
+        for k, p in enumerate(o["parts"]):
+            lo, hi = p["bounds"]
+            rows.append((label if k == 0 else "", p["name"], p["shape"],
+                         *(f"{lo[i]:6.3f} .. {hi[i]:6.3f}" for i in range(3))))  # fmt: skip
+    widths = [max(len(row[c]) for row in rows) for c in range(6)]
+    for row in rows:
+        cells = (f"{cell:<{widths[c]}}" for c, cell in enumerate(row))
+        lines.append(("  " + "  ".join(cells)).rstrip())
+    return "\n".join(lines)
+
+
+def _part_json(part: Part) -> dict[str, Any]:
+    return {
+        "name": part.name,
+        "kind": part.kind,
+        "size": list(part.size),
+        "shape": _shape(part),
+        "bounds": _bounds(part.bounds),
+    }
+
+
+def _shape(part: Part) -> str:
+    """The shape in words: ``box 1.2 × 0.8 × 0.04``, ``cylinder r 0.03 h 0.71``."""
+    if part.kind == "box":
+        return "box " + " × ".join(f"{s:g}" for s in part.size)
+    if part.kind == "cylinder":
+        return f"cylinder r {part.size[0]:g} h {part.size[1]:g}"
+    if part.kind == "sphere":
+        return f"sphere r {part.size[0]:g}"
+    assert part.mesh is not None
+    return f"mesh, {len(part.mesh.faces)} triangles"
+
+
+def _figure_bounds(pose: Pose) -> tuple[Any, Any]:
+    """The standing figure's world bounding box [m]: its capsules' axes swept by their radii."""
+    import numpy as np
+
+    from posplan.body.geometry import world_capsules
+
+    a, b, r = world_capsules(pose)
+    return (np.minimum(a, b) - r[:, None]).min(axis=0), (np.maximum(a, b) + r[:, None]).max(axis=0)
+
+
+def _yaw_deg(pose: Any) -> float:
+    import math
+
+    return math.degrees(math.atan2(pose[1, 0], pose[0, 0]))
+
+
+def _round(x: float) -> float:
+    # Rounded to a micrometre: the JSON says what the file said, not 0.30000000000000004.
+    return round(x, 6) + 0.0
+
+
+def _point(v: Any) -> list[float]:
+    return [_round(float(c)) for c in v]
+
+
+def _bounds(b: Any) -> list[list[float]]:
+    return [_point(b[0]), _point(b[1])]

@@ -1,0 +1,371 @@
+"""Task files: one problem in a ``task.toml`` (DESIGN.md §9; paper §1, figure 1: an agent in
+front of a table, told to pick up the block under it).
+
+:func:`load_task` reads the file with :mod:`tomllib` and returns a frozen :class:`Task`: the
+goal in the rule language, the extra rule files, the agent (:class:`AgentSpec`) and the scene
+(:class:`~posplan.world.scene.Scene`). Units in the file are metres and degrees, z up; the
+scene holds metres and 4 × 4 transforms, the agent its heading in both degrees and radians.
+Every mistake is one :class:`TaskError` (defined beside the checks, in
+:mod:`posplan.world.validation`) naming the file, the entry and the field, e.g.
+``task.toml: object 'table', part 'leg1': cylinder.radius must be positive, got -0.03``.
+``docs/task-file.md`` lists every field. The geometric checks (an agent standing inside an
+object, interpenetrating objects) are in :mod:`posplan.world.validation`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from posplan.world.scene import Part, Scene, SceneObject, pose_matrix
+from posplan.world.validation import FieldReader, TaskError, did_you_mean, show
+
+if TYPE_CHECKING:
+    from posplan.body.kinematics import Pose
+    from posplan.body.model import Body
+
+__all__ = ["AgentSpec", "Task", "TaskError", "load_task"]
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """The agent of ``[agent]``: who it is and where it stands.
+
+    ``stature`` [m] and ``mass`` [kg] are the figure's measures (given, or derived from
+    ``percentile`` of the ANSUR II population of ``sex``, see
+    :func:`posplan.body.anthropometry.measures`); ``position`` is the ground point under the
+    pelvis ``(x, y)`` [m]; ``facing_deg`` [deg] and ``facing_rad`` [rad] the heading about +z
+    (0 faces +x); ``profiles`` name agent profiles defined in the rules (``weak-waist``).
+    """
+
+    name: str
+    sex: str
+    stature: float
+    mass: float
+    percentile: float | None
+    position: tuple[float, float]
+    facing_deg: float
+    facing_rad: float
+    profiles: tuple[str, ...]
+
+    def body(self) -> Body:
+        """The figure built from these measures."""
+        from posplan.body.model import build_body
+
+        return build_body(self.stature, self.mass, self.sex, self.percentile)
+
+    def standing_pose(self, body: Body | None = None) -> Pose:
+        """The neutral standing posture with the root moved to ``position`` and turned to
+        ``facing`` (posture parameters ``Hips.x``, ``Hips.y``, ``Hips.yaw``).
+        """
+        from posplan.body.kinematics import Pose
+
+        body = body or self.body()
+        q = body.neutral().copy()
+        q[body.param_index["Hips.x"]] += self.position[0]
+        q[body.param_index["Hips.y"]] += self.position[1]
+        q[body.param_index["Hips.yaw"]] += self.facing_rad
+        return Pose(body, q)
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """One problem: ``goal`` (rule-language text), ``rules`` (absolute paths of the extra
+    rule files, loaded beside the standard library), ``agent``, ``scene``; optional
+    ``solver`` (a positioner backend's name, ``posplan solvers``), ``seed`` (for the
+    solvers' random starts) and ``description``. ``path`` is the task file as given.
+    """
+
+    path: Path
+    goal: str
+    rules: tuple[Path, ...]
+    agent: AgentSpec
+    scene: Scene
+    solver: str | None = None
+    seed: int | None = None
+    description: str = ""
+
+
+#: Where tomllib's messages put the place of the error.
+_AT = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
+_AT_END = re.compile(r"\s*\(at end of document\)\s*$")
+
+
+def load_task(path: str | os.PathLike[str]) -> Task:
+    """Read, check and build the task of ``path``; raise :class:`TaskError` at the first
+    problem (syntax, a field, a missing file, an agent standing inside an object, two
+    objects interpenetrating).
+    """
+    path = Path(path)
+    return _Reader(path).task(_parse(path, _read(path)))
+
+
+def _read(path: Path) -> str:
+    try:
+        # utf-8-sig: a byte-order mark, as some editors write, is not part of the text.
+        return path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise TaskError(path, "no such file") from None
+    except IsADirectoryError:
+        raise TaskError(path, "is a folder, not a task file") from None
+    except UnicodeDecodeError as exc:
+        raise TaskError(path, f"not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise TaskError(path, f"cannot be read: {exc.strerror}") from None
+
+
+def _parse(path: Path, text: str) -> dict[str, Any]:
+    """The TOML document; a syntax error names its line and column."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        message = getattr(exc, "msg", None) or str(exc)
+        line, column = getattr(exc, "lineno", None), getattr(exc, "colno", None)
+        lines = text.split("\n")
+        if (m := _AT.search(message)) is not None:
+            line, column = int(m[1]), int(m[2])
+            message = message[: m.start()]
+        elif (m := _AT_END.search(message)) is not None:
+            message = message[: m.start()]
+            line, column = len(lines), len(lines[-1]) + 1
+            if not lines[-1] and len(lines) > 1:  # the final newline: point after the last text
+                line, column = len(lines) - 1, len(lines[-2]) + 1
+        if line is None:
+            raise TaskError(path, f"TOML syntax error: {message}") from None
+        source_line = lines[line - 1] if 0 < line <= len(lines) else ""
+        raise TaskError(
+            path, f"TOML syntax error: {message[0].lower()}{message[1:]}", line=line,
+            column=column or 1, source_line=source_line,
+        ) from None  # fmt: skip
+
+
+TOP_FIELDS = ("task", "agent", "object")
+TASK_FIELDS = ("goal", "rules", "solver", "seed", "description")
+AGENT_FIELDS = ("name", "sex", "stature", "mass", "percentile", "position", "facing", "profiles")
+OBJECT_FIELDS = ("name", "kind", "movable", "position", "yaw", "part")
+PART_FIELDS = ("name", "box", "cylinder", "sphere", "mesh", "scale", "at", "rpy")
+SHAPE_FIELDS = {"cylinder": ("radius", "height"), "sphere": ("radius",)}
+
+
+class _Reader(FieldReader):
+    """Turns the TOML document into a :class:`Task`, entry by entry."""
+
+    def task(self, data: dict[str, Any]) -> Task:
+        self.fields(data, None, TOP_FIELDS, what="table")
+        raw = self.table(data.get("task", {}), "[task]", None, "[task]")
+        self.fields(raw, "[task]", TASK_FIELDS)
+        goal = self.goal(raw.get("goal"))
+        rules = self.rules(raw.get("rules", []))
+        solver = self.solver(raw["solver"]) if "solver" in raw else None
+        seed = None
+        if "seed" in raw:
+            seed = raw["seed"]
+            if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+                raise self.fail("[task]", "seed", f"seed must be a non-negative integer, "
+                                f"got {show(seed)}")  # fmt: skip
+        description = self.string(raw.get("description", ""), "[task]", "description")
+        agent = self.agent(self.table(data.get("agent", {}), "[agent]", None, "[agent]"))
+        scene = self.scene(data.get("object", []), agent.name)
+        self.placement(agent, scene)
+        return Task(self.path, goal, rules, agent, scene, solver, seed, description)
+
+    def goal(self, value: Any) -> str:
+        example = 'goal = "pick-up(agent, block)"'
+        if value is None:
+            raise self.fail("[task]", "goal", "goal is missing; write the task's goal in the "
+                            f"rule language, e.g. {example}")  # fmt: skip
+        text = self.string(value, "[task]", "goal").strip()
+        if not text:
+            raise self.fail("[task]", "goal", f"goal is empty; write e.g. {example}")
+        from posplan.dsl.parser import parse_goal
+        from posplan.errors import SourceError
+
+        try:
+            parse_goal(text)
+        except SourceError as exc:
+            d = (exc.errors or exc.diagnostics)[0]
+            raise self.fail("[task]", "goal", f"goal {text!r} does not parse: at {d.line}:"
+                            f"{d.column}: {d.message}", d.hint) from None  # fmt: skip
+        return text
+
+    def rules(self, value: Any) -> tuple[Path, ...]:
+        if not isinstance(value, list):
+            raise self.fail("[task]", "rules", "rules must be a list of file names, "
+                            f"got {show(value)}")  # fmt: skip
+        out = []
+        for i, name in enumerate(value):
+            name = self.string(name, "[task]", f"rules[{i}]")
+            target = self.path.parent / name
+            if not target.exists():
+                raise self.fail("[task]", f"rules[{i}]", f"rules[{i}] {name!r}: no such file "
+                                f"(looked for {target})")  # fmt: skip
+            if not target.is_file():
+                raise self.fail("[task]", f"rules[{i}]", f"rules[{i}] {name!r} is a folder, "
+                                "not a .rules file")  # fmt: skip
+            out.append(target.resolve())
+        return tuple(out)
+
+    def solver(self, value: Any) -> str:
+        name = self.string(value, "[task]", "solver")
+        from posplan.solvers.registry import solver_infos
+
+        known = [info.name for info in solver_infos()]
+        if name not in known:
+            guess = did_you_mean(name, known)
+            raise self.fail("[task]", "solver", f"unknown solver {name!r}{guess} "
+                            f"(`posplan solvers` lists them: {', '.join(known)})")  # fmt: skip
+        return name
+
+    def agent(self, raw: dict[str, Any]) -> AgentSpec:
+        from posplan.body.anthropometry import BodyError, measures
+
+        entry = "[agent]"
+        self.fields(raw, entry, AGENT_FIELDS)
+        name = self.name(raw.get("name", "agent"), entry)
+        sex = self.string(raw.get("sex", "male"), entry, "sex")
+        given = {f: self.number(raw[f], entry, f, unit, finite=False)
+                 for f, unit in (("stature", "[m]"), ("mass", "[kg]"), ("percentile", ""))
+                 if f in raw}  # fmt: skip
+        try:
+            m = measures(given.get("stature"), given.get("mass"), sex, given.get("percentile"))
+        except BodyError as exc:
+            field = str(exc).split(":", 1)[0]
+            raise self.fail(entry, field, str(exc)) from None
+        position = self.vector(raw.get("position", [0.0, 0.0]), entry, "position", 2, "[m]")
+        facing = self.number(raw.get("facing", 0.0), entry, "facing", "[deg]")
+        profiles = raw.get("profiles", [])
+        if not isinstance(profiles, list):
+            raise self.fail(entry, "profiles", "profiles must be a list of profile names, "
+                            f"got {show(profiles)}")  # fmt: skip
+        names = tuple(self.name(p, entry, f"profiles[{i}]") for i, p in enumerate(profiles))
+        for i, p in enumerate(names):
+            if p in names[:i]:
+                raise self.fail(entry, f"profiles[{i}]", f"profiles[{i}] {p!r} is listed twice")
+        return AgentSpec(name, m.sex, m.stature, m.mass, m.percentile, position,  # type: ignore[arg-type]
+                         facing, math.radians(facing), names)  # fmt: skip
+
+    def scene(self, value: Any, agent: str) -> Scene:
+        if isinstance(value, dict):
+            raise self.fail(None, "object", "object must be an array of tables: write "
+                            "[[object]], not [object]")  # fmt: skip
+        if not isinstance(value, list):
+            raise self.fail(None, "object", f"object must be an array of tables, got {show(value)}")
+        seen: dict[str, int] = {}
+        objects = []
+        for i, raw in enumerate(value, 1):
+            obj = self.object(raw, i)
+            if obj.name == agent:
+                raise self.fail(f"object #{i}", "name", f"name {obj.name!r} is the agent's name")
+            if obj.name in seen:
+                raise self.fail(f"object #{i}", "name", f"name {obj.name!r} is already used "
+                                f"by object #{seen[obj.name]}")  # fmt: skip
+            seen[obj.name] = i
+            objects.append(obj)
+        return Scene(tuple(objects))
+
+    def placement(self, agent: AgentSpec, scene: Scene) -> None:
+        """The agent stands clear of every object; objects touch but do not interpenetrate."""
+        from posplan.world import validation as check
+
+        hit = check.agent_conflict(scene, agent.position, agent.stature)
+        if hit is not None:
+            part, gap = hit
+            where = f"position {show(list(agent.position))} stands inside object {part.object!r}"
+            if gap <= 1e-9:
+                raise self.fail("[agent]", "position", f"{where}: the agent's vertical axis "
+                                f"passes through its part {part.name!r}")  # fmt: skip
+            raise self.fail("[agent]", "position", f"{where}: its part {part.name!r} is "
+                            f"{gap:.3f} m from the agent's vertical axis, inside the standing "
+                            f"figure's {check.FOOTPRINT_RADIUS:g} m footprint")  # fmt: skip
+        overlap = check.first_overlap(scene)
+        if overlap is not None:
+            a, b, depth = overlap
+            raise self.fail(f"object {b.object!r}, part {b.name!r}", None,
+                            f"interpenetrates object {a.object!r}, part {a.name!r} by "
+                            f"{depth * 1000:.1f} mm; objects may touch (within "
+                            f"{check.TOUCH * 1000:g} mm) but not overlap")  # fmt: skip
+
+    def object(self, raw: Any, i: int) -> SceneObject:
+        named = isinstance(raw, dict) and isinstance(raw.get("name"), str)
+        entry = f"object {raw['name']!r}" if named else f"object #{i}"
+        raw = self.table(raw, entry, None, f"object #{i}")
+        self.fields(raw, entry, OBJECT_FIELDS)
+        if "name" not in raw:
+            raise self.fail(entry, "name", "name is missing; every object needs a name")
+        name = self.name(raw["name"], entry)
+        kind = self.string(raw["kind"], entry, "kind") if "kind" in raw else None
+        movable = raw.get("movable", False)
+        if not isinstance(movable, bool):
+            raise self.fail(entry, "movable", f"movable must be true or false, got {show(movable)}")
+        position = self.vector(raw.get("position", [0.0, 0.0, 0.0]), entry, "position", 3, "[m]")
+        yaw = self.number(raw.get("yaw", 0.0), entry, "yaw", "[deg]")
+        pose = pose_matrix(position, (0.0, 0.0, yaw))
+        specs = raw.get("part", [])
+        if not isinstance(specs, list):
+            raise self.fail(entry, "part", "part must be an array of tables: write "
+                            "[[object.part]]")  # fmt: skip
+        if not specs:
+            raise self.fail(entry, "part", "has no parts; add [[object.part]] entries")
+        parts: list[Part] = []
+        for j, spec in enumerate(specs, 1):
+            part = self.part(spec, name, j, pose)
+            first = next((k for k, p in enumerate(parts, 1) if p.name == part.name), None)
+            if first is not None:
+                raise self.fail(f"{entry}, part #{j}", "name", f"name {part.name!r} is already "
+                                f"used by part #{first}")  # fmt: skip
+            parts.append(part)
+        return SceneObject(name, tuple(parts), pose, kind, movable)
+
+    def part(self, raw: Any, obj: str, j: int, object_pose: Any) -> Part:
+        named = isinstance(raw, dict) and isinstance(raw.get("name"), str)
+        entry = f"object {obj!r}, part {raw['name']!r}" if named else f"object {obj!r}, part #{j}"
+        raw = self.table(raw, entry, None, f"part #{j}")
+        self.fields(raw, entry, PART_FIELDS)
+        if "name" not in raw:
+            raise self.fail(entry, "name", "name is missing; every part needs a name")
+        name = self.name(raw["name"], entry)
+        shapes = [k for k in ("box", "cylinder", "sphere", "mesh") if k in raw]
+        if not shapes:
+            raise self.fail(entry, None, "no shape; give one of box, cylinder, sphere or mesh")
+        if len(shapes) > 1:
+            raise self.fail(entry, shapes[1], f"two shapes ({shapes[0]} and {shapes[1]}); "
+                            "a part has one, make another part for the other")  # fmt: skip
+        kind = shapes[0]
+        if "scale" in raw and kind != "mesh":
+            raise self.fail(entry, "scale", "scale applies to a mesh part only")
+        at = self.vector(raw.get("at", [0.0, 0.0, 0.0]), entry, "at", 3, "[m]")
+        rpy = self.vector(raw.get("rpy", [0.0, 0.0, 0.0]), entry, "rpy", 3, "[deg]")
+        pose = object_pose @ pose_matrix(at, rpy)
+        where = f"{self.path}: {entry}"
+        mesh = None
+        if kind == "box":
+            size = self.vector(raw["box"], entry, "box", 3, "[m]", positive=True)
+        elif kind == "mesh":
+            size = ()
+            mesh = self.mesh(self.string(raw["mesh"], entry, "mesh"), entry, self.scale(raw, entry))
+        else:
+            spec = self.table(raw[kind], entry, kind, kind, _EXAMPLE[kind])
+            self.fields(spec, entry, SHAPE_FIELDS[kind], prefix=f"{kind}.")
+            size = tuple(self.shape_size(spec, entry, kind, f) for f in SHAPE_FIELDS[kind])
+        return Part(obj, name, kind, size, pose, mesh, where)
+
+    def shape_size(self, spec: dict[str, Any], entry: str, kind: str, field: str) -> float:
+        if field not in spec:
+            raise self.fail(entry, f"{kind}.{field}", f"{kind}.{field} is missing; write e.g. "
+                            f"{kind} = {_EXAMPLE[kind]}")  # fmt: skip
+        return self.number(spec[field], entry, f"{kind}.{field}", "[m]", positive=True)
+
+    def scale(self, raw: dict[str, Any], entry: str) -> tuple[float, float, float]:
+        value = raw.get("scale", 1.0)
+        if isinstance(value, list):
+            return self.vector(value, entry, "scale", 3, positive=True)  # type: ignore[return-value]
+        s = self.number(value, entry, "scale", positive=True)
+        return (s, s, s)
+
+
+_EXAMPLE = {"cylinder": "{ radius = 0.03, height = 0.71 }", "sphere": "{ radius = 0.1 }"}
