@@ -38,7 +38,8 @@ PARAM_TYPES = (
 class PluginSpec:
     """A plug-in's signature and, once one is attached, its implementation.
 
-    ``params`` are ``(name, type)`` pairs, type one of :data:`PARAM_TYPES` or None.
+    ``params`` are ``(name, type)`` pairs, type one of :data:`PARAM_TYPES` or None; a name
+    written ``-Position`` marks an output parameter, as in a rule file's declaration.
     """
 
     kind: str

@@ -51,11 +51,17 @@ class Compilation:
         return tuple(d for d in self.diagnostics if d.severity == "warning")
 
 
+_PLUGIN_MODES = {"-": "out", "+": "in"}
+
+
 def _plugin_signatures(table: SymbolTable) -> None:
-    """Plug-ins registered in Python are known without a declaration in any file."""
+    """Plug-ins registered in Python are known without a declaration in any file. A
+    parameter named ``-Position`` (``+Position``) is an output (input), as in a declaration.
+    """
     for key, spec in plugins.items():
         if key not in table.signatures:
-            params = tuple(Param(n, t) for n, t in spec.params)
+            params = tuple(Param(n.lstrip("-+"), t, _PLUGIN_MODES.get(n[:1], "any"))
+                           for n, t in spec.params)  # fmt: skip
             table.signatures[key] = Signature(spec.kind, spec.name, params, (),
                                               Origin("<plugin>", 0, 0))  # fmt: skip
 

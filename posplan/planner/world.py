@@ -36,13 +36,15 @@ class World:
 
     ``facts`` are compiled ground terms (``holding(ag, right_hand, block)``); ``relations``
     maps ``name/arity`` to a plug-in spec whose implementation answers it (by default, every
-    relation registered in :data:`posplan.plugins.plugins` with an implementation).
+    relation registered in :data:`posplan.plugins.plugins` with an implementation);
+    ``environment`` is what the spatial relations of Table 5 look at.
     """
 
     def __init__(
         self,
         facts: Iterable[Term] = (),
         relations: dict[str, PluginSpec] | None = None,
+        environment: Any = None,
     ) -> None:
         # indicator -> {fact: the time point of the action that made it true, or None}
         self._facts: dict[str, dict[Any, Any]] = {}
@@ -53,6 +55,9 @@ class World:
                 if spec.kind == "relation" and spec.implementation is not None:
                     relations[key] = spec
         self.relations = relations
+        #: The scene and the agent the spatial relations look at
+        #: (:class:`posplan.world.environment.Environment`), None when planning without one.
+        self.environment = environment
         for fact in facts:
             self.add(build(fact, []))
         self._log.clear()  # the initial state is not undone

@@ -1,0 +1,376 @@
+"""The spatial relations the rules query (paper Table 5, §3.2; DESIGN.md §9), registered as
+plug-ins under the names and parameters the prelude declares.
+
+The planner's world calls each as ``implementation(world, *args)`` with compiled terms; the
+relation reads the scene through ``world.environment``
+(:class:`~posplan.world.environment.Environment`) and answers the argument tuples for which it
+holds (binding what was unbound: an output such as ``-Position``, an unbound hand), or none.
+Lengths are metres, angles degrees; a comparison is closed (a point on a boundary counts)
+unless its docstring says otherwise. Importing this module registers every relation and
+function (:func:`register_world_relations`); building an
+:class:`~posplan.world.environment.Environment` registers them again after a registry reset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from posplan.compiler.terms import PART, Struct, Term, Var, make_list
+from posplan.plugins import PluginSpec, plugins, register_plugin
+from posplan.world import reach
+from posplan.world.arguments import (
+    Param,
+    agent,
+    as_term,
+    objects,
+    parts,
+    points_of,
+    position,
+    scene_object,
+)
+from posplan.world.environment import Environment, environment_of
+from posplan.world.functions import FUNCTIONS
+from posplan.world.vertical import on_top, under_object
+from posplan.world.visibility import in_view_cone
+
+#: Half-angle of the view cone about the view vector [deg]: the horizontal angle up to which
+#: displays may be placed "where head rotation is allowed" (NUREG-0700, guideline
+#: 11.2.1.1-6), also the head's maximal rotation (MIL-STD-1472); ``reference/anthropometry.md``
+#: §5. A point on the floor 1 m ahead of a standing median man lies 58° below his line of
+#: sight: inside the cone, so that the agent can see a block on the floor before it.
+VIEW_HALF_ANGLE_DEG = 60.0
+VIEWERS = ("eyes", "head")
+TOL = reach.TOLERANCE
+#: What ``position-of`` can solve for: the pelvis placed so that the condition holds.
+SOLVABLE = ("within-horizontal-reach", "within-comfortable-reach")
+
+Answers = list[tuple[Term, ...]]
+
+
+# --- seeing and reaching -----------------------------------------------------------------
+
+
+def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = ()) -> bool:
+    """Whether ``target`` [m] lies in the view cone of :data:`VIEW_HALF_ANGLE_DEG` about the
+    view vector from the eyes, with no part of the scene (but ``ignore``) in between.
+    """
+    eye = env.pose.point("eyes")
+    view = env.pose.vector("view_vector")
+    return in_view_cone(eye, view, target, VIEW_HALF_ANGLE_DEG) and env.sight.visible(
+        eye, target, ignore
+    )
+
+
+def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
+    """``within-view-of(Position, Viewer)``: the position is in the view cone of the eyes
+    and not occluded. An object is seen when the centre of its bounding box is, its own parts
+    not counting as occluders (they would hide their far side).
+    """
+    env = environment_of(world, "within-view-of")
+    target, name = _target(env, Param("within-view-of", "Position", 1), goal)
+    ignore = (name,) if name else ()
+    views = parts(env, Param("within-view-of", "Viewer", 2), viewer, VIEWERS)
+    return [(goal, bound) for _, bound in views if sees(env, target, ignore)]
+
+
+def within_horizontal_reach(world: Any, goal: Term, part: Term) -> Answers:
+    """``within-horizontal-reach(Position, Part)``: the ground distance from the shoulder
+    (the head: the pelvis) to the position is at most the arm's length (the upper body's),
+    the part moving about its default pivot (:func:`posplan.world.reach.horizontal_reach`).
+    """
+    env = environment_of(world, "within-horizontal-reach")
+    target = position(env, Param("within-horizontal-reach", "Position", 1), goal)
+    found = parts(env, Param("within-horizontal-reach", "Part", 2), part, reach.REACHING_PARTS,
+                  reach.HANDS)  # fmt: skip
+    return [(goal, bound) for name, bound in found
+            if reach.within_horizontal_reach(env.body, env.pose, name, target)]  # fmt: skip
+
+
+def within_comfortable_reach(world: Any, goal: Term, part: Term) -> Answers:
+    """``within-comfortable-reach(Position, Part)``: the position lies in the hand's
+    comfortable region as the body stands (:func:`posplan.world.reach.comfortable_reach`).
+    """
+    env = environment_of(world, "within-comfortable-reach")
+    target = position(env, Param("within-comfortable-reach", "Position", 1), goal)
+    found = parts(env, Param("within-comfortable-reach", "Part", 2), part, reach.HANDS)
+    return [(goal, bound) for name, bound in found
+            if reach.comfortable_reach(env.body, env.pose, name).contains(target)]  # fmt: skip
+
+
+def position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
+    """``position-of(-Position, Ag.pelvis, Condition)``: pelvis positions [x, y, z] at which
+    ``Condition`` (one of :data:`SOLVABLE`) holds with the figure turned to face the goal,
+    the standing figure clear of the scene; the least walking first (Table 5's minimum
+    walking), the place where the agent stands when it already holds there. With
+    ``Position`` bound, whether the condition holds with the pelvis there.
+    """
+    env = environment_of(world, "position-of")
+    p3 = Param("position-of", "Condition", 3)
+    if not (isinstance(condition, Struct) and condition.name in SOLVABLE
+            and len(condition.args) == 2):  # fmt: skip
+        raise p3.error(" or ".join(f"{n}(Goal, Ag.Hand)" for n in SOLVABLE), condition)
+    ((_, pelvis),) = parts(env, Param("position-of", "Part", 2), part, ["pelvis"])
+    kind, (goal_term, hand_term) = condition.name, condition.args
+    goal = position(env, Param(kind, "Position", 1), goal_term)
+    hands = parts(env, Param(kind, "Part", 2), hand_term, reach.REACHING_PARTS, reach.HANDS)
+    if kind == "within-comfortable-reach" and any(n == "head" for n, _ in hands):
+        raise Param(kind, "Part", 2).error("a hand", hand_term)
+    fixed = (
+        None if isinstance(out, Var) else position(env, Param("position-of", "Position", 1), out)
+    )
+    found: list[tuple[float, Term, Term]] = []
+    for name, bound in hands:
+        held = Struct(kind, (goal_term, bound))
+        for walk, pelvis_xy, facing in _candidates(env, goal, name, kind, fixed):
+            moved = env.moved(pelvis_xy, facing)
+            if _holds(moved, kind, name, goal) and moved.geometry.collision_free(moved.pose):
+                at = np.array([*pelvis_xy, env.pose.point("pelvis")[2]])
+                found.append((walk, out if fixed is not None else as_term(at), held))
+    found.sort(key=lambda f: f[0])
+    return [(at, pelvis, held) for _, at, held in found]
+
+
+def _candidates(env: Environment, goal: np.ndarray, hand: str, kind: str,
+                fixed: np.ndarray | None):  # fmt: skip
+    if fixed is not None:
+        d = goal[:2] - fixed[:2]
+        facing = np.degrees(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else env.facing_deg
+        return [(0.0, (float(fixed[0]), float(fixed[1])), float(facing))]
+    here = []
+    if _holds(env, kind, hand, goal):
+        here = [(0.0, tuple(map(float, env.ground_position)), env.facing_deg)]
+    comfortable = kind == "within-comfortable-reach"
+    return here + reach.approach_positions(env.body, env.pose, goal, hand, comfortable)
+
+
+def _holds(env: Environment, kind: str, hand: str, goal: np.ndarray) -> bool:
+    if kind == "within-horizontal-reach":
+        return reach.within_horizontal_reach(env.body, env.pose, hand, goal)
+    return reach.comfortable_reach(env.body, env.pose, hand).contains(goal)
+
+
+def goal_position_of(world: Any, obj: Term, out: Term) -> Answers:
+    """``goal-position-of(Object, -Position)``: the centre of the object's bounding box
+    [x, y, z] (DESIGN.md §9); every object with its centre when ``Object`` is unbound.
+    """
+    env = environment_of(world, "goal-position-of")
+    found = objects(env, Param("goal-position-of", "Object", 1), obj)
+    return [(bound, as_term(o.centre)) for o, bound in found]
+
+
+def preferred_hand(world: Any, who: Term, goal: Term, out: Term) -> Answers:
+    """``preferred-hand(Agent, Position, -Hand)``: the hand on the position's side of the
+    body's median plane; the right hand for a position on the plane (straight ahead).
+    """
+    env = environment_of(world, "preferred-hand")
+    name = agent(env, Param("preferred-hand", "Agent", 1), who)
+    target = position(env, Param("preferred-hand", "Position", 2), goal)
+    left = np.cross([0.0, 0.0, 1.0], reach.forward_axis(env.pose))
+    lateral = float(np.dot(target - env.pose.point("pelvis"), left))
+    return [(name, goal, "left_hand" if lateral > TOL else "right_hand")]
+
+
+def in_frontal_half_space(world: Any, goal: Term, who: Term) -> Answers:
+    """``in-frontal-half-space(Position, Agent)``: the position lies in front of the frontal
+    plane through the pelvis, or on it (Table 5, the frontal orientation constraint).
+    """
+    env = environment_of(world, "in-frontal-half-space")
+    target = position(env, Param("in-frontal-half-space", "Position", 1), goal)
+    name = agent(env, Param("in-frontal-half-space", "Agent", 2), who)
+    return [(goal, name)] if reach.in_frontal_half_space(env.pose, target) else []
+
+
+def distance_to_walk(world: Any, who: Term, goal: Term, out: Term) -> Answers:
+    """``distance-to-walk(Agent, Position, -Distance)``: the ground distance [m] the pelvis
+    must still cover toward the position before a hand reaches it horizontally, ≥ 0
+    (:func:`posplan.world.reach.walking_distance`).
+    """
+    env = environment_of(world, "distance-to-walk")
+    name = agent(env, Param("distance-to-walk", "Agent", 1), who)
+    target = position(env, Param("distance-to-walk", "Position", 2), goal)
+    return [(name, goal, reach.walking_distance(env.body, env.pose, target))]
+
+
+# --- where things are --------------------------------------------------------------------
+
+
+def under(world: Any, thing: Term, above: Term) -> Answers:
+    """``under(Thing, Above)``: the thing lies below a part of ``Above`` over it and not
+    inside it (:func:`posplan.world.vertical.under_object`); an object by the centre of its
+    top face. An unbound ``Thing`` or ``Above`` is answered with every object that fits.
+    """
+    env = environment_of(world, "under")
+    return [
+        (t, bound)
+        for t, point, name in _things(env, Param("under", "Thing", 1), thing, top=True)
+        for obj, bound in objects(env, Param("under", "Above", 2), above)
+        if obj.name != name and under_object(point, obj)
+    ]
+
+
+def on_top_of(world: Any, thing: Term, below: Term) -> Answers:
+    """``on-top-of(Thing, Below)``: the thing rests on an upper face of ``Below``
+    (:func:`posplan.world.vertical.on_top`); an object by the centre of its bottom face. An
+    unbound ``Thing`` or ``Below`` is answered with every object that fits.
+    """
+    env = environment_of(world, "on-top-of")
+    return [
+        (t, bound)
+        for t, point, name in _things(env, Param("on-top-of", "Thing", 1), thing, top=False)
+        for obj, bound in objects(env, Param("on-top-of", "Below", 2), below)
+        if obj.name != name and on_top(point, obj)
+    ]
+
+
+def _side_relation(side: str) -> Callable[[Any, Term, Term], Answers]:
+    relation = {"front": "in-front-of", "left": "left-of", "right": "right-of"}[side]
+
+    def holds(world: Any, thing: Term, reference: Term) -> Answers:
+        env = environment_of(world, relation)
+        normal, offset, ref_name = _side_plane(env, Param(relation, "Reference", 2),
+                                               reference, side)  # fmt: skip
+        p = Param(relation, "Thing", 1)
+        names = [o.name for o in env.scene.objects] if isinstance(thing, Var) else [thing]
+        out = []
+        for t in names:
+            pts, name = points_of(env, p, t)
+            if (name is None or name != ref_name) and float(np.min(pts @ normal)) > offset + TOL:
+                out.append((t, reference))
+        return out
+
+    holds.__name__ = relation.replace("-", "_")
+    holds.__doc__ = (
+        f"``{relation}(Thing, Reference)``: all of the thing lies strictly beyond the "
+        f"reference's {side} plane. For the agent (or one of its parts) the plane passes "
+        "through the pelvis (the part) across the body's forward axis (or along it, for left "
+        "and right); for an object it is seen from the agent: in front means nearer to the "
+        "agent than all of the object, left and right are the agent's as it looks at the "
+        "object's centre. An unbound Thing is answered with every object that is."
+    )
+    return holds
+
+
+def _side_plane(env: Environment, p: Param, reference: Term, side: str):
+    """The plane (unit normal, offset [m], object name) beyond which a thing is on ``side``
+    of ``reference``: ``x · normal > offset``.
+    """
+    is_agent = reference == env.agent
+    is_part = isinstance(reference, Struct) and reference.name == PART
+    if is_agent or is_part:
+        origin = position(env, p, reference)
+        forward = reach.forward_axis(env.pose)
+        ref_name = None
+        ref_points = origin[None, :]
+    else:
+        obj = scene_object(env, p, reference)
+        ref_points = np.vstack([part.world_mesh.vertices for part in obj.parts])
+        forward = obj.centre - env.pose.point("pelvis")
+        forward[2] = 0.0
+        norm = float(np.linalg.norm(forward))
+        forward = forward / norm if norm > 1e-9 else reach.forward_axis(env.pose)
+        forward = -forward  # the object's front faces the agent
+        ref_name = obj.name
+    left = np.cross([0.0, 0.0, 1.0], forward)
+    if not (is_agent or is_part):
+        left = -left  # the agent's left as it faces the object
+    normal = {"front": forward, "left": left, "right": -left}[side]
+    return normal, float(np.max(ref_points @ normal)), ref_name
+
+
+in_front_of = _side_relation("front")
+left_of = _side_relation("left")
+right_of = _side_relation("right")
+
+
+def _target(env: Environment, p: Param, term: Term) -> tuple[np.ndarray, str | None]:
+    """A position argument and, when it names an object, that object's name."""
+    if isinstance(term, str) and term != env.agent:
+        return scene_object(env, p, term).centre, term
+    return position(env, p, term), None
+
+
+def _things(env: Environment, p: Param, term: Term, top: bool):
+    """(thing, reference point, object name or None) for a thing argument, or for every
+    object when it is unbound: an object's point is the centre of its top (or bottom) face.
+    """
+    if isinstance(term, Var):
+        return [_thing(env, p, o.name, top) for o in env.scene.objects]
+    return [_thing(env, p, term, top)]
+
+
+def _thing(env: Environment, p: Param, term: Term, top: bool):
+    if isinstance(term, str) and term != env.agent:
+        obj = scene_object(env, p, term)
+        c = obj.centre.copy()
+        c[2] = obj.bounds[1][2] if top else obj.bounds[0][2]
+        return term, c, obj.name
+    return term, position(env, p, term), None
+
+
+# --- registration ------------------------------------------------------------------------
+
+
+def _function_plugin(name: str, fn: Callable[..., object]) -> Callable[..., Term]:
+    def call(world: Any, *args: Term) -> Term:
+        value = fn(environment_of(world, name), *args)
+        if isinstance(value, list):
+            return make_list(value)
+        return as_term(value)  # type: ignore[arg-type]
+
+    call.__doc__ = fn.__doc__
+    return call
+
+
+_P, _PART, _T, _O, _A = "position", "part", "term", "object", "agent"
+_RELATIONS: tuple[tuple[str, tuple[tuple[str, str | None], ...], Callable[..., Answers]], ...] = (
+    ("within-view-of", (("Position", _P), ("Viewer", _PART)), within_view_of),
+    ("within-horizontal-reach", (("Position", _P), ("Part", _PART)), within_horizontal_reach),
+    ("within-comfortable-reach", (("Position", _P), ("Part", _PART)), within_comfortable_reach),
+    ("position-of", (("-Position", _P), ("Part", _PART), ("Condition", _T)), position_of),
+    ("goal-position-of", (("Object", _O), ("-Position", _P)), goal_position_of),
+    ("preferred-hand", (("Agent", _A), ("Position", _P), ("-Hand", _PART)), preferred_hand),
+    ("under", (("Thing", _T), ("Above", _O)), under),
+    ("in-front-of", (("Thing", _T), ("Reference", _T)), in_front_of),
+    ("left-of", (("Thing", _T), ("Reference", _T)), left_of),
+    ("right-of", (("Thing", _T), ("Reference", _T)), right_of),
+    ("on-top-of", (("Thing", _T), ("Below", _O)), on_top_of),
+    ("in-frontal-half-space", (("Position", _P), ("Agent", _A)), in_frontal_half_space),
+    ("distance-to-walk", (("Agent", _A), ("Position", _P), ("-Distance", "number")),
+     distance_to_walk),
+)  # fmt: skip
+_FUNCTION_PARAMS: dict[str, tuple[tuple[str, str | None], ...]] = {
+    "ground-of": (("Thing", _T),),
+    "direction-of": (("From", _P), ("To", _P)),
+    "forward-axis-of": (("Part", _PART),),
+    "view-vector-of": (("Part", _PART),),
+    "parallel": (("A", "direction"), ("B", "direction")),
+    "chain-between": (("Pivot", "pivot"), ("Part", _PART)),
+    "distance": (("A", _P), ("B", _P)),
+}
+
+#: Every plug-in of this module: the relations, then the functions.
+SPECS: tuple[PluginSpec, ...] = tuple(
+    PluginSpec("relation", name, params, fn, (fn.__doc__ or "").strip().split("\n")[0])
+    for name, params, fn in _RELATIONS
+) + tuple(
+    PluginSpec("function", name, params, _function_plugin(name, FUNCTIONS[name]),
+               (FUNCTIONS[name].__doc__ or "").strip().split("\n")[0])
+    for name, params in _FUNCTION_PARAMS.items()
+)  # fmt: skip
+
+
+def register_world_relations() -> tuple[PluginSpec, ...]:
+    """Register every relation and function of :data:`SPECS` not yet registered (a name
+    already registered keeps its spec), so calling it again, or after
+    :meth:`posplan.registry.Registry.reset`, is harmless. Returns the registered specs.
+    """
+    for spec in SPECS:
+        if plugins.get(spec.key) is None:
+            register_plugin(spec)
+    return tuple(plugins.get(spec.key) for spec in SPECS)  # type: ignore[misc]
+
+
+register_world_relations()

@@ -1,0 +1,414 @@
+"""The spatial relations of paper Table 5 and §3.2 as the planner's world answers them, on
+hand-built scenes: seeing, reaching, under, on top, in front, left and right, walking.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from posplan.body import build_body
+from posplan.compiler import check_rules
+from posplan.compiler.compile import compile_text
+from posplan.compiler.terms import PART, Struct, Var, list_items, make_list
+from posplan.planner.plan import PlanFailed, Planner
+from posplan.planner.world import World
+from posplan.plugins import plugins
+from posplan.world import reach
+from posplan.world.arguments import RelationError
+from posplan.world.environment import Environment, NoSceneError
+from posplan.world.scene import Scene, SceneObject, box, cylinder, paper_table_scene
+from posplan.world.taskfile import load_task
+
+BODY = build_body()
+
+
+@pytest.fixture(scope="module")
+def rel():
+    """The relations, registered for these tests (importing them registers them), and the
+    registry back as it was afterwards, so that other tests see no stray plug-ins.
+    """
+    module = importlib.import_module("posplan.world.relations")
+    module.register_world_relations()
+    yield module
+    plugins.reset()
+
+
+def world(scene: Scene | None = None, at=(0.0, 0.0), facing: float = 0.0) -> World:
+    env = Environment.standing(scene or paper_table_scene(), BODY, "ag", at, facing)
+    return World(environment=env)
+
+
+def part(name) -> Struct:
+    return Struct(PART, ("ag", name))
+
+
+def pos(*xyz: float):
+    return make_list(list(xyz))
+
+
+def values(term) -> list[float]:
+    return list_items(term)[0]
+
+
+def holds(answers) -> bool:
+    return len(answers) > 0
+
+
+def panel_scene(thickness: float = 0.002) -> Scene:
+    """A 2 mm panel standing 1 m in front of the agent, 1.2–2.0 m high."""
+    panel = box("panel", "board", (thickness, 1.0, 0.8), (1.0, 0.0, 1.6))
+    return Scene((SceneObject("panel", (panel,)),))
+
+
+# --- registration -------------------------------------------------------------------------
+
+
+def test_the_plugins_have_the_prelude_signatures(rel):
+    text = "task t(Ag): ?under(block, table)."
+    plugins.reset()  # the prelude's own declarations
+    declared = compile_text(text, "t.rules", use_cache=False).signatures
+    rel.register_world_relations()
+    result = check_rules(texts=[("t.rules", text)])
+    assert result.errors == ()  # no plug-in conflicts with its declaration
+    for spec in rel.SPECS:
+        sig = declared[spec.key]
+        assert sig.kind == spec.kind
+        assert result.program.signatures[spec.key].params == sig.params
+    assert [p.mode for p in declared["position-of/3"].params] == ["out", "any", "any"]
+    bare = compile_text("no prelude.\nok(P) :- ?goal-position-of(block, P).", use_cache=False)
+    assert [p.mode for p in bare.signatures["goal-position-of/2"].params] == ["any", "out"]
+
+
+def test_registering_twice_is_harmless_and_an_environment_registers_after_a_reset(rel):
+    first = rel.register_world_relations()
+    assert rel.register_world_relations() == first
+    plugins.reset()
+    assert plugins.get("under/2") is None
+    Environment.standing(paper_table_scene(), BODY)
+    assert plugins.get("under/2") is rel.SPECS[6]
+    assert "within-view-of/2" in World().relations
+
+
+def test_a_relation_without_a_scene_says_so(rel):
+    with pytest.raises(NoSceneError, match="`under`: this relation needs a scene: plan with a"):
+        rel.under(World(), "block", "table")
+
+
+# --- within view --------------------------------------------------------------------------
+
+
+def test_ahead_is_in_view_and_behind_is_not(rel):
+    w = world(panel_scene())
+    eye = w.environment.pose.point("eyes")
+    assert holds(rel.within_view_of(w, pos(0.5, 0.3, eye[2]), part("eyes")))
+    assert not holds(rel.within_view_of(w, pos(-1.0, 0.0, eye[2]), part("eyes")))
+    turned = world(panel_scene(), facing=180.0)
+    assert holds(rel.within_view_of(turned, pos(-1.0, 0.0, eye[2]), part("eyes")))
+
+
+def test_the_view_cone_has_a_half_angle_of_60_degrees(rel):
+    w = world(Scene())
+    eye = w.environment.pose.point("eyes")
+    for angle, seen in ((59.9, True), (60.1, False)):
+        a = np.radians(angle)
+        target = eye + 2.0 * np.array([np.cos(a), 0.0, -np.sin(a)])
+        assert holds(rel.within_view_of(w, pos(*target), part("eyes"))) is seen
+
+
+def test_one_thin_part_blocks_the_view(rel):
+    w = world(panel_scene(0.002))
+    behind = pos(2.0, 0.0, 1.6)
+    assert not holds(rel.within_view_of(w, behind, part("eyes")))
+    assert holds(rel.within_view_of(world(Scene()), behind, part("eyes")))
+    # The panel itself, named as the target, hides nothing of itself.
+    assert holds(rel.within_view_of(w, "panel", part("eyes")))
+
+
+def test_a_point_on_a_face_is_seen_from_its_side_only(rel):
+    w = world(at=(-0.2, 0.0))
+    assert holds(rel.within_view_of(w, pos(0.9, 0.0, 0.75), part("eyes")))  # top face
+    assert not holds(rel.within_view_of(w, pos(0.9, 0.0, 0.71), part("eyes")))  # underside
+
+
+def test_the_block_under_the_table_is_hidden_by_the_top(rel):
+    w = world()
+    assert not holds(rel.within_view_of(w, "block", part("eyes")))
+    moved = Scene((paper_table_scene().objects[0],
+                   SceneObject("block", (box("block", "body", (0.06, 0.06, 0.06),
+                                             (1.3, -0.8, 0.03)),))))  # fmt: skip
+    assert holds(rel.within_view_of(world(moved), "block", part("eyes")))
+
+
+def test_an_unbound_agent_of_the_viewer_is_bound(rel):
+    answers = rel.within_view_of(world(), "table", Struct(PART, (Var(0), "eyes")))
+    assert answers == [("table", part("eyes"))]
+
+
+# --- reach --------------------------------------------------------------------------------
+
+
+def test_horizontal_reach_on_its_boundary_and_beyond(rel):
+    w = world()
+    shoulder = w.environment.pose.point("right_shoulder")
+    arm = reach.arm_length(BODY, "right_hand")
+    edge = pos(shoulder[0] + arm, shoulder[1], 0.0)
+    assert holds(rel.within_horizontal_reach(w, edge, part("right_hand")))
+    beyond = pos(shoulder[0] + arm + 0.001, shoulder[1], 0.0)
+    assert not holds(rel.within_horizontal_reach(w, beyond, part("right_hand")))
+
+
+def test_an_unbound_hand_is_answered_with_the_hands_that_reach(rel):
+    w = world()
+    right = pos(0.2, -0.7, 1.0)
+    answers = rel.within_horizontal_reach(w, right, Struct(PART, ("ag", Var(0))))
+    assert answers == [(right, part("right_hand"))]
+
+
+def test_comfortable_reach_as_the_body_stands(rel):
+    w = world()
+    shoulder = w.environment.pose.point("left_shoulder")
+    arm = reach.arm_length(BODY, "left_hand")
+    assert holds(rel.within_comfortable_reach(w, pos(*(shoulder + [0.75 * arm, 0, 0])),
+                                              part("left_hand")))  # fmt: skip
+    # The block on the floor is out of the comfortable region of the standing figure.
+    assert not holds(rel.within_comfortable_reach(w, "block", part("left_hand")))
+    with pytest.raises(RelationError, match=r"argument 2 \(Part\) must be one of the parts"):
+        rel.within_comfortable_reach(w, "block", part("head"))
+
+
+def test_a_tall_figure_reaches_what_a_small_one_does_not(rel):
+    goal = pos(0.62, -0.155, 1.2)
+    small = Environment.standing(Scene(), build_body(percentile=5), "ag")
+    tall = Environment.standing(Scene(), build_body(percentile=95), "ag")
+    assert not holds(
+        rel.within_horizontal_reach(World(environment=small), goal, part("right_hand"))
+    )
+    assert holds(rel.within_horizontal_reach(World(environment=tall), goal, part("right_hand")))
+
+
+# --- position-of (paper Rule 2) -----------------------------------------------------------
+
+
+def test_position_of_puts_the_pelvis_where_the_hand_reaches_the_block(rel):
+    w = world()
+    condition = Struct("within-horizontal-reach", ("block", part("right_hand")))
+    answers = rel.position_of(w, Var(0), part("pelvis"), condition)
+    assert answers and all(a[1:] == (part("pelvis"), condition) for a in answers)
+    x, y, z = values(answers[0][0])
+    env = w.environment.moved((x, y), None)
+    block = w.environment.scene.object("block").centre
+    facing = np.degrees(np.arctan2(block[1] - y, block[0] - x))
+    there = w.environment.moved((x, y), facing)
+    assert reach.within_horizontal_reach(BODY, there.pose, "right_hand", block)
+    assert there.geometry.collision_free(there.pose)  # not standing in the table
+    assert z == pytest.approx(env.pose.point("pelvis")[2])
+    # Straight towards the block the pelvis would stand under the top: it goes around.
+    assert abs(y) > 0.4
+
+
+def test_position_of_answers_where_the_agent_stands_when_it_already_reaches(rel):
+    w = world(Scene())
+    condition = Struct(
+        "within-horizontal-reach", (pos(0.4, -0.2, 1.0), Struct(PART, ("ag", Var(0))))
+    )
+    first = rel.position_of(w, Var(1), part("pelvis"), condition)[0]
+    assert values(first[0])[:2] == [0.0, 0.0]
+    # A bound position is checked, not searched.
+    assert rel.position_of(w, pos(5.0, 0.0, 0.93), part("pelvis"), condition) == []
+
+
+def test_position_of_solves_only_for_reach_conditions(rel):
+    condition = Struct("within-view-of", ("block", part("eyes")))
+    with pytest.raises(RelationError, match=r"argument 3 \(Condition\) must be within-horiz"):
+        rel.position_of(world(), Var(0), part("pelvis"), condition)
+
+
+# --- objects, hands, walking ---------------------------------------------------------------
+
+
+def test_goal_position_is_the_bounding_box_centre(rel):
+    answers = rel.goal_position_of(world(), Var(0), Var(1))
+    assert [(a[0], values(a[1])) for a in answers] == [
+        ("table", pytest.approx([1.0, 0.0, 0.375])),
+        ("block", pytest.approx([1.0, 0.1, 0.03])),
+    ]
+    with pytest.raises(RelationError, match="must be an object of the scene, not `blok`; did you"):
+        rel.goal_position_of(world(), "blok", Var(0))
+
+
+@pytest.mark.parametrize(("facing", "hand"), [(0.0, "left_hand"), (180.0, "right_hand")])
+def test_the_preferred_hand_is_on_the_goals_side(rel, facing, hand):
+    answers = rel.preferred_hand(world(facing=facing), "ag", pos(0.5, 0.6, 1.0), Var(0))
+    assert answers[0][2] == hand
+    ahead = rel.preferred_hand(world(), Var(0), pos(2.0, 0.0, 1.0), Var(1))
+    assert ahead[0][::2] == ("ag", "right_hand")
+
+
+def test_another_agent_is_an_error(rel):
+    with pytest.raises(
+        RelationError, match=r"argument 1 \(Agent\) must be the agent `ag`, not `bo`"
+    ):
+        rel.preferred_hand(world(), "bo", "block", Var(0))
+
+
+def test_distance_to_walk(rel):
+    w = world(Scene())
+    assert rel.distance_to_walk(w, "ag", pos(0.3, -0.2, 1.0), Var(0))[0][2] == 0.0
+    far = rel.distance_to_walk(w, "ag", pos(4.0, 0.0, 1.0), Var(0))[0][2]
+    assert far == pytest.approx(4.0 - reach.reach_ahead(BODY, "right_hand"))
+
+
+def test_the_frontal_half_space_relation(rel):
+    w = world()
+    assert holds(rel.in_frontal_half_space(w, pos(0.0, 2.0, 1.0), "ag"))  # on the plane
+    assert not holds(rel.in_frontal_half_space(w, pos(-0.5, 0.0, 1.0), "ag"))  # behind
+    assert holds(rel.in_frontal_half_space(world(facing=180.0), pos(-0.5, 0.0, 1.0), Var(0)))
+
+
+# --- under, on top ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("as_mesh", [False, True])
+def test_under_the_table_and_beside_it(rel, as_mesh):
+    w = world(paper_table_scene(as_mesh))
+    assert holds(rel.under(w, "block", "table"))
+    assert not holds(rel.under(w, pos(1.0, 0.5, 0.03), "table"))  # beside the top
+    assert holds(rel.under(w, pos(1.0, 0.0, 0.71), "table"))  # on the underside
+    assert not holds(rel.under(w, pos(1.0, 0.0, 0.75), "table"))  # on the top face
+    assert not holds(rel.under(w, pos(1.0, 0.0, 0.73), "table"))  # inside the top
+    # Asked what is under the table: the block, and not the table itself.
+    assert rel.under(w, Var(0), "table") == [("block", "table")]
+    assert rel.under(w, "block", Var(0)) == [("block", "table")]
+
+
+def test_a_point_under_the_very_edge_of_a_box_is_under(rel):
+    w = world()
+    assert holds(rel.under(w, pos(1.6, 0.0, 0.2), "table"))
+    assert not holds(rel.under(w, pos(1.6001, 0.0, 0.2), "table"))
+
+
+def test_under_a_rotated_box_and_a_tilted_cylinder(rel):
+    board = box("shelf", "board", (1.0, 0.2, 0.02), (0.0, 2.0, 1.0), rpy_deg=(0, 0, 90))
+    pipe = cylinder("pipe", "body", 0.05, 2.0, (2.0, 0.0, 1.5), rpy_deg=(0, 90, 0))
+    w = world(Scene((SceneObject("shelf", (board,)), SceneObject("pipe", (pipe,)))))
+    assert holds(rel.under(w, pos(0.0, 2.45, 0.5), "shelf"))  # along its turned length
+    assert not holds(rel.under(w, pos(0.3, 2.0, 0.5), "shelf"))  # beyond its turned width
+    assert holds(rel.under(w, pos(2.5, 0.0, 1.0), "pipe"))
+    assert not holds(rel.under(w, pos(2.5, 0.2, 1.0), "pipe"))
+
+
+@pytest.mark.parametrize("as_mesh", [False, True])
+def test_on_top_of_the_table(rel, as_mesh):
+    scene = paper_table_scene(as_mesh)
+    cup = SceneObject("cup", (cylinder("cup", "body", 0.04, 0.1, (0.8, 0.2, 0.8)),))
+    w = world(Scene((*scene.objects, cup)))
+    assert holds(rel.on_top_of(w, pos(1.0, 0.0, 0.75), "table"))  # on the face
+    assert not holds(rel.on_top_of(w, pos(1.0, 0.0, 0.80), "table"))  # 5 cm above it
+    assert holds(rel.on_top_of(w, "cup", "table"))
+    assert not holds(rel.on_top_of(w, "block", "table"))  # on the floor under it
+    assert rel.on_top_of(w, Var(0), "table") == [("cup", "table")]
+
+
+# --- in front, left, right ----------------------------------------------------------------
+
+
+def test_in_front_of_the_agent_and_of_the_table_as_the_agent_sees_it(rel):
+    w = world()
+    assert holds(rel.in_front_of(w, pos(0.3, 0.0, 1.0), "ag"))
+    assert not holds(rel.in_front_of(w, pos(-0.3, 0.0, 1.0), "ag"))  # behind
+    assert not holds(rel.in_front_of(w, pos(0.0, 1.0, 1.0), "ag"))  # on the frontal plane
+    # The table's front is the side the agent sees: between it and the table.
+    assert holds(rel.in_front_of(w, pos(0.3, 0.0, 1.0), "table"))
+    assert not holds(rel.in_front_of(w, pos(0.4, 0.0, 1.0), "table"))  # on its near face
+    assert not holds(rel.in_front_of(w, "block", "table"))  # under it
+    assert holds(rel.in_front_of(w, part("head"), "table"))
+    behind = world(at=(2.5, 0.0), facing=180.0)
+    assert holds(rel.in_front_of(behind, pos(1.7, 0.0, 1.0), "table"))
+    assert not holds(rel.in_front_of(behind, pos(0.3, 0.0, 1.0), "table"))
+
+
+@pytest.mark.parametrize(("facing", "left", "right"), [
+    (0.0, (0.0, 1.0, 1.0), (0.0, -1.0, 1.0)),  # facing +x, +y is on the left
+    (180.0, (0.0, -1.0, 1.0), (0.0, 1.0, 1.0)),  # facing −x, +y is on the right
+])  # fmt: skip
+def test_left_and_right_of_the_agent_follow_its_facing(rel, facing, left, right):
+    w = world(facing=facing)
+    assert holds(rel.left_of(w, pos(*left), "ag"))
+    assert not holds(rel.right_of(w, pos(*left), "ag"))
+    assert holds(rel.right_of(w, pos(*right), "ag"))
+    assert not holds(rel.left_of(w, pos(*right), "ag"))
+    ahead = pos(2.0 if facing == 0.0 else -2.0, 0.0, 1.0)
+    assert not holds(rel.left_of(w, ahead, "ag")) and not holds(rel.right_of(w, ahead, "ag"))
+
+
+def test_left_and_right_of_an_object_are_the_agents_as_it_looks_at_it(rel):
+    front, back = world(), world(at=(2.5, 0.0), facing=180.0)
+    assert holds(rel.left_of(front, pos(1.0, 0.7, 1.0), "table"))
+    assert holds(rel.right_of(back, pos(1.0, 0.7, 1.0), "table"))
+    assert not holds(rel.left_of(front, pos(1.0, 0.3, 1.0), "table"))  # over the top
+    assert not holds(rel.left_of(front, "table", "table"))
+
+
+# --- functions ----------------------------------------------------------------------------
+
+
+def test_the_functions_of_rule_1(rel):
+    w = world(at=(0.0, 0.0), facing=90.0)
+    specs = {s.name: s.implementation for s in rel.SPECS if s.kind == "function"}
+    assert values(specs["ground-of"](w, part("pelvis"))) == pytest.approx([0.0, 0.0, 0.0])
+    # Rule 1's objective: the forward axis against the ground direction to the goal.
+    term = Struct("direction-of", (Struct("ground-of", (part("pelvis"),)),
+                                   Struct("ground-of", ("block",))))  # fmt: skip
+    cosine = specs["parallel"](w, Struct("forward-axis-of", (part("pelvis"),)), term)
+    assert cosine == pytest.approx(0.1 / np.hypot(1.0, 0.1))  # facing +y, the block near +x
+    assert specs["distance"](w, pos(0, 0, 0), pos(3, 4, 0)) == pytest.approx(5.0)
+    chain = [
+        str(a) for a in list_items(specs["chain-between"](w, "shoulder", part("right_hand")))[0]
+    ]
+    assert "RightForeArm.flexion" in chain and not any(c.startswith("torso") for c in chain)
+    # A function term where a position is expected is evaluated.
+    assert holds(rel.under(w, Struct("ground-of", ("block",)), "table"))
+    with pytest.raises(RelationError, match=r"`direction-of`: argument 2 \(To\) must be a point"):
+        specs["direction-of"](w, pos(1, 1, 0), pos(1, 1, 0))
+
+
+# --- the planner asks -----------------------------------------------------------------------
+
+RULES = """
+task find-under(Ag, X): ?under(X, table).
+task see(Ag, X): ?within-view-of(X, Ag.eyes).
+task approach(Ag, G): ?position-of(P, Ag.pelvis, within-horizontal-reach(G, Ag.Hand)),
+    happen(walk(Ag, P), [T0, T1]).
+"""
+
+
+def test_the_planner_asks_the_relations_of_its_world(rel):
+    program = compile_text(RULES, "t.rules", use_cache=False)
+    planner = Planner(program, world())
+    assert planner.plan_task("find-under(ag, X)").bindings == {"X": "block"}
+    assert planner.plan_task("see(ag, table)").bindings == {}
+    with pytest.raises(PlanFailed, match=r"\?within-view-of\(block, ag.eyes\) has no answer"):
+        planner.plan_task("see(ag, block)")
+    (walk,) = planner.plan_task("approach(ag, block)").chart
+    assert walk.action.name == "walk"
+    x, y, _ = values(walk.action.args[1])
+    assert abs(y) > 0.4 and 0.0 < x < 1.6  # beside the table, within an arm of the block
+
+
+def test_an_environment_from_the_paper_task_file(rel):
+    task = load_task(Path(__file__).parents[1] / "data" / "tasks" / "paper_table.toml")
+    env = Environment.from_task(task)
+    assert (env.agent, list(env.ground_position), env.facing_deg) == ("agent", [0.0, 0.0], 0.0)
+    w = World(environment=env)
+    assert holds(rel.under(w, "block", "table"))  # cylinder legs, cast through their meshes
+    assert not holds(rel.within_view_of(w, "block", Struct(PART, ("agent", "eyes"))))
+
+
+def test_planning_with_the_relations_but_no_scene_fails_clearly(rel):
+    program = compile_text(RULES, "t.rules", use_cache=False)
+    with pytest.raises(NoSceneError, match="this relation needs a scene"):
+        Planner(program, World()).plan_task("find-under(ag, X)")
