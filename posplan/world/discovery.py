@@ -26,24 +26,24 @@ The algorithm, in world coordinates (metres, z up), for a goal point g:
    else ``k#1``, ``k#2``... in order of its centre (x, then y, then z).
 4. **Free sides.** Horizontal rays leave g every ``step_deg`` degrees, at the heights
    ``ray_heights`` above g (kept under the ceiling's half-space and 1 mm clear of the floor,
-   so that no ray grazes the face g rests on), each with two companions offset sideways by
-   ``clearance_radius`` (the corridor the hand and forearm need). A direction is free when
-   none of them meets a surface within ``reach``. Consecutive free directions form open
-   *sectors*, ordered best first: the one holding (or nearest to) the ``prefer`` direction,
-   else the widest.
+   so that no ray grazes the face g rests on), in corridors ``clearance_radius`` wide on
+   either side; the open directions form sectors, best first towards ``prefer``. The corridor
+   test and the sectors are :mod:`posplan.world.approach`'s; this module casts its rays.
+
+This module holds the entry point :func:`discover` and its result :class:`Discovery` (with
+:class:`Ceiling` and :class:`KeepOut`; :class:`~posplan.world.approach.Sector` is importable
+from here too), the ray caster over the parts, and the slicing of parts into pieces.
 
 Limits: keep-outs are axis-aligned boxes, so a rotated or slanted leg is over-covered, and a
 piece that surrounds g within the band (a frame with stretchers between its legs, a bin's
 connected walls) has no box that leaves g outside: such pieces are listed in
 :attr:`Discovery.surrounding` and give no constraint. The ceiling is flat (the lowest hit over
-the ring), sectors are sampled, not exact, and the free-side test looks only along straight
-horizontal lines from g: an approach from above or a curved path is not considered.
+the ring); the free sides' own limits are in :mod:`posplan.world.approach`.
 """
 
 from __future__ import annotations
 
 import difflib
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -54,7 +54,10 @@ from trimesh.intersections import slice_faces_plane
 
 from posplan.errors import PosplanError
 from posplan.solvers.goals import Box, HalfSpace, Region
+from posplan.world.approach import Sector, free_directions, sectors
 from posplan.world.scene import Part, Scene
+
+__all__ = ["EPS", "Ceiling", "Discovery", "DiscoveryError", "KeepOut", "Sector", "discover"]
 
 #: Distance [m] under which a ray hit counts as the ray's own starting surface, and by which
 #: the band's cutting planes stay off the floor and ceiling (so coplanar faces are cut cleanly).
@@ -92,40 +95,6 @@ class KeepOut:
     bounds: tuple[tuple[float, float, float], tuple[float, float, float]]
     lower: tuple[float, float, float]
     upper: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class Sector:
-    """An open sector of horizontal directions [deg], counter-clockwise from +x, from
-    ``start_deg`` through ``width_deg`` (each sampled free direction covers half a step on
-    either side). Directions point outwards from the goal: the side the hand comes in from.
-    """
-
-    start_deg: float
-    width_deg: float
-
-    @property
-    def end_deg(self) -> float:
-        return (self.start_deg + self.width_deg) % 360.0
-
-    @property
-    def centre_deg(self) -> float:
-        return (self.start_deg + self.width_deg / 2.0) % 360.0
-
-    @property
-    def direction(self) -> tuple[float, float, float]:
-        """The unit vector of the sector's centre (horizontal)."""
-        a = math.radians(self.centre_deg)
-        return (math.cos(a), math.sin(a), 0.0)
-
-    def contains(self, angle_deg: float) -> bool:
-        return (angle_deg - self.start_deg) % 360.0 <= self.width_deg
-
-    def distance_deg(self, angle_deg: float) -> float:
-        """The angle [deg] from ``angle_deg`` to the nearest direction of the sector."""
-        if self.contains(angle_deg):
-            return 0.0
-        return min(_gap(angle_deg, self.start_deg), _gap(angle_deg, self.end_deg))
 
 
 @dataclass(frozen=True)
@@ -236,14 +205,16 @@ def discover(
     # Rays just clear of the floor: a ray grazing the face the point rests on is no test.
     bottom = g[2] if floor is None else max(g[2], min(floor + 1e-3, top))
     heights = sorted({min(max(g[2] + float(h), bottom), top) for h in ray_heights} | {bottom})
-    free = soup.free_directions(g, heights, clearance_radius, reach, step_deg)
-    sectors = _sectors(free, step_deg, prefer_deg)
+    free = free_directions(soup.hits, g, heights, clearance_radius, reach, step_deg)
+    open_sides = sectors(free, step_deg, prefer_deg)
     return Discovery(_t(g), ceiling, floor, tuple(keep_outs), tuple(surrounding),
-                     float(step_deg), tuple(bool(f) for f in free), sectors)  # fmt: skip
+                     float(step_deg), tuple(bool(f) for f in free), open_sides)  # fmt: skip
 
 
 class _Soup:
-    """The kept parts' world meshes as one triangle mesh, with each face's part index."""
+    """The kept parts' world meshes as one triangle mesh, with each face's part index: cast
+    vertically for the ceiling and floor, and horizontally (:meth:`hits`) for the free sides.
+    """
 
     def __init__(self, parts: Sequence[Part]) -> None:
         meshes = [p.world_mesh for p in parts]
@@ -295,21 +266,6 @@ class _Soup:
             return None
         return float(g[2] + direction[2] * dist[k]), int(owner[k])
 
-    def free_directions(self, g: np.ndarray, heights: Sequence[float], corridor: float,
-                        reach: float, step_deg: float) -> np.ndarray:  # fmt: skip
-        """For each direction k · step_deg [deg], whether every ray of its corridor (at each
-        height, centre and ± ``corridor`` sideways) runs ``reach`` [m] without a hit.
-        """
-        n = round(360.0 / step_deg)
-        a = np.radians(np.arange(n) * step_deg)
-        d = np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
-        side = np.column_stack([-np.sin(a), np.cos(a), np.zeros(n)])
-        origins = [np.array([g[0], g[1], z]) + s * side
-                   for z in heights for s in (0.0, -corridor, corridor)]  # fmt: skip
-        dist, _ = self.hits(np.vstack(origins), np.tile(d, (len(origins), 1)))
-        # rays are stacked per (height, offset), n directions each
-        return ~np.any(dist.reshape(len(origins), n) < reach, axis=0)
-
 
 def _pieces(part: Part, g: np.ndarray, lo: float, hi: float, radius: float
             ) -> list[tuple[str, np.ndarray]]:  # fmt: skip
@@ -340,28 +296,6 @@ def _footprint_gap(bounds: np.ndarray, g: np.ndarray) -> float:
     """Horizontal distance [m] from g to the box's footprint (0 when above or below it)."""
     gap = np.maximum(0.0, np.maximum(bounds[0, :2] - g[:2], g[:2] - bounds[1, :2]))
     return float(np.hypot(*gap))
-
-
-def _sectors(free: np.ndarray, step: float, prefer_deg: float | None) -> tuple[Sector, ...]:
-    """Runs of consecutive free directions (wrapping round) as sectors, best first."""
-    if not free.any():
-        return ()
-    if free.all():
-        start = (prefer_deg if prefer_deg is not None else 0.0) - 180.0
-        return (Sector(start % 360.0, 360.0),)
-    first = int(np.argmin(free))  # start at a blocked direction: no run wraps past it
-    out, k = [], 0
-    for is_free, run in itertools.groupby(np.roll(free, -first)):
-        length = len(list(run))
-        if is_free:
-            out.append(Sector(((first + k) * step - step / 2.0) % 360.0, length * step))
-        k += length
-    if prefer_deg is None:
-        out.sort(key=lambda s: (-s.width_deg, s.centre_deg))
-    else:
-        p = prefer_deg
-        out.sort(key=lambda s: (s.distance_deg(p), _gap(p, s.centre_deg), -s.width_deg))
-    return tuple(out)
 
 
 def _kept_parts(scene: Scene, ignore: Sequence[str]) -> list[Part]:
@@ -405,12 +339,6 @@ def _direction_deg(value: Sequence[float]) -> float:
             f"non-zero x or y, got {value!r}"
         )
     return math.degrees(math.atan2(v[1], v[0])) % 360.0
-
-
-def _gap(a: float, b: float) -> float:
-    """The unsigned angle [deg] between two directions."""
-    d = (a - b) % 360.0
-    return min(d, 360.0 - d)
 
 
 def _t(v: np.ndarray) -> tuple[float, float, float]:

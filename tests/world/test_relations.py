@@ -1,68 +1,29 @@
 """The spatial relations of paper Table 5 and §3.2 as the planner's world answers them, on
-hand-built scenes: seeing, reaching, under, on top, in front, left and right, walking.
+hand-built scenes: registration, seeing, reaching, where to stand, walking, the functions of
+Rule 1, and the planner asking them (under, on top, in front, left and right are in
+``test_relations_places.py``).
 """
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.relations import BODY, holds, panel_scene, part, pos, values, world
 
 from posplan.body import build_body
 from posplan.compiler import check_rules
 from posplan.compiler.compile import compile_text
-from posplan.compiler.terms import PART, Struct, Var, list_items, make_list
+from posplan.compiler.terms import PART, Struct, Var, list_items
 from posplan.planner.plan import PlanFailed, Planner
 from posplan.planner.world import World
 from posplan.plugins import plugins
 from posplan.world import reach
 from posplan.world.arguments import RelationError
 from posplan.world.environment import Environment, NoSceneError
-from posplan.world.scene import Scene, SceneObject, box, cylinder, paper_table_scene
+from posplan.world.scene import Scene, SceneObject, box, paper_table_scene
 from posplan.world.taskfile import load_task
-
-BODY = build_body()
-
-
-@pytest.fixture(scope="module")
-def rel():
-    """The relations, registered for these tests (importing them registers them), and the
-    registry back as it was afterwards, so that other tests see no stray plug-ins.
-    """
-    module = importlib.import_module("posplan.world.relations")
-    module.register_world_relations()
-    yield module
-    plugins.reset()
-
-
-def world(scene: Scene | None = None, at=(0.0, 0.0), facing: float = 0.0) -> World:
-    env = Environment.standing(scene or paper_table_scene(), BODY, "ag", at, facing)
-    return World(environment=env)
-
-
-def part(name) -> Struct:
-    return Struct(PART, ("ag", name))
-
-
-def pos(*xyz: float):
-    return make_list(list(xyz))
-
-
-def values(term) -> list[float]:
-    return list_items(term)[0]
-
-
-def holds(answers) -> bool:
-    return len(answers) > 0
-
-
-def panel_scene(thickness: float = 0.002) -> Scene:
-    """A 2 mm panel standing 1 m in front of the agent, 1.2–2.0 m high."""
-    panel = box("panel", "board", (thickness, 1.0, 0.8), (1.0, 0.0, 1.6))
-    return Scene((SceneObject("panel", (panel,)),))
-
 
 # --- registration -------------------------------------------------------------------------
 
@@ -267,90 +228,6 @@ def test_the_frontal_half_space_relation(rel):
     assert holds(rel.in_frontal_half_space(w, pos(0.0, 2.0, 1.0), "ag"))  # on the plane
     assert not holds(rel.in_frontal_half_space(w, pos(-0.5, 0.0, 1.0), "ag"))  # behind
     assert holds(rel.in_frontal_half_space(world(facing=180.0), pos(-0.5, 0.0, 1.0), Var(0)))
-
-
-# --- under, on top ------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize("as_mesh", [False, True])
-def test_under_the_table_and_beside_it(rel, as_mesh):
-    w = world(paper_table_scene(as_mesh))
-    assert holds(rel.under(w, "block", "table"))
-    assert not holds(rel.under(w, pos(1.0, 0.5, 0.03), "table"))  # beside the top
-    assert holds(rel.under(w, pos(1.0, 0.0, 0.71), "table"))  # on the underside
-    assert not holds(rel.under(w, pos(1.0, 0.0, 0.75), "table"))  # on the top face
-    assert not holds(rel.under(w, pos(1.0, 0.0, 0.73), "table"))  # inside the top
-    # Asked what is under the table: the block, and not the table itself.
-    assert rel.under(w, Var(0), "table") == [("block", "table")]
-    assert rel.under(w, "block", Var(0)) == [("block", "table")]
-
-
-def test_a_point_under_the_very_edge_of_a_box_is_under(rel):
-    w = world()
-    assert holds(rel.under(w, pos(1.6, 0.0, 0.2), "table"))
-    assert not holds(rel.under(w, pos(1.6001, 0.0, 0.2), "table"))
-
-
-def test_under_a_rotated_box_and_a_tilted_cylinder(rel):
-    board = box("shelf", "board", (1.0, 0.2, 0.02), (0.0, 2.0, 1.0), rpy_deg=(0, 0, 90))
-    pipe = cylinder("pipe", "body", 0.05, 2.0, (2.0, 0.0, 1.5), rpy_deg=(0, 90, 0))
-    w = world(Scene((SceneObject("shelf", (board,)), SceneObject("pipe", (pipe,)))))
-    assert holds(rel.under(w, pos(0.0, 2.45, 0.5), "shelf"))  # along its turned length
-    assert not holds(rel.under(w, pos(0.3, 2.0, 0.5), "shelf"))  # beyond its turned width
-    assert holds(rel.under(w, pos(2.5, 0.0, 1.0), "pipe"))
-    assert not holds(rel.under(w, pos(2.5, 0.2, 1.0), "pipe"))
-
-
-@pytest.mark.parametrize("as_mesh", [False, True])
-def test_on_top_of_the_table(rel, as_mesh):
-    scene = paper_table_scene(as_mesh)
-    cup = SceneObject("cup", (cylinder("cup", "body", 0.04, 0.1, (0.8, 0.2, 0.8)),))
-    w = world(Scene((*scene.objects, cup)))
-    assert holds(rel.on_top_of(w, pos(1.0, 0.0, 0.75), "table"))  # on the face
-    assert not holds(rel.on_top_of(w, pos(1.0, 0.0, 0.80), "table"))  # 5 cm above it
-    assert holds(rel.on_top_of(w, "cup", "table"))
-    assert not holds(rel.on_top_of(w, "block", "table"))  # on the floor under it
-    assert rel.on_top_of(w, Var(0), "table") == [("cup", "table")]
-
-
-# --- in front, left, right ----------------------------------------------------------------
-
-
-def test_in_front_of_the_agent_and_of_the_table_as_the_agent_sees_it(rel):
-    w = world()
-    assert holds(rel.in_front_of(w, pos(0.3, 0.0, 1.0), "ag"))
-    assert not holds(rel.in_front_of(w, pos(-0.3, 0.0, 1.0), "ag"))  # behind
-    assert not holds(rel.in_front_of(w, pos(0.0, 1.0, 1.0), "ag"))  # on the frontal plane
-    # The table's front is the side the agent sees: between it and the table.
-    assert holds(rel.in_front_of(w, pos(0.3, 0.0, 1.0), "table"))
-    assert not holds(rel.in_front_of(w, pos(0.4, 0.0, 1.0), "table"))  # on its near face
-    assert not holds(rel.in_front_of(w, "block", "table"))  # under it
-    assert holds(rel.in_front_of(w, part("head"), "table"))
-    behind = world(at=(2.5, 0.0), facing=180.0)
-    assert holds(rel.in_front_of(behind, pos(1.7, 0.0, 1.0), "table"))
-    assert not holds(rel.in_front_of(behind, pos(0.3, 0.0, 1.0), "table"))
-
-
-@pytest.mark.parametrize(("facing", "left", "right"), [
-    (0.0, (0.0, 1.0, 1.0), (0.0, -1.0, 1.0)),  # facing +x, +y is on the left
-    (180.0, (0.0, -1.0, 1.0), (0.0, 1.0, 1.0)),  # facing −x, +y is on the right
-])  # fmt: skip
-def test_left_and_right_of_the_agent_follow_its_facing(rel, facing, left, right):
-    w = world(facing=facing)
-    assert holds(rel.left_of(w, pos(*left), "ag"))
-    assert not holds(rel.right_of(w, pos(*left), "ag"))
-    assert holds(rel.right_of(w, pos(*right), "ag"))
-    assert not holds(rel.left_of(w, pos(*right), "ag"))
-    ahead = pos(2.0 if facing == 0.0 else -2.0, 0.0, 1.0)
-    assert not holds(rel.left_of(w, ahead, "ag")) and not holds(rel.right_of(w, ahead, "ag"))
-
-
-def test_left_and_right_of_an_object_are_the_agents_as_it_looks_at_it(rel):
-    front, back = world(), world(at=(2.5, 0.0), facing=180.0)
-    assert holds(rel.left_of(front, pos(1.0, 0.7, 1.0), "table"))
-    assert holds(rel.right_of(back, pos(1.0, 0.7, 1.0), "table"))
-    assert not holds(rel.left_of(front, pos(1.0, 0.3, 1.0), "table"))  # over the top
-    assert not holds(rel.left_of(front, "table", "table"))
 
 
 # --- functions ----------------------------------------------------------------------------

@@ -1,0 +1,34 @@
+"""Writing task files for the task-file tests: the paper's task, edited one mistake at a time,
+beside the rule file it names.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from posplan.world.taskfile import TaskError, load_task
+
+TASKS = Path(__file__).resolve().parents[1] / "data" / "tasks"
+PAPER = (TASKS / "paper_table.toml").read_text(encoding="utf-8")
+
+
+def write_task(folder: Path, text: str, name: str = "task.toml") -> Path:
+    """``text`` as a task file in ``folder``, beside the rule file the paper's task names."""
+    shutil.copy(TASKS / "paper_table.rules", folder / "paper_table.rules")
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def paper_with(old: str, new: str) -> str:
+    assert old in PAPER, old
+    return PAPER.replace(old, new, 1)
+
+
+def error_of(path: Path) -> TaskError:
+    with pytest.raises(TaskError) as info:
+        load_task(path)
+    return info.value
