@@ -72,6 +72,16 @@ class Part:
                                 for sz in (-1, 1)]) * half  # fmt: skip
             world = corners @ self.pose[:3, :3].T + self.pose[:3, 3]
             return np.array([world.min(axis=0), world.max(axis=0)])
+        centre = self.pose[:3, 3]
+        if self.kind == "sphere":
+            return np.array([centre - self.size[0], centre + self.size[0]])
+        if self.kind == "cylinder":
+            # Along world axis i the cylinder reaches h/2 |a_i| + r √(1 − a_i²) from its
+            # centre, a being its axis (no need to tessellate it for its box).
+            radius, height = self.size
+            axis = self.pose[:3, 2]
+            reach = height / 2.0 * np.abs(axis) + radius * np.sqrt(np.clip(1.0 - axis**2, 0, 1))
+            return np.array([centre - reach, centre + reach])
         return np.asarray(self.world_mesh.bounds, dtype=float)
 
 

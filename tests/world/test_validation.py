@@ -111,3 +111,19 @@ def test_non_convex_mesh_keeps_its_notch_free():
     into_arm = SceneObject("cube", (box("cube", "body", (0.2, 0.2, 0.2), (0.19, 0.3, 0.1)),))
     found = first_overlap(Scene((u, into_arm)))
     assert found is not None and found[2] == pytest.approx(0.01, abs=2e-3)
+
+
+def test_cylinder_and_sphere_boxes_are_exact_without_their_meshes() -> None:
+    import numpy as np
+
+    from posplan.world.scene import cylinder, sphere
+
+    for rpy in [(0, 0, 0), (90, 0, 0), (30, 40, 10)]:
+        part = cylinder("o", "c", 0.1, 0.5, (1.0, 2.0, 3.0), rpy)
+        # The tessellated mesh lies inside the exact box and touches it within a facet.
+        mesh_box = np.asarray(part.world_mesh.bounds)
+        assert np.all(mesh_box[0] >= part.bounds[0] - 1e-9)
+        assert np.all(mesh_box[1] <= part.bounds[1] + 1e-9)
+        assert np.allclose(mesh_box, part.bounds, atol=0.1 * (1 - np.cos(np.pi / 48)) + 1e-9)
+    ball = sphere("o", "s", 0.2, (0.0, 0.0, 1.0))
+    assert np.allclose(ball.bounds, [[-0.2, -0.2, 0.8], [0.2, 0.2, 1.2]])
