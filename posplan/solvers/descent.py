@@ -74,6 +74,10 @@ def met(pot: Potentials, terms: list[TermValue]) -> bool:
         elif term.name == "balance":
             if np.any(term.r / hard > 5e-7):
                 return False
+        elif term.name == "joint limits":
+            # The pelvis kept upright when rooted at a foot: the judge allows 1e-9 rad.
+            if np.any(term.r / hard > 5e-10):
+                return False
         elif np.any(term.r / hard > 0.5 * tolerance.get(term.name, 1e-4)):
             return False
     return True

@@ -1,0 +1,162 @@
+"""The values the discrete search tries, in comfort order (paper §3.2, Table 5, figures 4–6).
+
+The ground position comes first ("feet first"): one candidate per approach direction inside
+the open sectors collision discovery found, at distances that put the goal within the
+horizontal reach of the hand, the comfortable distance first and the least walking first
+(Table 5's priorities: horizontal and comfortable reach before frontal orientation, minimum
+walking). The forward orientation comes next: facing the goal (the frontal orientation),
+then turned about the vertical in growing steps, as the paper's figures 4–5 turn the body so
+that the head clears the table. The pelvis height and the torso vector are the positioner's,
+which starts from the seeds of :func:`crouched` (figure 6: squat and bend for a low goal).
+
+Lengths are metres, angles degrees unless named ``_rad``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import atan2, cos, degrees, hypot, radians, sin, sqrt
+
+import numpy as np
+
+from posplan.body import Body, Pose
+from posplan.body.balance import sole_corners
+from posplan.world.discovery import Discovery
+from posplan.world.reach import arm_length, neutral_point, side_of
+from posplan.world.scene import Scene
+
+#: The turns about the vertical tried after facing the goal [deg] (figures 4–5).
+TURNS_DEG = (0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0)
+#: Approach directions tried inside an open sector, relative to its middle [deg].
+SPREAD_DEG = (0.0, 15.0, -15.0, 30.0, -30.0)
+#: How far inside a sector's edge an approach direction keeps [deg].
+EDGE_DEG = 5.0
+#: How far from the edge of an overhead part the pelvis stands [m]: the trunk's half-depth
+#: and a little room, so that the standing figure is clear of the part's edge.
+EDGE_ROOM = 0.25
+#: Pelvis-to-goal ground distances [m] tried for a goal below the knees, comfortable first:
+#: a squat or a bend brings the hand about this far ahead of the pelvis.
+LOW_DISTANCES = (0.45, 0.35, 0.55)
+#: How much of the arm may pass under an overhead part, the shoulder staying outside.
+UNDER_SHARE = 0.9
+#: How far above the shoulder's standing height the hand reaches on tiptoe, beyond the arm [m].
+TIPTOE = 0.08
+
+
+@dataclass(frozen=True)
+class GroundCandidate:
+    """A ground position for the pelvis ``position`` [m], the heading that faces the goal
+    ``facing_deg`` [deg], the approach direction from the goal ``approach_deg`` [deg], the
+    walk from where the agent stands ``walk`` [m], and why it cannot work (``""`` if it may).
+    """
+
+    position: tuple[float, float]
+    facing_deg: float
+    approach_deg: float
+    walk: float
+    sector: int
+    distance_rank: int
+    rejected: str = ""
+
+
+def ground_candidates(
+    body: Body,
+    pose: Pose,
+    scene: Scene,
+    goal: np.ndarray,
+    hand: str,
+    discovery: Discovery,
+) -> list[GroundCandidate]:
+    """Every ground position the search considers, in the order it tries them: open sector
+    by sector (best first), then comfortable distance, then least walking. Those that
+    cannot reach are kept with their reason, so that a failure can say why.
+    """
+    start = pose.point("pelvis")[:2]
+    low = goal[2] < 0.5 * float(neutral_point(body, "pelvis")[2])
+    out: list[GroundCandidate] = []
+    for k, sector in enumerate(discovery.sectors):
+        for angle in _directions(sector.start_deg, sector.width_deg):
+            under, part = depth_under(scene, discovery, goal, angle)
+            base = distances(body, hand, goal, low)
+            if under > 0.0:
+                base = tuple(max(d, under + EDGE_ROOM) for d in base)
+            why = ""
+            if under > UNDER_SHARE * arm_length(body, hand):
+                why = (
+                    f"out of horizontal reach from {angle:.0f}°: the goal is {under:.2f} m "
+                    f"under {part}, the arm passes {UNDER_SHARE * arm_length(body, hand):.2f} m"
+                )
+            a = radians(angle)
+            for rank, d in enumerate(dict.fromkeys(round(x, 3) for x in base)):
+                at = (float(goal[0] + d * cos(a)), float(goal[1] + d * sin(a)))
+                walk = float(hypot(at[0] - start[0], at[1] - start[1]))
+                facing = degrees(atan2(goal[1] - at[1], goal[0] - at[0]))
+                out.append(GroundCandidate(at, facing, angle % 360.0, walk, k, rank, why))
+    out.sort(key=lambda c: (c.sector, c.distance_rank, round(c.walk, 6)))
+    return out
+
+
+def _directions(start: float, width: float) -> list[float]:
+    mid = start + width / 2.0
+    half = max(width / 2.0 - EDGE_DEG, 0.0)
+    return [mid + s for s in SPREAD_DEG if abs(s) <= half]
+
+
+def distances(body: Body, hand: str, goal: np.ndarray, low: bool) -> tuple[float, ...]:
+    """Pelvis-to-goal ground distances [m] to try, the comfortable one first."""
+    if low:
+        return LOW_DISTANCES
+    s = neutral_point(body, f"{side_of(hand)}_shoulder") - neutral_point(body, "pelvis")
+    dz = float(goal[2] - neutral_point(body, f"{side_of(hand)}_shoulder")[2])
+    reach = 0.75 * arm_length(body, hand)  # the middle of the comfortable band
+    ahead = s[0] + sqrt(max(reach**2 - dz**2 - s[1] ** 2, 0.0))
+    return tuple(max(float(ahead) + d, 0.15) for d in (0.0, -0.1, 0.1))
+
+
+def depth_under(
+    scene: Scene, discovery: Discovery, goal: np.ndarray, angle_deg: float
+) -> tuple[float, str]:
+    """How far [m] the goal lies under the overhead part along the approach direction
+    ``angle_deg`` (the ray's exit from the part's footprint), and the part's key; 0 in the
+    open.
+    """
+    if discovery.ceiling is None:
+        return 0.0, ""
+    key = discovery.ceiling.part
+    part = next(p for p in scene.parts if p.key == key)
+    lo, hi = part.bounds[0, :2], part.bounds[1, :2]
+    d = np.array([cos(radians(angle_deg)), sin(radians(angle_deg))])
+    exits = [
+        ((hi[i] if d[i] > 0 else lo[i]) - goal[i]) / d[i] for i in range(2) if abs(d[i]) > 1e-9
+    ]
+    return max(min(exits), 0.0), key
+
+
+def vertical_shortfall(body: Body, hand: str, goal: np.ndarray) -> float:
+    """How far [m] the goal lies above the highest point the hand reaches on tiptoe."""
+    shoulder = neutral_point(body, f"{side_of(hand)}_shoulder")
+    return float(goal[2] - (shoulder[2] + arm_length(body, hand) + TIPTOE))
+
+
+def crouched(body: Body, q: np.ndarray, knee_rad: float, torso_rad: float) -> np.ndarray:
+    """A seed posture from ``q`` with the knees bent ``knee_rad`` (the ankles and hips
+    sharing the bend so that the feet stay flat) and the torso flexed ``torso_rad`` [rad],
+    the root moved so that the soles stay where they were.
+    """
+    i = body.param_index
+    out = np.array(q, dtype=float)
+    before = _soles(Pose(body, out, hands=False))
+    for s in ("Left", "Right"):
+        ankle = min(knee_rad / 2.0, 0.95 * body.upper[i[f"{s}Foot.dorsiflexion"]])
+        out[i[f"{s}UpLeg.flexion"]] = knee_rad - ankle
+        out[i[f"{s}Leg.flexion"]] = knee_rad
+        out[i[f"{s}Foot.dorsiflexion"]] = ankle
+    out[i["torso.flexion"]] = torso_rad
+    shift = before.mean(axis=0) - _soles(Pose(body, out, hands=False)).mean(axis=0)
+    for axis, name in enumerate(("Hips.x", "Hips.y", "Hips.z")):
+        out[i[name]] += shift[axis]
+    return out
+
+
+def _soles(pose: Pose) -> np.ndarray:
+    return np.vstack([sole_corners(pose, "left"), sole_corners(pose, "right")])

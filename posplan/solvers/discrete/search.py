@@ -1,0 +1,324 @@
+"""The paper's constraint solver as a discrete search (paper §3.2, Table 5, figures 4–6).
+
+"The global placement of the reachable region ... is a function of" four control parameters:
+the ground position of the body, its forward orientation about the vertical, the pelvis height
+and the torso vector. :func:`place_for_reach` binds them in dependency order, feet first:
+
+1. the ground position, from the open sides collision discovery found around the goal, at
+   distances that put the goal within the hand's horizontal reach, the comfortable distance
+   and the least walking first (:mod:`posplan.solvers.discrete.candidates`);
+2. the forward orientation, facing the goal first (the frontal orientation), then turned
+   about the vertical in growing steps when the head or the upper body collides, keeping the
+   ground position (figures 4–5);
+3. and 4. the pelvis height and the torso vector, from the positioner, which starts from a
+   bent or a squatting seed for a low goal (figure 6) and meets the hand goal under the
+   discovered regions, the head's clearance from the scene, the fixed feet, the balance and
+   the joint limits.
+
+Each posture the positioner returns is checked against the whole figure's capsules
+(:meth:`~posplan.world.collision.SceneGeometry.collision_free`). The search is a generator,
+so that a planner can take the first placement and come back for the next when a later step
+fails. Lengths are metres, angles degrees unless named ``_rad``.
+
+Profiles: ``weak-waist`` ("bending avoided as much as possible", §2.2) keeps the torso's
+flexion within its comfortable range and seeds a squat, so the figure lowers the pelvis
+instead of bending.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from posplan.body import Body, Pose
+from posplan.body.control import head_radius_of
+from posplan.body.geometry import capsules
+from posplan.errors import PosplanError
+from posplan.solvers.backend import Positioner
+from posplan.solvers.placement import Placement
+from posplan.solvers.problem import (
+    Balance,
+    Clearance,
+    FeetFixed,
+    JointLimits,
+    PlacementProblem,
+    PointGoal,
+    placement_problem,
+)
+from posplan.solvers.registry import positioner as make_positioner
+from posplan.world.discovery import Discovery, discover
+from posplan.world.environment import Environment
+from posplan.world.reach import HANDS, within_horizontal_reach
+
+from .candidates import (
+    TURNS_DEG,
+    GroundCandidate,
+    crouched,
+    ground_candidates,
+    vertical_shortfall,
+)
+
+#: How close [m] the figure's capsules may come to the scene in an accepted placement.
+SAFETY = 0.005
+#: How far [m] the head and shoulders keep from the scene inside the positioner.
+HEAD_MARGIN = 0.02
+#: The hand's tolerance at the goal [m].
+HAND_TOLERANCE = 5e-3
+#: Options of the built-in positioners for the search: few restarts, since the search itself
+#: tries other seeds and candidates (a fixed random seed keeps it deterministic).
+SEARCH_OPTIONS = {"scipy-ik": {"restarts": 4, "polish": False, "seed": 0}}
+#: Seeds for a goal below half the pelvis's standing height: (name, knee flexion, torso
+#: flexion) [rad]. The figure bends first (§2.2 rule 6), then squats and bends.
+LOW_SEEDS = (("bend", 0.3, 1.2), ("squat and bend", 1.6, 0.6))
+#: What ``weak-waist`` tries before those: a squat with the torso held in its comfortable
+#: range ("bending avoided as much as possible": where a squat cannot reach, it bends).
+WEAK_WAIST_SEED = ("squat", 2.0, 0.15)
+#: Segments whose collision turns the body rather than lowering it (figures 4–5).
+UPPER_BODY = ("trunk_", "neck", "head", "left_clavicle", "right_clavicle", "left_upper_arm",
+              "right_upper_arm")  # fmt: skip
+PROFILES = (None, "weak-waist")
+
+
+class NoPlacementError(PosplanError):
+    """No body placement reaches the goal: the message names the reach constraint and why
+    each kind of candidate was rejected.
+    """
+
+
+@dataclass(frozen=True)
+class BodyPlacement:
+    """One answer of the search: the four control parameters and the posture.
+
+    ``position`` the body's ground position (x, y) [m] (the standing pelvis's ground point,
+    where the feet are placed); ``facing_deg`` the heading about +z
+    [deg]; ``pelvis_height`` [m]; ``torso_vector`` (3,) unit, pelvis to neck; ``q`` the
+    posture; ``placement`` the positioner's judged answer; ``discovered`` the names of the
+    constraints collision discovery added; ``rank`` how many postures were tried before
+    this one (0 for the first try); ``rejected`` why each earlier try failed; ``seed`` the
+    name of the seed posture the positioner started from.
+    """
+
+    position: tuple[float, float]
+    facing_deg: float
+    pelvis_height: float
+    torso_vector: tuple[float, float, float]
+    q: np.ndarray
+    placement: Placement
+    discovered: tuple[str, ...]
+    rank: int
+    rejected: tuple[str, ...]
+    seed: str = ""
+
+    def pose(self) -> Pose:
+        return self.placement.pose()
+
+
+def place_for_reach(
+    env: Environment,
+    goal: Sequence[float],
+    hand: str = "right_hand",
+    *,
+    positioner: str | Positioner = "scipy-ik",
+    discovery: Discovery | None = None,
+    profile: str | None = None,
+    target: str | None = None,
+    max_candidates: int = 40,
+) -> Iterator[BodyPlacement]:
+    """Yield body placements that bring ``hand`` to ``goal`` (3,) [m], best first.
+
+    ``positioner`` is a registry name or an instance; ``discovery`` the goal's collision
+    discovery (computed here when None); ``profile`` None or ``"weak-waist"``; ``target`` the
+    object the hand goes to (left out of every collision test; found from the goal point when
+    None); ``max_candidates`` bounds the positioner calls. Raises :class:`NoPlacementError`
+    naming the reach constraint when no candidate gives a placement (as a generator, at the
+    first ``next``); after at least one placement, running out of candidates just ends it.
+    """
+    g = np.asarray(goal, dtype=float).reshape(-1)
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise NoPlacementError(
+            f"place_for_reach: goal must be three finite numbers [m], got {goal!r}"
+        )
+    if hand not in HANDS:
+        raise NoPlacementError(
+            f"place_for_reach: hand must be one of {', '.join(HANDS)}, got {hand!r}"
+        )
+    if profile not in PROFILES:
+        raise NoPlacementError(f"place_for_reach: unknown profile {profile!r}; known: weak-waist")
+    body, scene = env.body, env.scene
+    target = _target(env, g) if target is None else target
+    ignore = (target,) if target else ()
+    if discovery is None:
+        prefer = env.ground_position - g[:2]
+        discovery = discover(scene, g, ignore=ignore,
+                             prefer=prefer if np.hypot(*prefer) > 1e-6 else None)  # fmt: skip
+    solver = (
+        make_positioner(positioner, **SEARCH_OPTIONS.get(positioner, {}))
+        if isinstance(positioner, str)
+        else positioner
+    )
+    regions = discovery.constraints(hand)
+    discovered = tuple(r.name for r in regions)
+    clearance = _head_clearance(env, ignore)
+    rejected: list[str] = []
+    reach_only = True
+    tries = 0
+    found = False
+    short = vertical_shortfall(body, hand, g)
+    if short > 0:
+        raise NoPlacementError(
+            f"no body placement reaches ({g[0]:.2f}, {g[1]:.2f}, {g[2]:.2f}) with the {hand}: "
+            f"vertical reach: the goal is {short:.2f} m above the highest the hand reaches"
+        )
+    candidates = ground_candidates(body, env.pose, scene, g, hand, discovery)
+    if not candidates:
+        rejected.append("collision discovery found no open side around the goal")
+    for cand in candidates:
+        if cand.rejected:
+            rejected.append(cand.rejected)
+            continue
+        standing = env.moved(cand.position, cand.facing_deg)
+        if not within_horizontal_reach(body, standing.pose, hand, g, "toes"):
+            rejected.append(f"out of horizontal reach at {_at(cand)}")
+            continue
+        hits = env.geometry.colliding_parts(standing.pose, margin=0.0, ignore=ignore)
+        if hits:
+            rejected.append(f"standing at {_at(cand)} the {hits[0].segment} is in {hits[0].part}")
+            continue
+        reach_only = False
+        for seed_name, knee, torso, guarded, held in _stages(body, g, profile):
+            for turn in TURNS_DEG:
+                if tries >= max_candidates:
+                    break
+                tries += 1
+                facing = cand.facing_deg + turn
+                q0 = env.moved(cand.position, facing).q
+                seed = crouched(body, q0, knee, torso) if knee or torso else q0
+                extra = clearance if guarded else []
+                problem = _problem(body, g, hand, seed, regions, extra, held)
+                answer = solver.solve(problem)
+                where = f"at {_at(cand)} facing {facing:.0f}° from a {seed_name} seed"
+                if not answer.ok:
+                    rejected.append(f"{where}: {answer.message}")
+                    # A hand that cannot reach turns the body only when the head held it back
+                    # (figures 4–5); any other failure is this seed's, whatever the heading.
+                    head = any(c.name in answer.failed + answer.blocking for c in extra)
+                    if answer.failed[0] == hand and not head:
+                        break
+                    continue
+                pose = answer.pose()
+                contacts = env.geometry.colliding_parts(pose, margin=SAFETY, ignore=ignore)
+                if contacts:
+                    c = contacts[0]
+                    upper = c.segment.startswith(UPPER_BODY)
+                    kind = "head/upper-body collision" if upper else "collision"
+                    rejected.append(f"{where}: {kind}: {c.segment} in {c.part}")
+                    if not upper:
+                        break
+                    continue
+                found = True
+                yield _answer(cand, answer, pose, facing, discovered, tries - 1, rejected,
+                              seed_name)  # fmt: skip
+                rejected = list(rejected) + [f"{where}: taken before"]
+        if tries >= max_candidates:
+            rejected.append(f"stopped after {max_candidates} positioner calls")
+            break
+    if not found:
+        what = "horizontal reach" if reach_only else "reach"
+        detail = "; ".join(dict.fromkeys(rejected)) or "no candidate"
+        raise NoPlacementError(
+            f"no body placement reaches ({g[0]:.2f}, {g[1]:.2f}, {g[2]:.2f}) with the {hand}: "
+            f"{what}: {detail}"
+        )
+
+
+def _at(c: GroundCandidate) -> str:
+    return f"({c.position[0]:.2f}, {c.position[1]:.2f})"
+
+
+def _stages(body: Body, goal: np.ndarray, profile: str | None):
+    """(seed name, knee [rad], torso [rad], head guarded, torso held comfortable) in the
+    order the search tries them: each seed first without the head's clearance (a collision
+    then turns the body, as in figures 4–5), then with it, lowered most first (the
+    positioner keeps the head out while it squats and bends, figure 6). ``weak-waist``
+    puts its squat, the torso held, before all of them.
+    """
+    pelvis = float(body.neutral_positions[0][2])
+    seeds = LOW_SEEDS if goal[2] < 0.5 * pelvis else (("standing", 0.0, 0.0),)
+    # Guarded, the most lowered seed first: the head's clearance is what the bend failed on.
+    out = [(*s, False, False) for s in seeds] + [(*s, True, False) for s in reversed(seeds)]
+    if profile == "weak-waist":
+        out.insert(0, (*WEAK_WAIST_SEED, False, True))
+    return out
+
+
+def _target(env: Environment, goal: np.ndarray) -> str | None:
+    """The object whose box holds the goal point (the one the hand goes to), if any."""
+    for obj in env.scene.objects:
+        for p in obj.parts:
+            if np.all(goal >= p.bounds[0] - 1e-6) and np.all(goal <= p.bounds[1] + 1e-6):
+                return obj.name
+    return None
+
+
+def _head_clearance(env: Environment, ignore: tuple[str, ...]) -> list[Clearance]:
+    """The head and the shoulders kept clear of the scene (their capsules' radii)."""
+    radius = {c.name: c.radius for c in capsules(env.body)}
+    names = ("head", "neck", "left_shoulder", "right_shoulder")
+    radii = (head_radius_of(env.body), radius["neck"], radius["left_clavicle"],
+             radius["right_clavicle"])  # fmt: skip
+    field = env.geometry.point_distance_field(ignore=ignore)
+    return [Clearance("head clear", field, names, tuple(float(r) for r in radii), HEAD_MARGIN)]
+
+
+def _problem(
+    body: Body,
+    goal: np.ndarray,
+    hand: str,
+    seed: np.ndarray,
+    regions: list,
+    clearance: list[Clearance],
+    torso_held: bool,
+) -> PlacementProblem:
+    problem = placement_problem(
+        body,
+        [PointGoal(hand, tuple(map(float, goal)), pivot="toes", tolerance=HAND_TOLERANCE)],
+        [FeetFixed(), Balance(), JointLimits(), *regions, *clearance],
+        seed=seed,
+    )
+    if not torso_held:
+        return problem
+    # Bending avoided: the torso's flexion keeps to its comfortable range, so lowering the
+    # hand has to come from the legs. (The pelvis's pitch is not bounded: with the chain
+    # rooted at the feet it follows from the legs, and a deep squat tips it.)
+    lower, upper = problem.lower.copy(), problem.upper.copy()
+    k = body.param_index["torso.flexion"]
+    if k in problem.active:
+        j = problem.active.index(k)
+        lower[j] = max(lower[j], body.comfort_lower[k])
+        upper[j] = min(upper[j], body.comfort_upper[k])
+    seed = problem.seed.copy()
+    seed[list(problem.active)] = np.clip(seed[list(problem.active)], lower, upper)
+    for a in (lower, upper, seed):
+        a.setflags(write=False)
+    return replace(problem, lower=lower, upper=upper, seed=seed)
+
+
+def _answer(cand, answer, pose, facing, discovered, rank, rejected, seed_name) -> BodyPlacement:
+    pelvis, neck = pose.point("pelvis"), pose.point("neck")
+    torso = (neck - pelvis) / np.linalg.norm(neck - pelvis)
+    q = answer.posture.copy()
+    q.setflags(write=False)
+    return BodyPlacement(
+        cand.position,
+        float(facing),
+        float(pelvis[2]),
+        (float(torso[0]), float(torso[1]), float(torso[2])),
+        q,
+        answer,
+        discovered,
+        rank,
+        tuple(rejected),
+        seed_name,
+    )

@@ -1,0 +1,156 @@
+"""The discrete search over the four control parameters (paper §3.2, figures 4–6, Table 5)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from posplan.body import build_body
+from posplan.body.balance import balance_of, sole_corners
+from posplan.solvers.discrete import NoPlacementError, place_for_reach
+from posplan.world.environment import Environment
+from posplan.world.scene import Scene, SceneObject, box
+from posplan.world.taskfile import load_task
+
+TASK = Path(__file__).parents[1] / "data" / "tasks" / "paper_table.toml"
+BODY = build_body()
+BLOCK = np.array([1.0, 0.1, 0.03])  # the block's centre in the task file [m]
+
+
+def paper_env() -> Environment:
+    return Environment.from_task(load_task(TASK), BODY)
+
+
+def open_floor_env() -> Environment:
+    block = SceneObject("block", (box("block", "body", (0.06, 0.06, 0.06), (0.6, 0.0, 0.03)),))
+    return Environment.standing(Scene((block,)), BODY)
+
+
+@pytest.fixture(scope="module")
+def first():
+    return next(place_for_reach(paper_env(), BLOCK))
+
+
+def test_the_hand_reaches_the_block_under_the_table(first) -> None:
+    pose = first.pose()
+    assert np.linalg.norm(pose.point("right_hand") - BLOCK) <= 0.01
+    assert first.placement.ok
+    # Under the top and clear of the legs, as collision discovery asked.
+    assert "under table.top" in first.discovered
+    assert {f"clear of table.leg{i}" for i in range(1, 5)} <= set(first.discovered)
+
+
+def test_no_body_part_is_inside_the_table(first) -> None:
+    env = paper_env()
+    pose = first.pose()
+    assert env.geometry.collision_free(pose, margin=0.0, ignore=("block",))
+    # Only the block is allowed near the hand: without ignoring it the hand touches it.
+    hits = env.geometry.colliding_parts(pose, margin=0.0)
+    assert all(h.part.startswith("block") for h in hits)
+
+
+def test_feet_on_the_ground_balanced_and_within_limits(first) -> None:
+    pose = first.pose()
+    soles = np.vstack([sole_corners(pose, "left"), sole_corners(pose, "right")])
+    assert np.allclose(soles[:, 2], 0.0, atol=2e-3)
+    assert balance_of(pose).balanced
+    q = first.q
+    assert np.all(q >= BODY.lower - 1e-6) and np.all(q <= BODY.upper + 1e-6)
+
+
+def test_the_body_stands_on_a_side_the_hand_fits_in_from(first) -> None:
+    # Outside the table's footprint (x 0.4..1.6, y -0.4..0.4), on a long side: from the
+    # short side nearest the agent the block is too deep under the top for the arm.
+    x, y = first.position
+    assert not (0.4 - 0.1 < x < 1.6 + 0.1 and -0.4 - 0.1 < y < 0.4 + 0.1)
+    assert abs(y) > 0.4
+    assert any("under table.top" in r and "out of horizontal reach" in r for r in first.rejected)
+    # Squatting and bending (figure 6): the pelvis well below standing, the torso forward.
+    assert first.pelvis_height < 0.6
+    assert first.torso_vector[2] < 0.8
+
+
+def test_the_body_was_turned_because_the_upper_body_hit_the_table(first) -> None:
+    # Figures 4–5: facing the block at this ground position the upper body collided with
+    # the table, and the search turned the body about the vertical there.
+    here = f"({first.position[0]:.2f}, {first.position[1]:.2f})"
+    hit = [r for r in first.rejected if here in r and "head/upper-body collision" in r]
+    assert hit and any("table.top" in r for r in hit)
+    headings = {r.split("facing ")[1].split("°")[0] for r in hit}
+    assert len(headings) >= 2  # the same ground position, more than one orientation
+    assert first.rank == len([r for r in first.rejected if "facing" in r])
+
+
+def test_the_search_is_deterministic(first) -> None:
+    again = next(place_for_reach(paper_env(), BLOCK))
+    assert np.array_equal(again.q, first.q)
+    assert again.position == first.position and again.facing_deg == first.facing_deg
+    assert again.rejected == first.rejected
+
+
+def _flexions(placement) -> tuple[float, float]:
+    i = BODY.param_index
+    return float(placement.q[i["torso.flexion"]]), float(placement.q[i["RightLeg.flexion"]])
+
+
+def test_on_open_floor_the_figure_bends_and_weak_waist_squats() -> None:
+    goal = (0.6, 0.0, 0.03)
+    bend = next(place_for_reach(open_floor_env(), goal))
+    squat = next(place_for_reach(open_floor_env(), goal, profile="weak-waist"))
+    for p in (bend, squat):
+        assert np.linalg.norm(p.pose().point("right_hand") - np.array(goal)) <= 0.01
+        assert balance_of(p.pose()).balanced
+    torso_b, knee_b = _flexions(bend)
+    torso_s, knee_s = _flexions(squat)
+    # §2.2 rule 6: bending at the pelvis rather than squatting.
+    assert torso_b > 0.8 and knee_b < 0.5
+    # weak-waist: the torso within its comfortable range, the knees take the lowering.
+    assert torso_s <= BODY.comfort_upper[BODY.param_index["torso.flexion"]] + 1e-6
+    assert knee_s > 1.0 and squat.pelvis_height < bend.pelvis_height - 0.3
+
+
+def test_a_goal_above_the_reach_fails_naming_reach() -> None:
+    shelf = SceneObject("shelf", (box("shelf", "board", (0.4, 0.3, 0.02), (0.6, 0.0, 2.5)),))
+    cup = SceneObject("cup", (box("cup", "body", (0.06, 0.06, 0.1), (0.6, 0.0, 2.56)),))
+    env = Environment.standing(Scene((shelf, cup)), BODY)
+    with pytest.raises(NoPlacementError, match="vertical reach: the goal is .* m above"):
+        next(place_for_reach(env, (0.6, 0.0, 2.56)))
+
+
+def test_a_goal_deep_under_a_big_top_fails_naming_horizontal_reach() -> None:
+    top = box("table", "top", (3.0, 3.0, 0.04), (2.0, 0.0, 0.73))
+    legs = [box("table", f"leg{k}", (0.06, 0.06, 0.71), (2.0 + sx * 1.45, sy * 1.45, 0.355))
+            for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)))]  # fmt: skip
+    block = SceneObject("block", (box("block", "body", (0.06, 0.06, 0.06), (2.0, 0.0, 0.03)),))
+    env = Environment.standing(Scene((SceneObject("table", (top, *legs)), block)), BODY)
+    with pytest.raises(NoPlacementError, match=r"horizontal reach: .*m under table\.top"):
+        next(place_for_reach(env, (2.0, 0.0, 0.03)))
+
+
+def test_bad_input_is_named() -> None:
+    env = open_floor_env()
+    with pytest.raises(NoPlacementError, match="goal must be three finite numbers"):
+        next(place_for_reach(env, (0.6, float("nan"), 0.03)))
+    with pytest.raises(NoPlacementError, match="unknown profile 'lazy'"):
+        next(place_for_reach(env, (0.6, 0.0, 0.03), profile="lazy"))
+    with pytest.raises(NoPlacementError, match="hand must be one of"):
+        next(place_for_reach(env, (0.6, 0.0, 0.03), hand="head"))
+
+
+def test_the_planner_can_backtrack_into_the_next_placement() -> None:
+    search = place_for_reach(paper_env(), BLOCK)
+    one, two = next(search), next(search)
+    assert two.rank > one.rank
+    assert (two.position, two.facing_deg) != (one.position, one.facing_deg)
+    assert np.linalg.norm(two.pose().point("right_hand") - BLOCK) <= 0.01
+    assert paper_env().geometry.collision_free(two.pose(), ignore=("block",))
+
+
+@pytest.mark.slow
+def test_weak_waist_squats_first_and_bends_only_where_a_squat_cannot_reach() -> None:
+    placement = next(place_for_reach(paper_env(), BLOCK, profile="weak-waist"))
+    assert any("from a squat seed" in r for r in placement.rejected)
+    assert placement.seed == "squat and bend"
+    assert np.linalg.norm(placement.pose().point("right_hand") - BLOCK) <= 0.01
