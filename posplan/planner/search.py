@@ -179,6 +179,8 @@ class SearchState:
 
     def goal_text(self, goal: Goal) -> str:
         term = deref(goal.term)
+        if goal.kind == "achieved":  # (the condition a rule achieved, its interval's end)
+            term = deref(term[0])
         if goal.kind == "query":
             if type(term) is tuple and term[0] == "holdat" and len(term) == 3:
                 term = term[1]

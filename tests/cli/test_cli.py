@@ -144,9 +144,11 @@ def test_check_stdlib(capsys):
     code, out, err = run(capsys, "check", "--stdlib")
     assert code == 0, err
     assert out.startswith(f"ok: {len(standard)} file(s), ")
+    clauses = int(out.split(", ")[1].split()[0])
     code, out, err = run(capsys, "check", "--stdlib", PAPER)
     assert code == 0, err
-    assert out.startswith(f"ok: {len(standard) + 1} file(s), 2 clause(s), ")
+    # paper.rules adds its two rules to the standard library's clauses.
+    assert out.startswith(f"ok: {len(standard) + 1} file(s), {clauses + 2} clause(s), ")
 
 
 def test_missing_file(tmp_path, capsys):
