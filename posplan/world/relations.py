@@ -33,6 +33,7 @@ from posplan.world.arguments import (
 )
 from posplan.world.environment import Environment, environment_of
 from posplan.world.functions import FUNCTIONS
+from posplan.world.placing import own_parts, position_of, turn_angle
 from posplan.world.vertical import on_top, under_object
 from posplan.world.visibility import in_view_cone
 
@@ -67,11 +68,12 @@ def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = ()) -> 
 def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
     """``within-view-of(Position, Viewer)``: the position is in the view cone of the eyes
     and not occluded. An object is seen when the centre of its bounding box is, its own parts
-    not counting as occluders (they would hide their far side).
+    not counting as occluders (they would hide their far side), nor those of an object whose
+    inside the position is (its centre, as goal-position-of gives it).
     """
     env = environment_of(world, "within-view-of")
-    target, name = _target(env, Param("within-view-of", "Position", 1), goal)
-    ignore = (name,) if name else ()
+    target, _ = _target(env, Param("within-view-of", "Position", 1), goal)
+    ignore = own_parts(env, goal, target)
     views = parts(env, Param("within-view-of", "Viewer", 2), viewer, VIEWERS)
     return [(goal, bound) for _, bound in views if sees(env, target, ignore)]
 
@@ -100,8 +102,9 @@ def within_comfortable_reach(world: Any, goal: Term, part: Term) -> Answers:
             if reach.comfortable_reach(env.body, env.pose, name).contains(target)]  # fmt: skip
 
 
-def position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
-    """``position-of(-Position, Ag.pelvis, Condition)``: pelvis positions [x, y, z] at which
+def standing_position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
+    """``position-of(-Position, Ag.pelvis, Condition)`` for the standing figure (the rest is
+    :func:`posplan.world.placing.position_of`'s): pelvis positions [x, y, z] at which
     ``Condition`` (one of :data:`SOLVABLE`) holds with the figure turned to face the goal,
     the standing figure clear of the scene; the least walking first (Table 5's minimum
     walking), the place where the agent stands when it already holds there. With
@@ -340,6 +343,8 @@ _RELATIONS: tuple[tuple[str, tuple[tuple[str, str | None], ...], Callable[..., A
     ("in-frontal-half-space", (("Position", _P), ("Agent", _A)), in_frontal_half_space),
     ("distance-to-walk", (("Agent", _A), ("Position", _P), ("-Distance", "number")),
      distance_to_walk),
+    ("turn-angle", (("Agent", _A), ("Direction", "direction"), ("Angle", "number")),
+     turn_angle),
 )  # fmt: skip
 _FUNCTION_PARAMS: dict[str, tuple[tuple[str, str | None], ...]] = {
     "ground-of": (("Thing", _T),),

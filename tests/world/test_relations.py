@@ -29,7 +29,8 @@ from posplan.world.taskfile import load_task
 
 
 def test_the_plugins_have_the_prelude_signatures(rel):
-    text = "task t(Ag): ?under(block, table)."
+    # turn-angle is declared by the standard stepping rules, the others by the prelude.
+    text = "import stepping.\ntask t(Ag): ?under(block, table)."
     plugins.reset()  # the prelude's own declarations
     declared = compile_text(text, "t.rules", use_cache=False).signatures
     rel.register_world_relations()
@@ -182,9 +183,9 @@ def test_position_of_answers_where_the_agent_stands_when_it_already_reaches(rel)
     assert rel.position_of(w, pos(5.0, 0.0, 0.93), part("pelvis"), condition) == []
 
 
-def test_position_of_solves_only_for_reach_conditions(rel):
+def test_position_of_names_a_condition_it_does_not_know(rel):
     condition = Struct("within-view-of", ("block", part("eyes")))
-    with pytest.raises(RelationError, match=r"argument 3 \(Condition\) must be within-horiz"):
+    with pytest.raises(RelationError, match=r"argument 3 \(Condition\) must be a condition posi"):
         rel.position_of(world(), Var(0), part("pelvis"), condition)
 
 
