@@ -1,0 +1,204 @@
+"""Building ``plan.json`` documents, schema ``posplan.plan/1`` (DESIGN.md §10; paper §3.1:
+the goal tree whose leaves are primitive motions, and the chart that execution runs).
+
+:func:`plan_document` turns a :class:`~posplan.planner.records.PlanResult` or an
+:class:`~posplan.planner.records.Explanation` into the document that
+``posplan/schemas/plan.schema.json`` describes, reusing the records' own ``to_json`` shapes.
+:func:`check_plan_document` checks what a JSON Schema cannot state (a motion's end is not
+before its start) and raises :class:`PlanDocumentError` naming the entry and the field.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING, Any
+
+from posplan.errors import PosplanError
+from posplan.planner.records import ChartEntry, Explanation, PlanResult
+from posplan.planner.writer import pretty
+from posplan.schemas import PLAN_SCHEMA_ID
+
+if TYPE_CHECKING:
+    from posplan.compiler.program import Program
+    from posplan.world.taskfile import Task
+
+__all__ = ["PlanDocumentError", "check_plan_document", "plan_document"]
+
+#: The statistics a document carries; only ``steps`` is known to the records themselves.
+_STATS = ("steps", "backtracks", "solves", "seconds")
+
+
+class PlanDocumentError(PosplanError):
+    """A plan document, or what it is built from, is inconsistent."""
+
+
+def plan_document(
+    result_or_explanation: PlanResult | Explanation,
+    task: Task | None = None,
+    postures: Iterable[Mapping[str, Any]] = (),
+    *,
+    program: Program | None = None,
+    stats: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The ``posplan.plan/1`` document of a plan (status ``planned``) or of a failure
+    (status ``failed``, with the explanation).
+
+    ``task`` fills the task summary (null without one). ``postures`` are key postures, each
+    a mapping with ``time`` [s], ``posture`` (posture parameter name -> value, [m] or [rad])
+    and ``points`` (control point name -> world position (x, y, z) [m]). ``program`` names
+    each motion's body part from its primitive's ``part`` property (null without it).
+    ``stats`` adds ``backtracks``, ``solves`` and ``seconds`` [s] to the steps the record
+    counts. The document is checked with :func:`check_plan_document` before it is returned.
+    """
+    if isinstance(result_or_explanation, PlanResult):
+        plan = result_or_explanation.to_json()
+        chart = [_motion(e, program) for e in result_or_explanation.chart]
+        doc: dict[str, Any] = {
+            "schema": PLAN_SCHEMA_ID,
+            "task": _task(task),
+            "status": "planned",
+            "chart": chart,
+            "goal_tree": plan["tree"],
+            "bindings": plan["bindings"],
+            "postures": [_posture(p, i) for i, p in enumerate(postures)],
+            "explanation": None,
+            "stats": _stats(result_or_explanation.steps, stats),
+            "protections": plan["protections"],
+            "constraints": plan["constraints"],
+            "retracted": plan["retracted"],
+            "world": plan["world"],
+        }
+    elif isinstance(result_or_explanation, Explanation):
+        doc = {
+            "schema": PLAN_SCHEMA_ID,
+            "task": _task(task),
+            "status": "failed",
+            "chart": [],
+            "goal_tree": None,
+            "bindings": {},
+            "postures": [_posture(p, i) for i, p in enumerate(postures)],
+            "explanation": result_or_explanation.to_json(),
+            "stats": _stats(result_or_explanation.steps, stats),
+        }
+    else:
+        raise PlanDocumentError(
+            "a plan document is built from a PlanResult or an Explanation, got "
+            f"{type(result_or_explanation).__name__}"
+        )
+    check_plan_document(doc)
+    return doc
+
+
+def check_plan_document(doc: Mapping[str, Any], name: str = "plan.json") -> None:
+    """Check the rules of ``posplan.plan/1`` that its JSON Schema cannot state: every
+    motion and protection ends at or after its start. ``name`` is the document's name in
+    the message, e.g. ``plan.json: chart[1]: end (1 s) is before start (2 s)``.
+    """
+    for key in ("chart", "protections"):
+        for i, entry in enumerate(doc.get(key) or ()):
+            start, end = entry.get("start"), entry.get("end")
+            if _number(start) and _number(end) and end < start:
+                raise PlanDocumentError(
+                    f"{name}: {key}[{i}]: end ({end:g} s) is before start ({start:g} s)"
+                )
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _task(task: Task | None) -> dict[str, Any] | None:
+    if task is None:
+        return None
+    a = task.agent
+    return {
+        "path": str(task.path),
+        "goal": task.goal,
+        "agent": {
+            "name": a.name,
+            "stature": float(a.stature),
+            "mass": float(a.mass),
+            "sex": a.sex,
+            "position": [float(a.position[0]), float(a.position[1])],
+            "facing": float(a.facing_deg),
+        },
+    }
+
+
+def _motion(entry: ChartEntry, program: Program | None) -> dict[str, Any]:
+    out = entry.to_json()
+    out["part"] = _part(entry, program)
+    return out
+
+
+def _part(entry: ChartEntry, program: Program | None) -> str | None:
+    """The primitive's ``part`` property for this action: an atom as written, or the
+    action's argument in the slot the property names (``part = Hand``).
+    """
+    if program is None:
+        return None
+    action = entry.action
+    args = getattr(action, "args", ())
+    prim = program.primitives.get(f"{entry.primitive}/{len(args)}")
+    if prim is None:
+        return None
+    part = dict(prim.properties).get("part")
+    if part is None:
+        return None
+    slot = getattr(part, "slot", None)
+    if slot is None:
+        return pretty(part)
+    # The pattern's arguments are the primitive's parameters; find the one bound to the slot.
+    for pattern_arg, value in zip(getattr(prim.pattern, "args", ()), args):
+        if getattr(pattern_arg, "slot", None) == slot:
+            return pretty(value)
+    return None
+
+
+def _posture(raw: Mapping[str, Any], i: int) -> dict[str, Any]:
+    where = f"postures[{i}]"
+    try:
+        time, params, points = raw["time"], raw["posture"], raw["points"]
+    except (KeyError, TypeError) as e:
+        raise PlanDocumentError(f"plan.json: {where}: a key posture needs `time`, "
+                                f"`posture` and `points`, missing {e}") from None  # fmt: skip
+    out = {
+        "time": _finite(time, f"{where}.time"),
+        "posture": {str(k): _finite(v, f"{where}.posture.{k}") for k, v in params.items()},
+        "points": {},
+    }
+    for k, p in points.items():
+        xyz = [_finite(c, f"{where}.points.{k}") for c in p]
+        if len(xyz) != 3:
+            raise PlanDocumentError(
+                f"plan.json: {where}.points.{k}: a position is (x, y, z), got {len(xyz)} numbers"
+            )
+        out["points"][str(k)] = xyz
+    if out["time"] < 0:
+        seconds = out["time"]
+        raise PlanDocumentError(f"plan.json: {where}.time: must be at least 0, got {seconds:g} s")
+    return out
+
+
+def _finite(x: Any, where: str) -> float:
+    try:
+        value = float(x)
+    except (TypeError, ValueError):
+        raise PlanDocumentError(f"plan.json: {where}: expected a number, got {x!r}") from None
+    if not math.isfinite(value):
+        raise PlanDocumentError(f"plan.json: {where}: must be finite, got {value}")
+    return value
+
+
+def _stats(steps: int, extra: Mapping[str, Any] | None) -> dict[str, Any]:
+    out: dict[str, Any] = dict.fromkeys(_STATS)
+    out["steps"] = int(steps)
+    for key, value in (extra or {}).items():
+        if key not in _STATS or key == "steps":
+            raise PlanDocumentError(
+                f"plan.json: stats.{key}: not a statistic the document carries "
+                "(backtracks, solves, seconds)"
+            )
+        out[key] = None if value is None else (float(value) if key == "seconds" else int(value))
+    return out
