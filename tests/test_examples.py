@@ -63,3 +63,126 @@ def test_the_tool_shed_plans_as_its_readme_says():
     ]
     retracted = Planner(program, world).plan_task("close-first(ag, T)").retracted
     assert retracted == ("door-open (by close-door(ag))",)
+
+
+# --- the task files of the scenarios -----------------------------------------------------
+
+TASKS = sorted(EXAMPLES.glob("*/*.toml"))
+
+
+def _environment(relative: str):
+    from posplan.world.environment import Environment
+    from posplan.world.taskfile import load_task
+
+    return Environment.from_task(load_task(EXAMPLES / relative))
+
+
+def _hidden_by(env, name: str, in_cone: bool = False) -> tuple[str, ...]:
+    """The parts between the standing eyes and the centre of object ``name``, which the
+    eyes do not see; with ``in_cone``, the centre is in the view cone, so that only the
+    occlusion hides it.
+    """
+    from posplan.world.relations import VIEW_HALF_ANGLE_DEG, sees
+    from posplan.world.visibility import in_view_cone
+
+    obj = env.scene.object(name)
+    eye, view = env.pose.point("eyes"), env.pose.vector("view_vector")
+    own = tuple(f"{name}.{p.name}" for p in obj.parts)
+    assert in_view_cone(eye, view, obj.centre, VIEW_HALF_ANGLE_DEG) or not in_cone
+    assert not sees(env, obj.centre, own)
+    return env.sight.blocking(eye, obj.centre, own)
+
+
+def _top_centre(obj):
+    point = obj.centre.copy()
+    point[2] = obj.bounds[1][2]
+    return point
+
+
+@pytest.mark.parametrize("path", TASKS, ids=lambda p: str(p.relative_to(EXAMPLES)))
+def test_example_task_loads_and_draws(path, tmp_path, capsys):
+    from posplan.cli import main
+    from posplan.world.taskfile import load_task
+
+    task = load_task(path)
+    assert task.description
+    # What is picked up is the one movable object.
+    movable = [o.name for o in task.scene.objects if o.movable]
+    assert task.goal.rstrip(".") == f"pick-up(agent, {movable[0]})" and len(movable) == 1
+    assert main(["scene", str(path), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "scene.png").stat().st_size > 0
+    assert task.goal in capsys.readouterr().out
+
+
+def test_the_paper_block_is_under_the_table_and_hidden_by_its_top():
+    from posplan.world.vertical import under_object
+
+    env = _environment("paper_table/task.toml")
+    table, block = env.scene.object("table"), env.scene.object("block")
+    assert under_object(_top_centre(block), table)
+    assert "table.top" in _hidden_by(env, "block")
+    # Lowering the eyes below the top, in front of the table, sees it between the legs.
+    low = env.pose.point("eyes").copy()
+    low[2] = 0.4
+    assert env.sight.visible(low, block.centre, ["block.body"])
+
+
+def test_the_floor_object_differs_only_by_the_profile():
+    from posplan.world.taskfile import load_task
+
+    plain = load_task(EXAMPLES / "floor_object" / "task.toml")
+    weak = load_task(EXAMPLES / "floor_object" / "weak_waist.toml")
+    assert list(plain.agent.profiles) == []
+    assert list(weak.agent.profiles) == ["weak-waist"]
+    parcel = plain.scene.object("parcel")
+    assert abs(parcel.bounds[0][2]) < 1e-9  # on the floor
+    assert len(plain.scene.objects) == 1  # in open space
+    assert weak.scene.object("parcel").bounds.tolist() == parcel.bounds.tolist()
+
+
+def test_the_behind_object_is_outside_the_frontal_half_space():
+    from posplan.world.reach import in_frontal_half_space
+    from posplan.world.vertical import on_top
+
+    env = _environment("behind/task.toml")
+    cup = env.scene.object("cup")
+    assert not in_frontal_half_space(env.pose, cup.centre)
+    assert in_frontal_half_space(env.moved((0.0, 0.0), 180.0).pose, cup.centre)
+    bottom = cup.centre.copy()
+    bottom[2] = cup.bounds[0][2]
+    assert on_top(bottom, env.scene.object("side-table"))
+
+
+def test_the_big_table_hides_the_ball_from_standing():
+    from posplan.world.vertical import under_object
+
+    env = _environment("big_table/task.toml")
+    table, ball = env.scene.object("table"), env.scene.object("ball")
+    assert under_object(_top_centre(ball), table)
+    assert _hidden_by(env, "ball", in_cone=True) == ("table.top",)
+    # Far under: at least 1 m in from the top's near edge.
+    assert ball.centre[0] - table.bounds[0][0] >= 1.0 - 1e-9
+    # Standing at the long side instead does not see it either.
+    side = env.moved((table.centre[0], table.bounds[0][1] - 0.3), 90.0)
+    assert "table.top" in _hidden_by(side, "ball")
+
+
+def test_the_shelf_box_is_within_reach_about_the_toes_only_on_the_low_shelf():
+    from posplan.world.reach import HANDS, within_horizontal_reach
+
+    near = _environment("shelf/reachable.toml")
+    box = near.scene.object("box").centre
+    assert within_horizontal_reach(near.body, near.pose, "right_hand", box, pivot="toes")
+    assert not within_horizontal_reach(near.body, near.pose, "right_hand", box)
+
+    far = _environment("shelf/out_of_reach.toml")
+    box = far.scene.object("box").centre
+    assert box[2] > near.scene.object("box").centre[2] + 0.5  # the higher shelf
+    # Out of reach from where the agent stands and from every place along the workbench
+    # as close as the standing footprint allows, whatever the facing.
+    front = far.scene.object("worktop").bounds[0][0]
+    for y in (-1.0, -0.5, 0.0, 0.5, 1.0):
+        for facing in (0.0, 45.0, 90.0, -45.0, -90.0):
+            env = far.moved((front - 0.25, y), facing)
+            for hand in HANDS:
+                assert not within_horizontal_reach(env.body, env.pose, hand, box, pivot="toes")
