@@ -24,8 +24,9 @@ import numpy as np
 
 from posplan.errors import PosplanError
 from posplan.solvers.backend import Positioner
+from posplan.solvers.checks import call_distance
 from posplan.solvers.placement import Placement, judge
-from posplan.solvers.problem import Clearance, HalfSpace, PlacementProblem, ProblemError, Region
+from posplan.solvers.problem import Clearance, PlacementProblem, ProblemError
 from posplan.solvers.registry import register
 
 #: The ways the goals enter the NLP.
@@ -178,38 +179,17 @@ def _scattered(
 
 
 def _check(problem: PlacementProblem) -> None:
-    """Reject what the NLP cannot use, naming the constraint: a half-space without a normal,
-    or a distance callback that does not answer in the documented shapes.
+    """Reject a distance callback that does not answer in the documented shapes before the
+    NLP calls it (inside IPOPT its error could only be reported after the solve), naming the
+    constraint; the checks are the ones every backend uses (:func:`call_distance`).
     """
-    for c in problem.constraint(Region):
-        if isinstance(c.shape, HalfSpace) and np.linalg.norm(c.shape.normal) < 1e-12:
-            raise ProblemError(f"constraint {c.name!r}: the half-space normal must not be zero")
     if not problem.constraint(Clearance):
         return
     from posplan.body import Pose
 
     pose = Pose(problem.body, problem.seed, hands=False)
     for c in problem.constraint(Clearance):
-        points = np.array([pose.point(n) for n in c.points])
-        try:
-            d, grad = c.distance(points)
-            d, grad = np.asarray(d, dtype=float), np.asarray(grad, dtype=float)
-        except Exception as exc:
-            raise ProblemError(
-                f"constraint {c.name!r}: the distance callback raised {type(exc).__name__}: {exc}"
-            ) from exc
-        n = len(points)
-        if d.shape != (n,) or grad.shape != (n, 3):
-            raise ProblemError(
-                f"constraint {c.name!r}: the distance callback must return "
-                f"distances of shape ({n},) and gradients of shape ({n}, 3), "
-                f"got {d.shape} and {grad.shape}"
-            )
-        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(grad))):
-            raise ProblemError(
-                f"constraint {c.name!r}: the distance callback returned a "
-                "non-finite value at the seed posture"
-            )
+        call_distance(c, np.array([pose.point(n) for n in c.points]))
 
 
 def _probe() -> str:

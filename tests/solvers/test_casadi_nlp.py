@@ -260,7 +260,7 @@ def test_a_distance_callback_of_the_wrong_shape_is_named(body: Body) -> None:
     with pytest.raises(
         ProblemError,
         match=r"constraint 'wall': the distance callback must "
-        r"return distances of shape \(1,\)",
+        r"return distances \(1,\)",
     ):
         CasadiNLP().solve(placement_problem(body, [arm_goal(reach(body))], [*ARM, wall]))
 
