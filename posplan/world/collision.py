@@ -84,11 +84,6 @@ class SceneGeometry:
         for i, p in enumerate(self.parts):
             self._sizes[i, : len(p.size)] = p.size
         self._meshes = {i: p.world_mesh for i, p in enumerate(self.parts) if p.kind == "mesh"}
-        # Object names and part keys → part indices, for ``ignore``.
-        self._names: dict[str, list[int]] = {o.name: [] for o in scene.objects}
-        for i, p in enumerate(self.parts):
-            self._names.setdefault(p.object, []).append(i)
-            self._names.setdefault(p.key, []).append(i)
 
     # -- names ----------------------------------------------------------------------------
 
@@ -97,15 +92,7 @@ class SceneGeometry:
         parts) or part keys ``object.part``. An unknown name is an error that lists the
         closest known ones.
         """
-        mask = np.zeros(len(self.parts), dtype=bool)
-        for name in [ignore] if isinstance(ignore, str) else ignore:
-            hits = self._names.get(name)
-            if hits is None:
-                close = difflib.get_close_matches(str(name), list(self._names), n=3)
-                hint = f" (did you mean {', '.join(map(repr, close))}?)" if close else ""
-                raise GeometryError(f"ignore: no object or part named {name!r}{hint}")
-            mask[hits] = True
-        return mask
+        return self.scene.part_mask(ignore, "ignore")
 
     # -- pairs ----------------------------------------------------------------------------
 

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from posplan.errors import PosplanError
+from posplan.world.scene import GeometryError
 
 if TYPE_CHECKING:
     import trimesh
@@ -53,10 +53,6 @@ MESH_SAMPLES = 17
 MESH_ROUNDS = 5
 #: Below this length [m] a vector has no direction: the gradient falls back to a fixed one.
 TINY = 1e-12
-
-
-class GeometryError(PosplanError):
-    """Bad input to a distance or ray query: arrays of the wrong shape, non-finite numbers."""
 
 
 def capsule_arrays(A: object, B: object, r: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

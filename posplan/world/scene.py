@@ -10,13 +10,23 @@ the parts' geometry alone.
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 import trimesh
 
+from posplan.errors import PosplanError
+
 SHAPES = ("box", "cylinder", "sphere", "mesh")
+
+
+class GeometryError(PosplanError):
+    """Bad input to a geometric query: an unknown part, arrays of the wrong shape,
+    non-finite numbers.
+    """
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +137,29 @@ class Scene:
     def part(self, key: str) -> Part | None:
         """A part by ``object.part``."""
         return next((p for p in self.parts if p.key == key), None)
+
+    @cached_property
+    def part_indices(self) -> dict[str, list[int]]:
+        """Object names and part keys → the indices of their parts in :attr:`parts`."""
+        out: dict[str, list[int]] = {o.name: [] for o in self.objects}
+        for i, p in enumerate(self.parts):
+            out.setdefault(p.object, []).append(i)
+            out.setdefault(p.key, []).append(i)
+        return out
+
+    def part_mask(self, names: str | Iterable[str], field: str = "ignore") -> np.ndarray:
+        """A mask over :attr:`parts` of those ``names`` name (object names or part keys);
+        an unknown name is a :class:`GeometryError`, about ``field``, listing the closest.
+        """
+        mask = np.zeros(len(self.parts), dtype=bool)
+        for name in [names] if isinstance(names, str) else names:
+            hits = self.part_indices.get(name)
+            if hits is None:
+                close = difflib.get_close_matches(str(name), list(self.part_indices), n=3)
+                hint = f" (did you mean {', '.join(map(repr, close))}?)" if close else ""
+                raise GeometryError(f"{field}: no object or part named {name!r}{hint}")
+            mask[hits] = True
+        return mask
 
 
 def pose_matrix(

@@ -12,7 +12,6 @@ installed, trimesh's own triangle intersector per part behind the broad phase ot
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
 from math import cos, radians
 from typing import TYPE_CHECKING
@@ -98,11 +97,6 @@ class SceneView:
         self.scene = scene
         self.backend = chosen
         self.keys = tuple(p.key for p in scene.parts)
-        # Object names and part keys → part indices, for ``ignore_parts``.
-        self._names: dict[str, list[int]] = {o.name: [] for o in scene.objects}
-        for i, p in enumerate(scene.parts):
-            self._names.setdefault(p.object, []).append(i)
-            self._names.setdefault(p.key, []).append(i)
         self._rays = None
         self._tree = None
         self._part_rays: dict[int, object] = {}
@@ -126,15 +120,7 @@ class SceneView:
 
     def _skipped(self, ignore_parts: Iterable[str]) -> np.ndarray:
         """A mask over the parts named in ``ignore_parts`` (object names or part keys)."""
-        mask = np.zeros(len(self.keys), dtype=bool)
-        for name in [ignore_parts] if isinstance(ignore_parts, str) else ignore_parts:
-            hits = self._names.get(name)
-            if hits is None:
-                close = difflib.get_close_matches(str(name), list(self._names), n=3)
-                hint = f" (did you mean {', '.join(map(repr, close))}?)" if close else ""
-                raise GeometryError(f"ignore_parts: no object or part named {name!r}{hint}")
-            mask[hits] = True
-        return mask
+        return self.scene.part_mask(ignore_parts, "ignore_parts")
 
     def _along(self, eye: np.ndarray, unit: np.ndarray, tri: np.ndarray) -> np.ndarray:
         """Where [m] the ray from ``eye`` along ``unit`` meets the planes of triangles
