@@ -142,8 +142,9 @@ class Environment:
 
 
 def environment_of(world: Any, relation: str) -> Environment:
-    """The environment of the planner's ``world``; a relation asked without one explains
-    that it needs a scene.
+    """The environment of the planner's ``world``, the figure where the plan has put it
+    so far (:func:`posplan.world.planned.planned_body`); a relation asked without one
+    explains that it needs a scene.
     """
     env = getattr(world, "environment", None)
     if env is None:
@@ -151,4 +152,6 @@ def environment_of(world: Any, relation: str) -> Environment:
             f"`{relation}`: this relation needs a scene: plan with a task file, whose "
             "objects and agent are what the spatial relations look at"
         )
-    return env
+    from posplan.world.planned import planned_body
+
+    return planned_body(world, env)

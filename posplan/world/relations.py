@@ -34,6 +34,7 @@ from posplan.world.arguments import (
 from posplan.world.environment import Environment, environment_of
 from posplan.world.functions import FUNCTIONS
 from posplan.world.placing import own_parts, position_of, turn_angle
+from posplan.world.planned import planned_sight
 from posplan.world.vertical import on_top, under_object
 from posplan.world.visibility import in_view_cone
 
@@ -54,12 +55,13 @@ Answers = list[tuple[Term, ...]]
 # --- seeing and reaching -----------------------------------------------------------------
 
 
-def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = ()) -> bool:
+def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = (),
+         sight: tuple[np.ndarray, np.ndarray] | None = None) -> bool:  # fmt: skip
     """Whether ``target`` [m] lies in the view cone of :data:`VIEW_HALF_ANGLE_DEG` about the
-    view vector from the eyes, with no part of the scene (but ``ignore``) in between.
+    view vector from the eyes, with no part of the scene (but ``ignore``) in between;
+    ``sight`` (eyes [m], view vector) when not the environment's posture's.
     """
-    eye = env.pose.point("eyes")
-    view = env.pose.vector("view_vector")
+    eye, view = sight or (env.pose.point("eyes"), env.pose.vector("view_vector"))
     return in_view_cone(eye, view, target, VIEW_HALF_ANGLE_DEG) and env.sight.visible(
         eye, target, ignore
     )
@@ -67,7 +69,8 @@ def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = ()) -> 
 
 def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
     """``within-view-of(Position, Viewer)``: the position is in the view cone of the eyes
-    and not occluded. An object is seen when the centre of its bounding box is, its own parts
+    and not occluded, the eyes and the view vector where the plan has put them so far
+    (:func:`posplan.world.planned.planned_sight`). An object is seen when the centre of its bounding box is, its own parts
     not counting as occluders (they would hide their far side), nor those of an object whose
     inside the position is (its centre, as goal-position-of gives it).
     """
@@ -75,7 +78,8 @@ def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
     target, _ = _target(env, Param("within-view-of", "Position", 1), goal)
     ignore = own_parts(env, goal, target)
     views = parts(env, Param("within-view-of", "Viewer", 2), viewer, VIEWERS)
-    return [(goal, bound) for _, bound in views if sees(env, target, ignore)]
+    sight = planned_sight(world, env)
+    return [(goal, bound) for _, bound in views if sees(env, target, ignore, sight)]
 
 
 def within_horizontal_reach(world: Any, goal: Term, part: Term) -> Answers:

@@ -11,6 +11,7 @@ a test declares out of reach. The real geometry needs the placement search.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -275,4 +276,6 @@ def test_no_plan_when_no_pivot_reaches(program):
     with pytest.raises(PlanFailed) as caught:
         plan(program, "reach(ag, block)", solver=solver)
     message = str(caught.value)
-    assert "within-comfortable-reach(spot, ag.right_hand, ag.pelvis) is out of reach" in message
+    # The deepest failure is a lowering alternative's reach, about the shoulder or the pelvis.
+    assert re.search(r"within-comfortable-reach\(spot, ag.right_hand, "
+                     r"ag.(pelvis|right_shoulder)\) is out of reach", message)  # fmt: skip

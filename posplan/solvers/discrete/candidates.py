@@ -160,3 +160,13 @@ def crouched(body: Body, q: np.ndarray, knee_rad: float, torso_rad: float) -> np
 
 def _soles(pose: Pose) -> np.ndarray:
     return np.vstack([sole_corners(pose, "left"), sole_corners(pose, "right")])
+
+
+def fixed_candidate(pose: Pose, at: tuple[float, float], goal: np.ndarray) -> GroundCandidate:
+    """The one ground position a plan has chosen ``at`` [m], facing the goal."""
+    start = pose.point("pelvis")[:2]
+    d = goal[:2] - np.asarray(at, dtype=float)
+    facing = degrees(atan2(d[1], d[0])) if hypot(*d) > 1e-9 else 0.0
+    walk = float(hypot(at[0] - start[0], at[1] - start[1]))
+    return GroundCandidate((float(at[0]), float(at[1])), facing, (facing + 180.0) % 360.0,
+                           walk, 0, 0)  # fmt: skip

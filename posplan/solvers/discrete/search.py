@@ -56,9 +56,11 @@ from .candidates import (
     TURNS_DEG,
     GroundCandidate,
     crouched,
+    fixed_candidate,
     ground_candidates,
     vertical_shortfall,
 )
+from .modes import MODES, held_bounds, pivot_of, stages
 
 #: How close [m] the figure's capsules may come to the scene in an accepted placement.
 SAFETY = 0.005
@@ -69,12 +71,6 @@ HAND_TOLERANCE = 5e-3
 #: Options of the built-in positioners for the search: few restarts, since the search itself
 #: tries other seeds and candidates (a fixed random seed keeps it deterministic).
 SEARCH_OPTIONS = {"scipy-ik": {"restarts": 4, "polish": False, "seed": 0}}
-#: Seeds for a goal below half the pelvis's standing height: (name, knee flexion, torso
-#: flexion) [rad]. The figure bends first (§2.2 rule 6), then squats and bends.
-LOW_SEEDS = (("bend", 0.3, 1.2), ("squat and bend", 1.6, 0.6))
-#: What ``weak-waist`` tries before those: a squat with the torso held in its comfortable
-#: range ("bending avoided as much as possible": where a squat cannot reach, it bends).
-WEAK_WAIST_SEED = ("squat", 2.0, 0.15)
 #: Segments whose collision turns the body rather than lowering it (figures 4–5).
 UPPER_BODY = ("trunk_", "neck", "head", "left_clavicle", "right_clavicle", "left_upper_arm",
               "right_upper_arm")  # fmt: skip
@@ -125,13 +121,18 @@ def place_for_reach(
     profile: str | None = None,
     target: str | None = None,
     max_candidates: int = 40,
+    mode: str | None = None,
+    at: tuple[float, float] | None = None,
 ) -> Iterator[BodyPlacement]:
     """Yield body placements that bring ``hand`` to ``goal`` (3,) [m], best first.
 
     ``positioner`` is a registry name or an instance; ``discovery`` the goal's collision
     discovery (computed here when None); ``profile`` None or ``"weak-waist"``; ``target`` the
     object the hand goes to (left out of every collision test; found from the goal point when
-    None); ``max_candidates`` bounds the positioner calls. Raises :class:`NoPlacementError`
+    None); ``max_candidates`` bounds the positioner calls. ``mode`` restricts the search to
+    one reaching alternative of reaching.rules (:data:`MODES`: the pivot the hand moves
+    about and the seeds tried); ``at`` fixes the ground position (x, y) [m] that a plan has
+    already chosen, leaving the orientation, the pelvis height and the torso. Raises :class:`NoPlacementError`
     naming the reach constraint when no candidate gives a placement (as a generator, at the
     first ``next``); after at least one placement, running out of candidates just ends it.
     """
@@ -146,6 +147,10 @@ def place_for_reach(
         )
     if profile not in PROFILES:
         raise NoPlacementError(f"place_for_reach: unknown profile {profile!r}; known: weak-waist")
+    if mode is not None and mode not in MODES:
+        raise NoPlacementError(
+            f"place_for_reach: unknown mode {mode!r}; known: {', '.join(MODES)}"
+        )
     body, scene = env.body, env.scene
     target = _target(env, g) if target is None else target
     ignore = (target,) if target else ()
@@ -171,7 +176,11 @@ def place_for_reach(
             f"no body placement reaches ({g[0]:.2f}, {g[1]:.2f}, {g[2]:.2f}) with the {hand}: "
             f"vertical reach: the goal is {short:.2f} m above the highest the hand reaches"
         )
-    candidates = ground_candidates(body, env.pose, scene, g, hand, discovery)
+    if at is None:
+        candidates = ground_candidates(body, env.pose, scene, g, hand, discovery)
+    else:
+        candidates = [fixed_candidate(env.pose, at, g)]
+    pivot = pivot_of(mode, hand)
     if not candidates:
         rejected.append("collision discovery found no open side around the goal")
     for cand in candidates:
@@ -187,7 +196,7 @@ def place_for_reach(
             rejected.append(f"standing at {_at(cand)} the {hits[0].segment} is in {hits[0].part}")
             continue
         reach_only = False
-        for seed_name, knee, torso, guarded, held in _stages(body, g, profile):
+        for seed_name, knee, torso, guarded, held in stages(body, g, profile, mode):
             for turn in TURNS_DEG:
                 if tries >= max_candidates:
                     break
@@ -196,7 +205,7 @@ def place_for_reach(
                 q0 = env.moved(cand.position, facing).q
                 seed = crouched(body, q0, knee, torso) if knee or torso else q0
                 extra = clearance if guarded else []
-                problem = _problem(body, g, hand, seed, regions, extra, held)
+                problem = _problem(body, g, hand, seed, regions, extra, held, pivot)
                 answer = solver.solve(problem)
                 where = f"at {_at(cand)} facing {facing:.0f}° from a {seed_name} seed"
                 if not answer.ok:
@@ -237,22 +246,6 @@ def _at(c: GroundCandidate) -> str:
     return f"({c.position[0]:.2f}, {c.position[1]:.2f})"
 
 
-def _stages(body: Body, goal: np.ndarray, profile: str | None):
-    """(seed name, knee [rad], torso [rad], head guarded, torso held comfortable) in the
-    order the search tries them: each seed first without the head's clearance (a collision
-    then turns the body, as in figures 4–5), then with it, lowered most first (the
-    positioner keeps the head out while it squats and bends, figure 6). ``weak-waist``
-    puts its squat, the torso held, before all of them.
-    """
-    pelvis = float(body.neutral_positions[0][2])
-    seeds = LOW_SEEDS if goal[2] < 0.5 * pelvis else (("standing", 0.0, 0.0),)
-    # Guarded, the most lowered seed first: the head's clearance is what the bend failed on.
-    out = [(*s, False, False) for s in seeds] + [(*s, True, False) for s in reversed(seeds)]
-    if profile == "weak-waist":
-        out.insert(0, (*WEAK_WAIST_SEED, False, True))
-    return out
-
-
 def _target(env: Environment, goal: np.ndarray) -> str | None:
     """The object whose box holds the goal point (the one the hand goes to), if any."""
     for obj in env.scene.objects:
@@ -279,25 +272,26 @@ def _problem(
     seed: np.ndarray,
     regions: list,
     clearance: list[Clearance],
-    torso_held: bool,
+    held: tuple[str, ...],
+    pivot: str = "toes",
 ) -> PlacementProblem:
     problem = placement_problem(
         body,
-        [PointGoal(hand, tuple(map(float, goal)), pivot="toes", tolerance=HAND_TOLERANCE)],
+        [PointGoal(hand, tuple(map(float, goal)), pivot=pivot, tolerance=HAND_TOLERANCE)],
         [FeetFixed(), Balance(), JointLimits(), *regions, *clearance],
         seed=seed,
     )
-    if not torso_held:
+    if not held:
         return problem
-    # Bending avoided: the torso's flexion keeps to its comfortable range, so lowering the
-    # hand has to come from the legs. (The pelvis's pitch is not bounded: with the chain
-    # rooted at the feet it follows from the legs, and a deep squat tips it.)
+    # "torso": bending avoided, the torso's flexion keeps to its comfortable range, so
+    # lowering the hand has to come from the legs. (The pelvis's pitch is not bounded: with
+    # the chain rooted at the feet it follows from the legs, and a deep squat tips it.)
+    # "knees": bending rather than squatting, the knees kept nearly straight.
     lower, upper = problem.lower.copy(), problem.upper.copy()
-    k = body.param_index["torso.flexion"]
-    if k in problem.active:
-        j = problem.active.index(k)
-        lower[j] = max(lower[j], body.comfort_lower[k])
-        upper[j] = min(upper[j], body.comfort_upper[k])
+    for k, lo, hi in held_bounds(body, held):
+        if k in problem.active:
+            j = problem.active.index(k)
+            lower[j], upper[j] = max(lower[j], lo), min(upper[j], hi)
     seed = problem.seed.copy()
     seed[list(problem.active)] = np.clip(seed[list(problem.active)], lower, upper)
     for a in (lower, upper, seed):
