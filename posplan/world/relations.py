@@ -70,9 +70,10 @@ def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = (),
 def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
     """``within-view-of(Position, Viewer)``: the position is in the view cone of the eyes
     and not occluded, the eyes and the view vector where the plan has put them so far
-    (:func:`posplan.world.planned.planned_sight`). An object is seen when the centre of its bounding box is, its own parts
-    not counting as occluders (they would hide their far side), nor those of an object whose
-    inside the position is (its centre, as goal-position-of gives it).
+    (:func:`posplan.world.planned.planned_sight`). An object is seen when the centre of its
+    bounding box is, its own parts not counting as occluders (they would hide their far
+    side), nor those of an object whose inside the position is (its centre, as
+    goal-position-of gives it).
     """
     env = environment_of(world, "within-view-of")
     target, _ = _target(env, Param("within-view-of", "Position", 1), goal)

@@ -132,8 +132,8 @@ def place_for_reach(
     None); ``max_candidates`` bounds the positioner calls. ``mode`` restricts the search to
     one reaching alternative of reaching.rules (:data:`MODES`: the pivot the hand moves
     about and the seeds tried); ``at`` fixes the ground position (x, y) [m] that a plan has
-    already chosen, leaving the orientation, the pelvis height and the torso. Raises :class:`NoPlacementError`
-    naming the reach constraint when no candidate gives a placement (as a generator, at the
+    already chosen, leaving the orientation, the pelvis height and the torso. Raises
+    :class:`NoPlacementError` naming the reach constraint when no candidate gives a placement (as a generator, at the
     first ``next``); after at least one placement, running out of candidates just ends it.
     """
     g = np.asarray(goal, dtype=float).reshape(-1)
