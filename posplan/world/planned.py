@@ -38,11 +38,7 @@ def _facts(world: Any, key: str) -> list[Term]:
 
 
 def _is_part(term: Term, env: Environment, name: str) -> bool:
-    return (
-        isinstance(term, Struct)
-        and term.name == PART
-        and term.args == (env.agent, name)
-    )
+    return isinstance(term, Struct) and term.name == PART and term.args == (env.agent, name)
 
 
 def _placed(world: Any, env: Environment, part: str) -> np.ndarray | None:

@@ -133,8 +133,9 @@ def place_for_reach(
     one reaching alternative of reaching.rules (:data:`MODES`: the pivot the hand moves
     about and the seeds tried); ``at`` fixes the ground position (x, y) [m] that a plan has
     already chosen, leaving the orientation, the pelvis height and the torso. Raises
-    :class:`NoPlacementError` naming the reach constraint when no candidate gives a placement (as a generator, at the
-    first ``next``); after at least one placement, running out of candidates just ends it.
+    :class:`NoPlacementError` naming the reach constraint when no candidate gives a
+    placement (as a generator, at the first ``next``); after at least one placement,
+    running out of candidates just ends it.
     """
     g = np.asarray(goal, dtype=float).reshape(-1)
     if g.shape != (3,) or not np.all(np.isfinite(g)):
@@ -148,9 +149,7 @@ def place_for_reach(
     if profile not in PROFILES:
         raise NoPlacementError(f"place_for_reach: unknown profile {profile!r}; known: weak-waist")
     if mode is not None and mode not in MODES:
-        raise NoPlacementError(
-            f"place_for_reach: unknown mode {mode!r}; known: {', '.join(MODES)}"
-        )
+        raise NoPlacementError(f"place_for_reach: unknown mode {mode!r}; known: {', '.join(MODES)}")
     body, scene = env.body, env.scene
     target = _target(env, g) if target is None else target
     ignore = (target,) if target else ()
