@@ -152,7 +152,10 @@ def solve_group(state: SearchState, group: list, queue) -> Iterator[None]:
                 for _, node in group:
                     state.set_how(node, "solved")
                     state.note(node, f"{solver.name}: " + _values_text(values))
-                state.solved = (*state.solved, (solver.name, str(cgroup), values))
+                # What the solver computed besides the bindings (a body placement) rides
+                # along with the record, for the plan's key postures.
+                detail = getattr(solution, "detail", None)
+                state.solved = (*state.solved, (solver.name, str(cgroup), values, detail))
                 state.last_reason = None
                 yield from state.plan(queue)
             state.restore(mark)

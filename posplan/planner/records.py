@@ -108,14 +108,16 @@ class ProtectionRecord:
 @dataclass(frozen=True)
 class PlanResult:
     """A successful plan: the bindings of the task's variables, the goal tree, the chart,
-    the protections, the solved constraint groups, and the number of steps taken.
+    the protections, the solved constraint groups (solver, group, values, and what the
+    solver computed besides them, such as a body placement, or None), and the number of
+    steps taken.
     """
 
     bindings: dict[str, Term]
     tree: GoalNode
     chart: tuple[ChartEntry, ...]
     protections: tuple[ProtectionRecord, ...]
-    solved: tuple[tuple[str, str, dict[str, str]], ...]
+    solved: tuple[tuple[str, str, dict[str, str], Any], ...]
     retracted: tuple[str, ...]
     steps: int
     facts: tuple[Term, ...] = ()
@@ -133,7 +135,7 @@ class PlanResult:
                 }
                 for p in self.protections
             ],  # fmt: skip
-            "constraints": [{"solver": s, "group": g, "values": v} for s, g, v in self.solved],
+            "constraints": [{"solver": s, "group": g, "values": v} for s, g, v, _ in self.solved],
             "retracted": list(self.retracted),
             "world": [pretty(f) for f in self.facts],
             "steps": self.steps,

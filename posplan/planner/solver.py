@@ -59,6 +59,16 @@ class ConstraintGroup:
 Solution = Mapping[int, Term]
 
 
+class DetailedSolution(dict):
+    """A solution that carries what the solver computed besides the bindings (``detail``:
+    a body placement, say), kept with the plan's record of the solved group.
+    """
+
+    def __init__(self, values: Mapping[int, Term], detail: object) -> None:
+        super().__init__(values)
+        self.detail = detail
+
+
 class Unsatisfiable(PosplanError):
     """A solver has no (more) candidates for a group, and says why."""
 

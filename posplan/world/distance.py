@@ -232,6 +232,9 @@ def capsule_cylinder(A, B, r, pose, radius, height) -> Distances:
     h = 0.5 * np.broadcast_to(np.asarray(height, dtype=float), (n,))
     a = _to_local(rot, origin, A)
     d = _to_local(rot, origin, B) - a
+    if not np.any(d):  # points (a clearance field's control points): nothing to search
+        value, grad = cylinder_field(a, R, h)
+        return value - r, _to_world(rot, grad), A.copy()
     lo, hi = np.zeros(n), np.ones(n)
     for _ in range(BISECTIONS):
         mid = 0.5 * (lo + hi)

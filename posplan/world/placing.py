@@ -61,6 +61,11 @@ LOWER_STEP = 0.05
 LOWEST_FRACTION = 0.45
 #: The forward bends of the torso about the pelvis tried [deg].
 BENDS_DEG = tuple(range(0, 91, 10))
+#: How the trunk leans forward in a squat, the spine upright [deg]: a lowered pelvis tips
+#: forward with the thighs, so the shoulder moves ahead of the hips. Applied once the pelvis
+#: is lowered by more than SQUAT_DEPTH [m].
+SQUAT_TILTS_DEG = (0, 10, 20, 30, 40)
+SQUAT_DEPTH = 0.1
 #: Eye heights tried above the floor [m]: from the standing height down to this.
 LOWEST_EYES = 0.3
 EYE_STEP = 0.05
@@ -154,7 +159,8 @@ def _reaches(env: Environment, at: np.ndarray, forward: np.ndarray, left: np.nda
     lo, hi = (f * arm for f in reach.COMFORT_FRACTIONS)
     if float(np.dot(goal - at, forward)) < -reach.TOLERANCE:
         return False
-    for bend_deg in BENDS_DEG if bend else (0,):
+    lowered = float(at[2]) < reach.neutral_point(body, "pelvis")[2] - SQUAT_DEPTH
+    for bend_deg in BENDS_DEG if bend else SQUAT_TILTS_DEG if lowered else (0,):
         t = radians(bend_deg)
         ahead, up = s[0] * cos(t) + s[2] * sin(t), s[2] * cos(t) - s[0] * sin(t)
         shoulder = at + ahead * forward + s[1] * left + np.array([0.0, 0.0, up])

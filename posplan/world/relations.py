@@ -137,7 +137,9 @@ def standing_position_of(world: Any, out: Term, part: Term, condition: Term) -> 
             if _holds(moved, kind, name, goal) and moved.geometry.collision_free(moved.pose):
                 at = np.array([*pelvis_xy, env.pose.point("pelvis")[2]])
                 found.append((walk, out if fixed is not None else as_term(at), held))
-    found.sort(key=lambda f: f[0])
+    # Where the agent stands, then the search's places, then the rest, the least walking
+    # first within each (Table 5's minimum walking); the sort is stable.
+    found.sort(key=lambda f: (f[0][0], f[0][1]))
     return [(at, pelvis, held) for _, at, held in found]
 
 
@@ -146,12 +148,35 @@ def _candidates(env: Environment, goal: np.ndarray, hand: str, kind: str,
     if fixed is not None:
         d = goal[:2] - fixed[:2]
         facing = np.degrees(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else env.facing_deg
-        return [(0.0, (float(fixed[0]), float(fixed[1])), float(facing))]
+        return [((0, 0.0), (float(fixed[0]), float(fixed[1])), float(facing))]
     here = []
     if _holds(env, kind, hand, goal):
-        here = [(0.0, tuple(map(float, env.ground_position)), env.facing_deg)]
+        here = [((0, 0.0), tuple(map(float, env.ground_position)), env.facing_deg)]
     comfortable = kind == "within-comfortable-reach"
-    return here + reach.approach_positions(env.body, env.pose, goal, hand, comfortable)
+    search = [] if comfortable else _search_positions(env, goal, hand)
+    rest = reach.approach_positions(env.body, env.pose, goal, hand, comfortable)
+    return (here + [((1, 0.0), at, f) for _, at, f in search]
+            + [((2, walk), at, f) for walk, at, f in rest])  # fmt: skip
+
+
+def _search_positions(env: Environment, goal: np.ndarray, hand: str):
+    """The ground positions the discrete search tries first for ``goal`` (paper §3.2: from
+    the open sides collision discovery finds, at a comfortable distance, the least walking
+    first; :func:`posplan.solvers.discrete.candidates.ground_candidates`), as
+    (walk [m], (x, y) [m], facing [deg]), so that the body is placed where a placement
+    can be found.
+    """
+    from posplan.solvers.discrete.candidates import ground_candidates
+    from posplan.world.discovery import discover
+
+    ignore = own_parts(env, None, goal)
+    objects = tuple(dict.fromkeys(k.split(".")[0] for k in ignore))
+    prefer = env.ground_position - goal[:2]
+    found = discover(env.scene, goal, ignore=objects,
+                     prefer=(*prefer, 0.0) if np.hypot(*prefer) > 1e-6 else None)  # fmt: skip
+    return [(c.walk, c.position, c.facing_deg)
+            for c in ground_candidates(env.body, env.pose, env.scene, goal, hand, found)
+            if not c.rejected]  # fmt: skip
 
 
 def _holds(env: Environment, kind: str, hand: str, goal: np.ndarray) -> bool:

@@ -202,7 +202,7 @@ def test_deferred_constraints_are_solved_together_and_retried_when_later_steps_f
     ]  # fmt: skip
     # X = 1 and X = 2 make the wait shorter than 3 s: the planner asked for more candidates.
     assert result.bindings == {"X": 3, "Y": 7}
-    assert result.solved == (("finite-domain", str(group), {"X": "3", "Y": "7"}),)
+    assert result.solved == (("finite-domain", str(group), {"X": "3", "Y": "7"}, None),)
     assert chart(result) == [("wait(ag, 3)", 0.0, 3.0)]
 
 

@@ -30,6 +30,10 @@ WEAK_WAIST_SEED = ("squat", 2.0, 0.15)
 STANDING_SEED = ("standing", 0.0, 0.0)
 #: The largest knee flexion of a bend at the pelvis [rad] (20°): the knees unlocked, not bent.
 KNEES_STRAIGHT = 0.35
+#: The largest hip flexion with the knees that straight [rad] (80°): the hamstrings stop the
+#: hip short of its range with the knee flexed (120°, reference §4a), as a straight-leg raise
+#: shows (approx.).
+HIP_STRAIGHT_LEG = 1.40
 #: The reaching alternatives the search can be restricted to, in reaching.rules' order.
 MODES = ("stretch", "bend", "squat", "squat-and-bend")
 
@@ -64,7 +68,7 @@ def stages(body: Body, goal: np.ndarray, profile: str | None, mode: str | None =
         seeds = LOW_SEEDS if goal[2] < 0.5 * pelvis else (STANDING_SEED,)
         held = ()
     out = [(*s, False, held) for s in seeds] + [(*s, True, held) for s in reversed(seeds)]
-    if profile == "weak-waist" and mode is None:
+    if profile == "weak-waist" and mode in (None, "squat-and-bend"):
         out.insert(0, (*WEAK_WAIST_SEED, False, ("torso",)))
     return out
 
@@ -80,4 +84,6 @@ def held_bounds(body: Body, held: tuple[str, ...]) -> list[tuple[int, float, flo
         for side in ("Left", "Right"):
             k = i[f"{side}Leg.flexion"]
             out.append((k, float(body.lower[k]), KNEES_STRAIGHT))
+            k = i[f"{side}UpLeg.flexion"]
+            out.append((k, float(body.lower[k]), HIP_STRAIGHT_LEG))
     return out

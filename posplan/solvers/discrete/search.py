@@ -66,6 +66,8 @@ from .modes import MODES, held_bounds, pivot_of, stages
 SAFETY = 0.005
 #: How far [m] the head and shoulders keep from the scene inside the positioner.
 HEAD_MARGIN = 0.02
+#: How far [m] the head's clearance field looks for parts (beyond, the head is clear).
+HEAD_CUTOFF = 0.3
 #: The hand's tolerance at the goal [m].
 HAND_TOLERANCE = 5e-3
 #: Options of the built-in positioners for the search: few restarts, since the search itself
@@ -151,7 +153,7 @@ def place_for_reach(
     if mode is not None and mode not in MODES:
         raise NoPlacementError(f"place_for_reach: unknown mode {mode!r}; known: {', '.join(MODES)}")
     body, scene = env.body, env.scene
-    target = _target(env, g) if target is None else target
+    target = target_object(env, g) if target is None else target
     ignore = (target,) if target else ()
     if discovery is None:
         prefer = env.ground_position - g[:2]
@@ -245,7 +247,7 @@ def _at(c: GroundCandidate) -> str:
     return f"({c.position[0]:.2f}, {c.position[1]:.2f})"
 
 
-def _target(env: Environment, goal: np.ndarray) -> str | None:
+def target_object(env: Environment, goal: np.ndarray) -> str | None:
     """The object whose box holds the goal point (the one the hand goes to), if any."""
     for obj in env.scene.objects:
         for p in obj.parts:
@@ -260,7 +262,9 @@ def _head_clearance(env: Environment, ignore: tuple[str, ...]) -> list[Clearance
     names = ("head", "neck", "left_shoulder", "right_shoulder")
     radii = (head_radius_of(env.body), radius["neck"], radius["left_clavicle"],
              radius["right_clavicle"])  # fmt: skip
-    field = env.geometry.point_distance_field(ignore=ignore)
+    # Only parts near the head matter to a one-sided clearance: a short cut-off keeps the
+    # broad phase from handing the far ones to the exact distance.
+    field = env.geometry.point_distance_field(ignore=ignore, cutoff=HEAD_CUTOFF)
     return [Clearance("head clear", field, names, tuple(float(r) for r in radii), HEAD_MARGIN)]
 
 

@@ -1,0 +1,272 @@
+"""The discrete search as the planner's constraint solver (paper §3.1, Table 6 step 4; §3.2).
+
+The reaching alternatives of ``reaching.rules`` pose ``within-comfortable-reach(Goal, Hand,
+Pivot)`` once the goals that place the body have been reduced: Rule 2 has chosen the ground
+position (the pelvis's ``positioned-at``), a lowering alternative has chosen the pelvis height
+(``pelvis-lowered-during``). :class:`PlacementSearch` reads those from the planner's world and
+asks :func:`~posplan.solvers.discrete.search.place_for_reach` for body placements at that
+ground position, in the alternative's mode (the pivot and the seeds: stretch the arm, bend at
+the pelvis, squat, squat and bend). Each placement is one candidate: when a later step
+fails, the planner backtracks into the search for its next one, and when the search has none
+the alternative fails with the search's reasons, so that the planner tries the next
+alternative or the next ground position.
+
+The other constraints the standard rules pose (``balanced``, ``both-feet-on-ground``,
+``collision-free(chain-between(...))``, ``maximum(...)``) are checked against the posture the
+plan has reached: the last placement, or the standing figure where the plan has put it. The
+search's comfort order is what ``maximum`` asks for (the frontal orientation first, the pelvis
+lowered as little as needed), so an objective is met by the placement that was taken.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from posplan.body import Pose
+from posplan.body.balance import balance_of, sole_corners
+from posplan.compiler.terms import PART, Struct, Term
+from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
+from posplan.planner.writer import pretty
+from posplan.solvers.backend import Positioner
+from posplan.solvers.discrete.search import (
+    SEARCH_OPTIONS,
+    BodyPlacement,
+    NoPlacementError,
+    place_for_reach,
+    target_object,
+)
+from posplan.solvers.placement import Placement
+from posplan.solvers.problem import PlacementProblem
+from posplan.solvers.registry import positioner as make_positioner
+from posplan.world.arguments import Param, RelationError, position
+from posplan.world.environment import Environment, environment_of
+
+if TYPE_CHECKING:
+    from posplan.planner.world import World
+
+#: The constraints this solver understands, as ``name/arity``.
+HANDLED = frozenset({"within-comfortable-reach/3", "balanced/1", "both-feet-on-ground/1",
+                     "collision-free/1", "maximum/1", "minimum/1"})  # fmt: skip
+#: How far below its standing height [m] the plan must have put the pelvis for a reach to
+#: count as lowered (a squat rather than a stretch or a bend).
+LOWERED = 0.03
+#: How far [m] the centre of mass may be outside the support polygon and still count as
+#: over it (the positioner meets its balance constraint to this tolerance).
+BALANCE_SLACK = 1e-3
+#: How far [m] a sole may be above the ground and still be on it.
+ON_GROUND = 5e-3
+#: The run-time fact that marks the plan's latest placement (``$placed(Agent, Index)``); the
+#: ``$`` keeps it out of any rule's reach.
+PLACED = "$placed"
+
+
+@dataclass(frozen=True)
+class PlannedPlacement:
+    """A placement the plan took: the constraint it met, the reaching mode (``stretch``,
+    ``bend``, ``squat``, ``squat-and-bend``), the hand, the goal (3,) [m], the search's
+    :class:`~posplan.solvers.discrete.search.BodyPlacement`, and the object the hand goes to.
+    """
+
+    constraint: str
+    mode: str
+    hand: str
+    goal: tuple[float, float, float]
+    placement: BodyPlacement
+    target: str | None
+
+    def pose(self) -> Pose:
+        return self.placement.pose()
+
+
+class _Counting(Positioner):
+    """A positioner that counts its solves (for the plan's statistics)."""
+
+    key = "counting"
+
+    def __init__(self, inner: Positioner) -> None:
+        self.inner, self.calls = inner, 0
+
+    def solve(self, problem: PlacementProblem) -> Placement:
+        self.calls += 1
+        return self.inner.solve(problem)
+
+
+class PlacementSearch:
+    """The discrete search over the four control parameters as a
+    :class:`~posplan.planner.solver.ConstraintSolver`.
+
+    ``positioner`` a registry name (``posplan solvers``); ``seed`` its random seed;
+    ``profile`` the agent's profile the search knows (``weak-waist``: a squat with the torso
+    held is tried first when squatting and bending);
+    ``per_constraint`` how many placements one constraint may offer the planner;
+    ``max_candidates`` the positioner calls one search may make; ``progress`` a callable
+    given a line of text as each search starts and ends.
+    """
+
+    name = "discrete"
+
+    def __init__(
+        self,
+        positioner: str = "scipy-ik",
+        *,
+        seed: int | None = None,
+        profile: str | None = None,
+        per_constraint: int = 2,
+        max_candidates: int = 24,
+        progress: Callable[[str], None] | None = None,
+    ) -> None:
+        options = dict(SEARCH_OPTIONS.get(positioner, {}))
+        if seed is not None and "seed" in options:
+            options["seed"] = seed
+        self.positioner = _Counting(make_positioner(positioner, **options))
+        self.profile = profile
+        self.per_constraint = per_constraint
+        self.max_candidates = max_candidates
+        self.progress = progress or (lambda _line: None)
+        self.searches = 0
+        # (constraint, mode, ground position) -> why no placement: the same search asked
+        # again (for another pelvis height of the same alternative) fails at once.
+        self._failed: dict[tuple, str] = {}
+
+    @property
+    def solves(self) -> int:
+        """How many times the positioner was called."""
+        return self.positioner.calls
+
+    def accepts(self, group: ConstraintGroup) -> bool:
+        return not group.variables and all(_key(c.term) in HANDLED for c in group.constraints)
+
+    def solve(self, group: ConstraintGroup, world: World) -> Iterator[Solution]:
+        env = environment_of(world, "the discrete search")
+        reach = [c for c in group.constraints if _key(c.term) == "within-comfortable-reach/3"]
+        for c in group.constraints:
+            if c not in reach:
+                try:
+                    _check(world, env, c.term)
+                except Unsatisfiable as e:
+                    self.progress(f"unmet: {e}")
+                    raise
+        if not reach:
+            yield {}
+            return
+        (constraint,) = reach  # ground constraints come one to a group
+        yield from self._place(world, env, constraint.term)
+
+    def _place(self, world: World, env: Environment, term: Struct) -> Iterator[Solution]:
+        goal_t, hand_t, pivot_t = term.args
+        goal = position(env, Param("within-comfortable-reach", "Position", 1), goal_t)
+        hand, pivot = _part(hand_t), _part(pivot_t)
+        if hand not in ("left_hand", "right_hand"):
+            raise Unsatisfiable(f"{pretty(term)}: the discrete search places a hand")
+        standing = float(world.environment.pose.point("pelvis")[2])
+        pelvis = _placed_pelvis(world, env)
+        lowered = pelvis is not None and pelvis[2] < standing - LOWERED
+        bend = pivot in ("pelvis", "torso", "waist")
+        mode = (
+            ("squat-and-bend" if bend else "squat") if lowered else ("bend" if bend else "stretch")
+        )
+        at = tuple(float(v) for v in env.ground_position)
+        text = pretty(term)
+        key = (text, mode, round(at[0], 3), round(at[1], 3))
+        if key in self._failed:
+            raise Unsatisfiable(self._failed[key])
+        self.searches += 1
+        self.progress(f"placing the body for {text} ({mode} at ({at[0]:.2f}, {at[1]:.2f}))")
+        search = place_for_reach(env, goal, hand, positioner=self.positioner, mode=mode, at=at,
+                                 max_candidates=self.max_candidates,
+                                 profile=self.profile)  # fmt: skip
+        registry: list[PlannedPlacement] = world.environment._shared.setdefault("placements", [])
+        taken = 0
+        try:
+            for found in search:
+                target = target_object(env, goal)
+                planned = PlannedPlacement(text, mode, hand, tuple(map(float, goal)), found,
+                                           target)  # fmt: skip
+                registry.append(planned)
+                fact = (PLACED, env.agent, len(registry) - 1)
+                world.add(fact)
+                self.progress(f"placed: {_describe(planned)}")
+                yield DetailedSolution({}, planned)
+                world.remove(fact)
+                taken += 1
+                if taken >= self.per_constraint:
+                    return
+        except NoPlacementError as e:
+            self.progress(f"no placement: {e}")
+            self._failed[key] = str(e)
+            raise Unsatisfiable(str(e)) from None
+
+
+def current_placement(world: Any, env: Environment) -> PlannedPlacement | None:
+    """The plan's latest placement, if it still stands where the plan has the pelvis."""
+    registry = world.environment._shared.get("placements", [])
+    marks = [f[2] for f in world.facts(f"{PLACED}/2")] if hasattr(world, "facts") else []
+    if not marks:
+        return None
+    planned = registry[max(marks)]
+    if np.hypot(*(np.asarray(planned.placement.position) - env.ground_position)) > 0.01:
+        return None  # the body has moved on since
+    return planned
+
+
+def _check(world: Any, env: Environment, term: Struct) -> None:
+    """Check a constraint against the posture the plan has reached; raise Unsatisfiable."""
+    key = _key(term)
+    if key in ("maximum/1", "minimum/1"):
+        return  # the search's comfort order (see the module's docstring)
+    planned = current_placement(world, env)
+    pose = planned.pose() if planned is not None else env.pose
+    what = "the placement" if planned is not None else "the standing figure"
+    if key == "balanced/1":
+        b = balance_of(pose)
+        if b.margin < -BALANCE_SLACK:
+            raise Unsatisfiable(f"balanced: the centre of mass of {what} is {-b.margin:.3f} m "
+                                "outside the support polygon")  # fmt: skip
+    elif key == "both-feet-on-ground/1":
+        for side in ("left", "right"):
+            height = float(np.max(np.abs(sole_corners(pose, side)[:, 2])))
+            if height > ON_GROUND:
+                raise Unsatisfiable(f"both-feet-on-ground: the {side} sole of {what} is "
+                                    f"{height:.3f} m off the ground")  # fmt: skip
+    elif key == "collision-free/1":
+        ignore = (planned.target,) if planned is not None and planned.target else ()
+        hits = env.geometry.colliding_parts(pose, margin=0.0, ignore=ignore)
+        if hits:
+            raise Unsatisfiable(f"{pretty(term)}: the {hits[0].segment} of {what} is in "
+                                f"{hits[0].part}")  # fmt: skip
+
+
+def _placed_pelvis(world: Any, env: Environment) -> np.ndarray | None:
+    p = Param("positioned-at", "Position", 2)
+    for fact in world.facts("positioned-at/2"):
+        from posplan.planner.runtime import resolve
+
+        f = resolve(fact)
+        if isinstance(f.args[0], Struct) and f.args[0].args == (env.agent, "pelvis"):
+            try:
+                return position(env, p, f.args[1])
+            except RelationError:
+                return None
+    return None
+
+
+def _describe(p: PlannedPlacement) -> str:
+    b = p.placement
+    return (f"{p.hand} {p.mode} at ({b.position[0]:.2f}, {b.position[1]:.2f}) facing "
+            f"{b.facing_deg:.0f}°, pelvis {b.pelvis_height:.2f} m")  # fmt: skip
+
+
+def _key(term: Term) -> str:
+    if isinstance(term, Struct):
+        return f"{term.name}/{len(term.args)}"
+    return f"{term}/0"
+
+
+def _part(term: Term) -> str:
+    if isinstance(term, Struct) and term.name == PART and len(term.args) == 2:
+        return str(term.args[1])
+    return pretty(term)
