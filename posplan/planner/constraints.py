@@ -165,9 +165,10 @@ def solve_group(state: SearchState, group: list, queue) -> Iterator[None]:
     if candidates == 0:
         state.fail(first_goal, f"{solver.name} found no values for {cgroup}", group=str(cgroup))
     else:
-        why = (f"every candidate of {solver.name} for {cgroup} failed later "
-               f"({candidates} tried; last: {state.last_reason})")  # fmt: skip
-        state.fail(first_goal, why, alternatives=[])
+        # What failed after the candidates was recorded where it failed; this group only
+        # passes the reason on (so that it does not hide the failure that explains it).
+        state.last_reason = (f"every candidate of {solver.name} for {cgroup} failed later "
+                             f"({candidates} tried; last: {state.last_reason})")  # fmt: skip
 
 
 def _labels(state: SearchState, slots: dict[int, Ref]) -> tuple[str, ...]:

@@ -112,6 +112,10 @@ def _reduce(state: SearchState, goal: Goal, rest, agent, inner, times, achieve_t
         alternatives.append((name, state.why()))
         state.restore(mark)
     state.fail(goal, f"no alternative achieves {state.text(inner)}", alternatives)
+    if alternatives:
+        # Passed up to the goal that needed this one: what each alternative failed on.
+        tried = "; ".join(f"{name}: {why}" for name, why in alternatives[:3])
+        state.last_reason = f"no alternative achieves {state.text(inner)} ({tried})"
 
 
 def _follow_up(kind: str, term: Any, goal: Goal, parent, agent) -> Goal:

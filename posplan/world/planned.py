@@ -119,6 +119,20 @@ def planned_sight(world: Any, body: Environment) -> tuple[np.ndarray, np.ndarray
     view_term = _aligned(world, env, "view-vector-of", "eyes")
     if view_term is not None:
         d = _direction(env, view_term, eye)
-        if d is not None:
+        if d is not None and _turnable(body, d):
             view = d
     return eye, view
+
+
+def _turnable(body: Environment, d: np.ndarray) -> bool:
+    """Whether the head can turn the view to ``d`` without the feet moving: within the
+    neck's and the torso's rotation about the vertical of the body's forward axis (a
+    direction behind the body needs the body turned first, viewing.rules' second rule).
+    """
+    i = body.body.param_index
+    limit = body.body.upper[i["neck.left_rotation"]] + body.body.upper[i["torso.left_rotation"]]
+    f = body.pose.vector("forward_vector")
+    if np.hypot(d[0], d[1]) < 1e-9 or np.hypot(f[0], f[1]) < 1e-9:
+        return True  # straight up or down: no turn about the vertical
+    angle = abs(np.arctan2(f[0] * d[1] - f[1] * d[0], f[0] * d[0] + f[1] * d[1]))
+    return bool(angle <= limit + 1e-9)

@@ -103,6 +103,19 @@ def horizontal_reach(
     return pose.point(shoulder_name), arm
 
 
+#: How far above the shoulder's standing height the hand reaches on tiptoe, beyond the arm
+#: [m] (the heels raised about this much).
+TIPTOE = 0.08
+
+
+def vertical_shortfall(body: Body, hand: str, goal: np.ndarray) -> float:
+    """How far [m] ``goal`` lies above the highest point ``hand`` reaches, the arm raised
+    straight up from the standing shoulder on tiptoe (negative: that far below it).
+    """
+    shoulder = neutral_point(body, f"{side_of(hand)}_shoulder")
+    return float(goal[2] - (shoulder[2] + arm_length(body, hand) + TIPTOE))
+
+
 def ground_distance(a: np.ndarray, b: np.ndarray) -> float:
     """The distance between the vertical projections of two points onto the floor [m]."""
     return float(np.hypot(a[0] - b[0], a[1] - b[1]))

@@ -96,6 +96,19 @@ def within_horizontal_reach(world: Any, goal: Term, part: Term) -> Answers:
             if reach.within_horizontal_reach(env.body, env.pose, name, target)]  # fmt: skip
 
 
+def within_vertical_reach(world: Any, goal: Term, part: Term) -> Answers:
+    """``within-vertical-reach(Position, Hand)``: the position is no higher than the hand
+    reaches, the arm raised straight up from the standing shoulder on tiptoe
+    (:func:`posplan.world.reach.vertical_shortfall`): wherever the body stands, a goal above
+    that is out of reach.
+    """
+    env = environment_of(world, "within-vertical-reach")
+    target = position(env, Param("within-vertical-reach", "Position", 1), goal)
+    found = parts(env, Param("within-vertical-reach", "Part", 2), part, reach.HANDS)
+    return [(goal, bound) for name, bound in found
+            if reach.vertical_shortfall(env.body, name, target) <= TOL]  # fmt: skip
+
+
 def within_comfortable_reach(world: Any, goal: Term, part: Term) -> Answers:
     """``within-comfortable-reach(Position, Part)``: the position lies in the hand's
     comfortable region as the body stands (:func:`posplan.world.reach.comfortable_reach`).
@@ -362,6 +375,7 @@ _RELATIONS: tuple[tuple[str, tuple[tuple[str, str | None], ...], Callable[..., A
     ("within-view-of", (("Position", _P), ("Viewer", _PART)), within_view_of),
     ("within-horizontal-reach", (("Position", _P), ("Part", _PART)), within_horizontal_reach),
     ("within-comfortable-reach", (("Position", _P), ("Part", _PART)), within_comfortable_reach),
+    ("within-vertical-reach", (("Position", _P), ("Part", _PART)), within_vertical_reach),
     ("position-of", (("-Position", _P), ("Part", _PART), ("Condition", _T)), position_of),
     ("goal-position-of", (("Object", _O), ("-Position", _P)), goal_position_of),
     ("preferred-hand", (("Agent", _A), ("Position", _P), ("-Hand", _PART)), preferred_hand),

@@ -90,13 +90,14 @@ def test_the_comfortable_reach_alternatives_are_in_comfort_order(program):
     assert order(program) == COMFORT_ORDER
 
 
-def test_weak_waist_tries_bending_last(program):
+def test_weak_waist_tries_bending_at_the_pelvis_last(program):
+    # Squatting and bending (the knees doing what they can) comes before bending alone.
     assert order(program.with_profiles(["weak-waist"])) == [
         "stretch_arm",
         "squat",
         "step_closer",
-        "bend_at_pelvis",
         "squat_and_bend",
+        "bend_at_pelvis",
     ]
 
 
@@ -124,6 +125,7 @@ def make_world(occluded=(), angle=0.2, comfortable=False, extra="") -> World:
         "position-of/3": relation("position-of", 3, position_of),
         "distance-to-walk/3": relation("distance-to-walk", 3, lambda w, a, p, _d: [(a, p, 0.4)]),
         "turn-angle/3": relation("turn-angle", 3, lambda w, a, d, _x: [(a, d, angle)]),
+        "within-vertical-reach/2": relation("within-vertical-reach", 2, lambda w, p, h: True),
     }
     if comfortable:  # the goal is within comfortable reach as the agent stands
         relations["within-comfortable-reach/2"] = relation(

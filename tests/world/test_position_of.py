@@ -12,7 +12,7 @@ import pytest
 from helpers.relations import BODY, holds, part, pos, values, world
 
 from posplan.compiler.terms import Struct, Var
-from posplan.world import reach
+from posplan.world import placing, reach
 from posplan.world.arguments import RelationError
 from posplan.world.placing import position_of, turn_angle
 from posplan.world.scene import paper_table_scene
@@ -50,10 +50,18 @@ def test_squatting_brings_a_low_point_into_the_comfortable_shell_of_the_shoulder
     shoulder = w.environment.pose.point("right_shoulder")
     arm = reach.arm_length(BODY, "right_hand")
     lo, hi = (f * arm for f in reach.COMFORT_FRACTIONS)
+    s = shoulder - pelvis
     for a in answers:
-        drop = pelvis[2] - values(a[0])[2]
+        at = np.array(values(a[0]))
+        drop = pelvis[2] - at[2]
         assert drop > 0.0
-        assert lo - 1e-9 <= np.linalg.norm(goal - (shoulder - [0, 0, drop])) <= hi + 1e-9
+        # Upright, or (lowered deeper) leaning forward with the thighs by one of the tilts.
+        tilts = placing.SQUAT_TILTS_DEG if drop > placing.SQUAT_DEPTH else (0,)
+        distances = []
+        for t in np.radians(tilts):
+            ahead, up = s[0] * np.cos(t) + s[2] * np.sin(t), s[2] * np.cos(t) - s[0] * np.sin(t)
+            distances.append(np.linalg.norm(goal - (at + [ahead, s[1], up])))
+        assert any(lo - 1e-9 <= d <= hi + 1e-9 for d in distances)
     # A bound position is checked: the first answer holds, the standing pelvis does not.
     assert position_of(w, answers[0][0], part("pelvis"),
                        comfortable(pos(*goal), "right_hand", "right_shoulder"))  # fmt: skip

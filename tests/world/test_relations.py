@@ -51,7 +51,7 @@ def test_registering_twice_is_harmless_and_an_environment_registers_after_a_rese
     plugins.reset()
     assert plugins.get("under/2") is None
     Environment.standing(paper_table_scene(), BODY)
-    assert plugins.get("under/2") is rel.SPECS[6]
+    assert plugins.get("under/2") is next(s for s in rel.SPECS if s.key == "under/2")
     assert "within-view-of/2" in World().relations
 
 

@@ -39,8 +39,6 @@ EDGE_ROOM = 0.25
 LOW_DISTANCES = (0.45, 0.35, 0.55)
 #: How much of the arm may pass under an overhead part, the shoulder staying outside.
 UNDER_SHARE = 0.9
-#: How far above the shoulder's standing height the hand reaches on tiptoe, beyond the arm [m].
-TIPTOE = 0.08
 
 
 @dataclass(frozen=True)
@@ -130,12 +128,6 @@ def depth_under(
         ((hi[i] if d[i] > 0 else lo[i]) - goal[i]) / d[i] for i in range(2) if abs(d[i]) > 1e-9
     ]
     return max(min(exits), 0.0), key
-
-
-def vertical_shortfall(body: Body, hand: str, goal: np.ndarray) -> float:
-    """How far [m] the goal lies above the highest point the hand reaches on tiptoe."""
-    shoulder = neutral_point(body, f"{side_of(hand)}_shoulder")
-    return float(goal[2] - (shoulder[2] + arm_length(body, hand) + TIPTOE))
 
 
 def crouched(body: Body, q: np.ndarray, knee_rad: float, torso_rad: float) -> np.ndarray:

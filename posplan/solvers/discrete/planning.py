@@ -32,6 +32,7 @@ from posplan.compiler.terms import PART, Struct, Term
 from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
 from posplan.planner.writer import pretty
 from posplan.solvers.backend import Positioner
+from posplan.solvers.discrete.candidates import vertical_shortfall
 from posplan.solvers.discrete.search import (
     SEARCH_OPTIONS,
     BodyPlacement,
@@ -172,8 +173,10 @@ class PlacementSearch:
         at = tuple(float(v) for v in env.ground_position)
         text = pretty(term)
         key = (text, mode, round(at[0], 3), round(at[1], 3))
-        if key in self._failed:
-            raise Unsatisfiable(self._failed[key])
+        out_of_reach = (tuple(np.round(goal, 6)), hand)  # wherever the body stands
+        for k in (key, out_of_reach):
+            if k in self._failed:
+                raise Unsatisfiable(self._failed[k])
         self.searches += 1
         self.progress(f"placing the body for {text} ({mode} at ({at[0]:.2f}, {at[1]:.2f}))")
         search = place_for_reach(env, goal, hand, positioner=self.positioner, mode=mode, at=at,
@@ -198,6 +201,8 @@ class PlacementSearch:
         except NoPlacementError as e:
             self.progress(f"no placement: {e}")
             self._failed[key] = str(e)
+            if vertical_shortfall(env.body, hand, goal) > 0:
+                self._failed[out_of_reach] = str(e)
             raise Unsatisfiable(str(e)) from None
 
 
