@@ -242,7 +242,9 @@ def test_out_of_reach_of_the_shoulder_the_agent_bends_at_the_pelvis(program):
 def test_with_a_weak_waist_squatting_and_stepping_are_tried_before_bending(program):
     solver = ReachChecker(out_of_reach=["right_shoulder"])
     result = plan(program, "pick-up(ag, block)", solver=solver, profiles=["weak-waist"])
-    tried = [n for n in node_of(result, "bend_at_pelvis").notes if n.startswith("tried first")]
+    # The hand reaches about the pelvis, with the knees bent: bending alone is not taken.
+    assert node_of(result, "bend_at_pelvis") is None
+    tried = [n for n in node_of(result, "squat_and_bend").notes if n.startswith("tried first")]
     assert [t.split()[2] for t in tried] == ["stretch_arm", "squat", "step_closer"]
 
 
