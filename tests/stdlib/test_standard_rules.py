@@ -243,7 +243,8 @@ def test_with_a_weak_waist_squatting_and_stepping_are_tried_before_bending(progr
     solver = ReachChecker(out_of_reach=["right_shoulder"])
     result = plan(program, "pick-up(ag, block)", solver=solver, profiles=["weak-waist"])
     # The hand reaches about the pelvis, with the knees bent: bending alone is not taken.
-    assert node_of(result, "bend_at_pelvis") is None
+    assert not any(n.rule is not None and n.rule_name == "bend_at_pelvis"
+                   for n in result.tree.walk())  # fmt: skip
     tried = [n for n in node_of(result, "squat_and_bend").notes if n.startswith("tried first")]
     assert [t.split()[2] for t in tried] == ["stretch_arm", "squat", "step_closer"]
 
