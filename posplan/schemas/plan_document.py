@@ -41,8 +41,8 @@ def plan_document(
     program: Program | None = None,
     stats: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The ``posplan.plan/1`` document of a plan (status ``planned``) or of a failure
-    (status ``failed``, with the explanation).
+    """The ``posplan.plan/1`` document of a plan (status ``success``) or of a failure
+    (status ``failure``, with the explanation in ``failure``).
 
     ``task`` fills the task summary (null without one). ``postures`` are key postures, each
     a mapping with ``time`` [s], ``posture`` (posture parameter name -> value, [m] or [rad])
@@ -57,12 +57,13 @@ def plan_document(
         doc: dict[str, Any] = {
             "schema": PLAN_SCHEMA_ID,
             "task": _task(task),
-            "status": "planned",
-            "chart": chart,
+            "status": "success",
+            "goal": task.goal if task is not None else None,
+            "motions": chart,
             "goal_tree": plan["tree"],
             "bindings": plan["bindings"],
-            "postures": [_posture(p, i) for i, p in enumerate(postures)],
-            "explanation": None,
+            "keyframes": [_posture(p, i) for i, p in enumerate(postures)],
+            "failure": None,
             "stats": _stats(result_or_explanation.steps, stats),
             "protections": plan["protections"],
             "constraints": plan["constraints"],
@@ -73,12 +74,13 @@ def plan_document(
         doc = {
             "schema": PLAN_SCHEMA_ID,
             "task": _task(task),
-            "status": "failed",
-            "chart": [],
+            "status": "failure",
+            "goal": task.goal if task is not None else None,
+            "motions": [],
             "goal_tree": None,
             "bindings": {},
-            "postures": [_posture(p, i) for i, p in enumerate(postures)],
-            "explanation": result_or_explanation.to_json(),
+            "keyframes": [_posture(p, i) for i, p in enumerate(postures)],
+            "failure": result_or_explanation.to_json(),
             "stats": _stats(result_or_explanation.steps, stats),
         }
     else:
@@ -93,9 +95,9 @@ def plan_document(
 def check_plan_document(doc: Mapping[str, Any], name: str = "plan.json") -> None:
     """Check the rules of ``posplan.plan/1`` that its JSON Schema cannot state: every
     motion and protection ends at or after its start. ``name`` is the document's name in
-    the message, e.g. ``plan.json: chart[1]: end (1 s) is before start (2 s)``.
+    the message, e.g. ``plan.json: motions[1]: end (1 s) is before start (2 s)``.
     """
-    for key in ("chart", "protections"):
+    for key in ("motions", "protections"):
         for i, entry in enumerate(doc.get(key) or ()):
             start, end = entry.get("start"), entry.get("end")
             if _number(start) and _number(end) and end < start:
@@ -157,7 +159,7 @@ def _part(entry: ChartEntry, program: Program | None) -> str | None:
 
 
 def _posture(raw: Mapping[str, Any], i: int) -> dict[str, Any]:
-    where = f"postures[{i}]"
+    where = f"keyframes[{i}]"
     try:
         time, params, points = raw["time"], raw["posture"], raw["points"]
     except (KeyError, TypeError) as e:

@@ -73,9 +73,9 @@ def test_document_of_a_plan_validates(validator, planned):
     assert errors_of(validator, doc) == []
     # It survives a round trip through JSON text unchanged.
     assert json.loads(json.dumps(doc)) == doc
-    assert doc["status"] == "planned" and doc["explanation"] is None
-    assert [m["action"] for m in doc["chart"]] == ["fetch(ag, hammer)", "close-door(ag)"]
-    assert [(m["start"], m["end"]) for m in doc["chart"]] == [(0.0, 2.0), (2.0, 3.0)]
+    assert doc["status"] == "success" and doc["failure"] is None
+    assert [m["action"] for m in doc["motions"]] == ["fetch(ag, hammer)", "close-door(ag)"]
+    assert [(m["start"], m["end"]) for m in doc["motions"]] == [(0.0, 2.0), (2.0, 3.0)]
     assert doc["bindings"] == {"T": "hammer"}
     assert doc["goal_tree"]["goal"] == "fetch-and-close(ag, hammer)"
     assert doc["stats"] == {"steps": planned.steps, "backtracks": 0, "solves": 0, "seconds": 0.01}
@@ -112,7 +112,7 @@ def test_document_with_task_and_postures_validates(validator, planned):
     assert errors_of(validator, doc) == []
     assert doc["task"]["goal"] == "pick-up(agent, block)"
     assert doc["task"]["agent"]["stature"] == pytest.approx(1.75)
-    assert doc["postures"][0]["points"]["right_hand"][2] == pytest.approx(
+    assert doc["keyframes"][0]["points"]["right_hand"][2] == pytest.approx(
         pose.point("right_hand")[2]
     )
     assert doc["stats"]["seconds"] is None
@@ -121,11 +121,11 @@ def test_document_with_task_and_postures_validates(validator, planned):
 def test_document_of_a_failed_plan_validates(validator, explanation):
     doc = plan_document(explanation)
     assert errors_of(validator, doc) == []
-    assert doc["status"] == "failed"
-    assert doc["chart"] == [] and doc["goal_tree"] is None
-    assert doc["explanation"]["goal"] == "holdat(door-open, _A)"
-    assert "no alternative achieves door-open" in doc["explanation"]["reason"]
-    assert {a["alternative"] for a in doc["explanation"]["alternatives"]} >= {"open_door"}
+    assert doc["status"] == "failure"
+    assert doc["motions"] == [] and doc["goal_tree"] is None
+    assert doc["failure"]["goal"] == "holdat(door-open, _A)"
+    assert "no alternative achieves door-open" in doc["failure"]["reason"]
+    assert {a["alternative"] for a in doc["failure"]["alternatives"]} >= {"open_door"}
     assert doc["stats"]["steps"] == explanation.steps
 
 
@@ -138,8 +138,8 @@ def test_part_of_each_motion_comes_from_its_primitive():
     leaf = GoalNode(kind="task", term="t", origin=None, depth=0, how="task")
     result = PlanResult({}, leaf, (walk, grasp), (), (), (), 2)
     doc = plan_document(result, program=program)
-    assert [m["part"] for m in doc["chart"]] == ["pelvis", "ag.right_hand"]
-    assert [m["part"] for m in plan_document(result)["chart"]] == [None, None]
+    assert [m["part"] for m in doc["motions"]] == ["pelvis", "ag.right_hand"]
+    assert [m["part"] for m in plan_document(result)["motions"]] == [None, None]
 
 
 @pytest.mark.parametrize(
@@ -148,10 +148,10 @@ def test_part_of_each_motion_comes_from_its_primitive():
         (lambda d: d.pop("schema"), "'schema' is a required property"),
         (lambda d: d.update(schema="posplan.plan/2"), "schema: 'posplan.plan/1' was expected"),
         (lambda d: d.update(status="done"), "status: 'done' is not one of"),
-        (lambda d: d["chart"][0].update(start=-1.0), "chart/0/start: -1.0 is less than"),
-        (lambda d: d["chart"][1].pop("primitive"), "chart/1: 'primitive' is a required"),
+        (lambda d: d["motions"][0].update(start=-1.0), "motions/0/start: -1.0 is less than"),
+        (lambda d: d["motions"][1].pop("primitive"), "motions/1: 'primitive' is a required"),
         (lambda d: d["stats"].update(steps="7"), "stats/steps: '7' is not of type 'integer'"),
-        (lambda d: d.update(explanation={"steps": 1}), "explanation: {'steps': 1} is not of"),
+        (lambda d: d.update(failure={"steps": 1}), "failure: {'steps': 1} is not of"),
     ],
 )
 def test_corrupted_documents_are_rejected_naming_the_field(validator, planned, corrupt, names):
@@ -163,25 +163,25 @@ def test_corrupted_documents_are_rejected_naming_the_field(validator, planned, c
 
 def test_failed_document_needs_its_explanation(validator, explanation):
     doc = plan_document(explanation)
-    doc["explanation"] = None
+    doc["failure"] = None
     errors = errors_of(validator, doc)
-    assert any(e.startswith("explanation: None is not of type 'object'") for e in errors), errors
+    assert any(e.startswith("failure: None is not of type 'object'") for e in errors), errors
 
 
 def test_end_before_start_is_rejected_naming_the_entry(planned):
     doc = copy.deepcopy(plan_document(planned))
-    doc["chart"][1]["end"] = 1.0
+    doc["motions"][1]["end"] = 1.0
     with pytest.raises(PlanDocumentError) as bad:
         check_plan_document(doc)
-    assert str(bad.value) == "plan.json: chart[1]: end (1 s) is before start (2 s)"
+    assert str(bad.value) == "plan.json: motions[1]: end (1 s) is before start (2 s)"
     assert bad.value.exit_code == 2
 
 
 def test_bad_postures_are_rejected_naming_the_field(planned):
     nan = {"time": 0, "posture": {"Hips.x": float("nan")}, "points": {}}
-    with pytest.raises(PlanDocumentError, match=r"postures\[0\]\.posture\.Hips\.x: must be finite"):
+    with pytest.raises(PlanDocumentError, match=r"keyframes\[0\]\.posture\.Hips\.x: must be finite"):
         plan_document(planned, postures=[nan])
-    short = r"postures\[1\]\.points\.com: a position is \(x, y, z\)"
+    short = r"keyframes\[1\]\.points\.com: a position is \(x, y, z\)"
     with pytest.raises(PlanDocumentError, match=short):
         plan_document(
             planned,
