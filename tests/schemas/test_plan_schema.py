@@ -179,7 +179,8 @@ def test_end_before_start_is_rejected_naming_the_entry(planned):
 
 def test_bad_postures_are_rejected_naming_the_field(planned):
     nan = {"time": 0, "posture": {"Hips.x": float("nan")}, "points": {}}
-    with pytest.raises(PlanDocumentError, match=r"keyframes\[0\]\.posture\.Hips\.x: must be finite"):
+    finite = r"keyframes\[0\]\.posture\.Hips\.x: must be finite"
+    with pytest.raises(PlanDocumentError, match=finite):
         plan_document(planned, postures=[nan])
     short = r"keyframes\[1\]\.points\.com: a position is \(x, y, z\)"
     with pytest.raises(PlanDocumentError, match=short):
