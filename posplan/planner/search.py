@@ -74,6 +74,8 @@ class SearchState:
         self.current: Goal | None = None
         self.queue: tuple | None = None
         self.steps = 0
+        #: Failed steps the search backed out of (each recorded failure is one).
+        self.backtracks = 0
         self.deepest: Failure | None = None
         self.deepest_leaf: Failure | None = None
         self.last_reason: str | None = None
@@ -137,6 +139,7 @@ class SearchState:
         failed decision, and the deepest leaf below it, explain a failed plan.
         """
         self.last_reason = reason
+        self.backtracks += 1
         failure = Failure(goal.depth, self.goal_text(goal), reason, goal.origin,
                           list(alternatives or ()), group, self.context(goal))  # fmt: skip
         # "Deepest" in the search: the branch that got furthest (the most goals met on the

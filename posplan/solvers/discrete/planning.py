@@ -32,7 +32,6 @@ from posplan.compiler.terms import PART, Struct, Term
 from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
 from posplan.planner.writer import pretty
 from posplan.solvers.backend import Positioner
-from posplan.solvers.discrete.candidates import vertical_shortfall
 from posplan.solvers.discrete.search import (
     SEARCH_OPTIONS,
     BodyPlacement,
@@ -45,6 +44,7 @@ from posplan.solvers.problem import PlacementProblem
 from posplan.solvers.registry import positioner as make_positioner
 from posplan.world.arguments import Param, RelationError, position
 from posplan.world.environment import Environment, environment_of
+from posplan.world.reach import vertical_shortfall
 
 if TYPE_CHECKING:
     from posplan.planner.world import World

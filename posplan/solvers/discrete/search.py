@@ -50,7 +50,7 @@ from posplan.solvers.problem import (
 from posplan.solvers.registry import positioner as make_positioner
 from posplan.world.discovery import Discovery, discover
 from posplan.world.environment import Environment
-from posplan.world.reach import HANDS, within_horizontal_reach
+from posplan.world.reach import HANDS, vertical_shortfall, within_horizontal_reach
 
 from .candidates import (
     TURNS_DEG,
@@ -58,7 +58,6 @@ from .candidates import (
     crouched,
     fixed_candidate,
     ground_candidates,
-    vertical_shortfall,
 )
 from .modes import MODES, held_bounds, pivot_of, stages
 

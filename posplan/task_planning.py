@@ -1,0 +1,165 @@
+"""Planning a task file end to end (paper §3.1–3.2; DESIGN.md §2 and §10).
+
+:func:`plan_task` compiles the standard rules with the task's own rule files, builds the
+world of the task's scene and agent, and runs the goal-reduction planner with the discrete
+search as its constraint solver (:class:`~posplan.solvers.discrete.planning.PlacementSearch`)
+for the task's goal. The answer, a :class:`TaskPlan`, holds the plan (or the explanation of
+why there is none), the key postures and the statistics that ``plan.json`` reports.
+
+Key postures: the agent as it starts (t = 0), then each body placement the plan took, at the
+end of the hand's motion to the goal it was placed for (§2.2 rule 4: the pelvis lowers while
+the hand moves, so both end together).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from posplan.body import Pose
+from posplan.compiler.compile import compile_rules
+from posplan.compiler.imports import stdlib_dir
+from posplan.compiler.program import Program
+from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
+from posplan.planner.records import Explanation, PlanResult
+from posplan.planner.world import World
+from posplan.planner.writer import pretty
+from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
+from posplan.world.environment import Environment
+from posplan.world.taskfile import Task
+
+#: The control points a key posture reports (DESIGN.md §10), by the figure's point names.
+KEY_POINTS = {"pelvis": "pelvis", "head": "head", "eyes": "eyes", "left_hand": "left_hand",
+              "right_hand": "right_hand", "left_foot": "left_foot",
+              "right_foot": "right_foot"}  # fmt: skip
+#: The positioner used when neither the task file nor the caller names one.
+DEFAULT_SOLVER = "scipy-ik"
+
+
+@dataclass
+class KeyPosture:
+    """A key posture: ``time`` [s], what it shows (``label``), and the figure's ``pose``."""
+
+    time: float
+    label: str
+    pose: Pose
+    placement: PlannedPlacement | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        body = self.pose.body
+        points = {k: self.pose.point(n).tolist() for k, n in KEY_POINTS.items()}
+        points["com"] = np.asarray(self.pose.com()).tolist()
+        return {
+            "time": self.time,
+            "posture": {p.name: float(v) for p, v in zip(body.params, self.pose.q)},
+            "points": points,
+        }
+
+
+@dataclass
+class TaskPlan:
+    """What planning a task gave: ``result`` (None when there is no plan) or
+    ``explanation``; the key postures; and the statistics (``seconds`` [s] of planning,
+    reduction ``steps``, ``backtracks``, positioner ``solves``).
+    """
+
+    task: Task
+    program: Program
+    result: PlanResult | None
+    explanation: Explanation | None
+    keyframes: list[KeyPosture] = field(default_factory=list)
+    seconds: float = 0.0
+    steps: int = 0
+    backtracks: int = 0
+    solves: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.result is not None
+
+    def stats(self) -> dict[str, Any]:
+        return {"backtracks": self.backtracks, "solves": self.solves,
+                "seconds": round(self.seconds, 6)}  # fmt: skip
+
+
+def task_program(task: Task) -> Program:
+    """The standard rules (``posplan/stdlib_rules``) and the task's own rule files."""
+    standard = sorted(p for p in stdlib_dir().glob("*.rules") if p.name != "prelude.rules")
+    return compile_rules([*standard, *task.rules])
+
+
+def plan_task(
+    task: Task,
+    *,
+    solver: str | None = None,
+    seed: int | None = None,
+    progress: Callable[[str], None] | None = None,
+    budgets: PlanBudgets | None = None,
+    program: Program | None = None,
+) -> TaskPlan:
+    """Plan ``task``'s goal. ``solver`` names the positioner (default: the task's, else
+    ``scipy-ik``); ``seed`` its random seed (default: the task's); ``progress`` is given a
+    line of text as the search goes. Bad rules raise :class:`~posplan.errors.SourceError`;
+    an unknown solver :class:`~posplan.errors.UsageError`; no plan is not an error: the
+    answer carries the explanation.
+    """
+    program = program or task_program(task)
+    env = Environment.from_task(task)
+    profile = "weak-waist" if "weak-waist" in task.agent.profiles else None
+    search = PlacementSearch(solver or task.solver or DEFAULT_SOLVER,
+                             seed=seed if seed is not None else task.seed,
+                             profile=profile, progress=progress)  # fmt: skip
+    planner = Planner(program, World(environment=env), [search], budgets,
+                      profiles=task.agent.profiles)  # fmt: skip
+    started = time.perf_counter()
+    result: PlanResult | None = None
+    explanation: Explanation | None = None
+    try:
+        result = planner.plan_task(task.goal)
+    except PlanFailed as failed:
+        explanation = failed.explanation
+    seconds = time.perf_counter() - started
+    out = TaskPlan(task, program, result, explanation, seconds=seconds, steps=planner.steps,
+                   backtracks=planner.backtracks, solves=search.solves)  # fmt: skip
+    if result is not None:
+        out.keyframes = key_postures(env, result)
+    return out
+
+
+def key_postures(env: Environment, result: PlanResult) -> list[KeyPosture]:
+    """The start, then each placement at the end of the motion of the hand it placed."""
+    frames = [KeyPosture(0.0, "start", env.pose)]
+    end = max((e.end for e in result.chart), default=0.0)
+    for _solver, _group, _values, detail in result.solved:
+        if not isinstance(detail, PlannedPlacement):
+            continue
+        at = _hand_motion_end(result, detail) or end
+        frames.append(KeyPosture(at, f"{detail.hand} {detail.mode}", detail.pose(), detail))
+    frames.sort(key=lambda f: f.time)
+    return frames
+
+
+def _hand_motion_end(result: PlanResult, placed: PlannedPlacement) -> float | None:
+    """The end [s] of the chart's motion of ``placed.hand`` to ``placed.goal``."""
+    for entry in result.chart:
+        a = entry.action
+        if entry.primitive != "move" or len(getattr(a, "args", ())) != 4:
+            continue
+        part, goal = a.args[2], a.args[3]
+        if pretty(part).endswith(f".{placed.hand}") and _near(goal, placed.goal):
+            return entry.end
+    return None
+
+
+def _near(term: Any, point: tuple[float, float, float]) -> bool:
+    from posplan.compiler.terms import list_items
+
+    try:
+        items, _ = list_items(term)
+        return bool(np.allclose([float(v) for v in items], point, atol=1e-6))
+    except (TypeError, ValueError, AttributeError):
+        return False
