@@ -18,6 +18,7 @@ from pathlib import Path
 
 from posplan import __version__
 from posplan.cli_body import add_body_command
+from posplan.cli_plan import add_plan_commands
 from posplan.cli_query import add_query_command
 from posplan.cli_scene import add_scene_command
 from posplan.cli_solvers import add_solvers_command
@@ -175,6 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_body_command(sub)
     add_solvers_command(sub)
     add_scene_command(sub)
+    add_plan_commands(sub)
 
     p = sub.add_parser("fmt", help="print rule files in canonical layout")
     p.add_argument("files", nargs="+", metavar="FILE")
