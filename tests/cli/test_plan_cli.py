@@ -1,0 +1,125 @@
+"""``posplan plan``, ``posplan demo`` and ``posplan explain``: the files written, the exit
+codes, and what bad input gets (DESIGN.md §10–11)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+from posplan.cli import main
+from posplan.schemas import plan_schema
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+FLOOR = EXAMPLES / "floor_object" / "task.toml"
+OUT_OF_REACH = EXAMPLES / "shelf" / "out_of_reach.toml"
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_plan_writes_the_document_the_chart_and_the_key_postures(tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert main(["plan", str(FLOOR), "--out", str(out)]) == 0
+    stdout, stderr = capsys.readouterr()
+    assert sorted(p.name for p in out.iterdir()) == [
+        "chart.png", "chart.svg", "keyframe-0.png", "keyframe-1.png", "plan.json"]  # fmt: skip
+    doc = json.loads((out / "plan.json").read_text())
+    jsonschema.Draft202012Validator(plan_schema()).validate(doc)
+    assert doc["status"] == "success" and doc["goal"] == "pick-up(agent, parcel)"
+    assert doc["failure"] is None
+    assert [m["primitive"] for m in doc["motions"]][-2:] == ["grasp", "lift"]
+    assert doc["stats"]["solves"] >= 1 and doc["stats"]["seconds"] > 0
+    last = doc["keyframes"][-1]
+    assert set(last["points"]) >= {"pelvis", "head", "eyes", "left_hand", "right_hand",
+                                   "left_foot", "right_foot", "com"}  # fmt: skip
+    # The hand is at the parcel's centre in the last key posture.
+    assert last["points"]["right_hand"] == pytest.approx([1.0, 0.0, 0.075], abs=0.01)
+    assert (out / "keyframe-1.png").read_bytes().startswith(PNG)
+    assert "<svg" in (out / "chart.svg").read_text()
+    assert stdout.startswith("plan for pick-up(agent, parcel) (")
+    assert "keyframe-1.png  t = 2.6 s  right_hand bend" in stdout
+    # Progress went to standard error, as the search ran.
+    assert "placing the body for within-comfortable-reach(" in stderr
+
+
+def test_json_prints_the_document(tmp_path, capsys):
+    assert main(["plan", str(FLOOR), "--out", str(tmp_path / "p"), "--json", "--quiet"]) == 0
+    stdout, stderr = capsys.readouterr()
+    assert json.loads(stdout) == json.loads((tmp_path / "p" / "plan.json").read_text())
+    assert stderr == ""
+
+
+def test_no_plan_exits_1_with_the_explanation_in_plan_json(tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert main(["plan", str(OUT_OF_REACH), "--out", str(out), "--quiet"]) == 1
+    stdout, _ = capsys.readouterr()
+    assert stdout.startswith("no plan for pick-up(agent, box)")
+    assert "within-vertical-reach" in stdout
+    assert [p.name for p in out.iterdir()] == ["plan.json"]
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["status"] == "failure" and doc["motions"] == [] and doc["keyframes"] == []
+    assert "within-vertical-reach" in json.dumps(doc["failure"])
+
+
+def test_a_new_plan_replaces_the_files_of_an_old_one(tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 0
+    (out / "notes.txt").write_text("mine")
+    assert main(["plan", str(OUT_OF_REACH), "--out", str(out), "--quiet"]) == 1
+    # The old plan's chart and key postures are gone; the user's own file stays.
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "plan.json"]
+
+
+def test_bad_input_gets_one_message_exit_2_and_no_output(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(FLOOR.read_text().replace("stature = 1.75", "stature = -1.75"))
+    out = tmp_path / "plan"
+    assert main(["plan", str(bad), "--out", str(out)]) == 2
+    _, stderr = capsys.readouterr()
+    assert str(bad) in stderr and "stature" in stderr
+    assert "Traceback" not in stderr
+    assert not out.exists()
+
+
+def test_an_unknown_solver_is_named_with_what_exists(tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert main(["plan", str(FLOOR), "--out", str(out), "--solver", "nope"]) == 2
+    _, stderr = capsys.readouterr()
+    assert "nope" in stderr and "scipy-ik" in stderr
+    assert not out.exists()
+
+
+def test_out_must_be_a_folder(tmp_path, capsys):
+    file = tmp_path / "file"
+    file.write_text("x")
+    assert main(["plan", str(FLOOR), "--out", str(file)]) == 2
+    _, stderr = capsys.readouterr()
+    assert f"{file}: is not a folder" in stderr
+    assert file.read_text() == "x"
+
+
+def test_explain_prints_the_goal_tree_or_the_failure(capsys):
+    assert main(["explain", str(FLOOR), "--quiet"]) == 0
+    stdout, _ = capsys.readouterr()
+    assert stdout.startswith("plan for pick-up(agent, parcel):")
+    assert "bend_at_pelvis" in stdout and "within-comfortable-reach" in stdout
+    assert main(["explain", str(OUT_OF_REACH), "--quiet"]) == 1
+    stdout, _ = capsys.readouterr()
+    assert stdout.startswith("no plan: the deepest failing goal:")
+    assert "reach_hand: failed: ?within-vertical-reach(" in stdout
+
+
+@pytest.mark.slow
+def test_demo_plans_the_papers_scenario_from_the_installed_package(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "posplan.cli", "demo", "--quiet"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    out = tmp_path / "posplan-demo"
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["status"] == "success" and doc["goal"] == "pick-up(agent, block)"
+    assert (out / "chart.png").read_bytes().startswith(PNG)
+    assert len(list(out.glob("keyframe-*.png"))) == len(doc["keyframes"]) >= 2
+    assert run.stdout.startswith("plan for pick-up(agent, block)")
