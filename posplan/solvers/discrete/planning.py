@@ -60,6 +60,12 @@ LOWERED = 0.03
 BALANCE_SLACK = 1e-3
 #: How far [m] a sole may be above the ground and still be on it.
 ON_GROUND = 5e-3
+#: Options of the built-in positioners inside a plan: the planner backtracks into other
+#: alternatives and ground positions, so a candidate that does not converge from its seed
+#: and one random restart is given up (each further restart of a whole-figure problem with
+#: the head's clearance costs about half a second).
+PLANNING_OPTIONS = {"scipy-ik": {"restarts": 1, "polish": False, "seed": 0,
+                                 "max_iterations": 120}}  # fmt: skip
 #: The run-time fact that marks the plan's latest placement (``$placed(Agent, Index)``); the
 #: ``$`` keeps it out of any rule's reach.
 PLACED = "$placed"
@@ -120,7 +126,7 @@ class PlacementSearch:
         max_candidates: int = 24,
         progress: Callable[[str], None] | None = None,
     ) -> None:
-        options = dict(SEARCH_OPTIONS.get(positioner, {}))
+        options = dict(PLANNING_OPTIONS.get(positioner, SEARCH_OPTIONS.get(positioner, {})))
         if seed is not None and "seed" in options:
             options["seed"] = seed
         self.positioner = _Counting(make_positioner(positioner, **options))

@@ -197,7 +197,10 @@ def place_for_reach(
             continue
         reach_only = False
         for seed_name, knee, torso, guarded, held in stages(body, g, profile, mode):
-            for turn in TURNS_DEG:
+            # In a mode the planner chose, an unguarded seed is tried facing the goal only:
+            # when the head collides, the guarded stages turn the body (figures 4–5).
+            turns = TURNS_DEG if guarded or mode is None else TURNS_DEG[:1]
+            for turn in turns:
                 if tries >= max_candidates:
                     break
                 tries += 1
