@@ -149,6 +149,9 @@ def capsule_box(A, B, r, pose, extents) -> Distances:
     half = 0.5 * np.broadcast_to(np.asarray(extents, dtype=float), (n, 3))
     a = _to_local(rot, origin, A)
     d = _to_local(rot, origin, B) - a
+    if not np.any(d):  # points (a clearance field's control points): nothing to search
+        value, grad = box_field(a, half)
+        return value - r, _to_world(rot, grad), A.copy()
     with np.errstate(divide="ignore", invalid="ignore"):
         # Where the segment crosses the planes x_i = ±half_i: the pieces' ends.
         cross = np.concatenate([(half - a) / d, (-half - a) / d], axis=1)
