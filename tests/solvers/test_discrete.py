@@ -154,3 +154,19 @@ def test_weak_waist_squats_first_and_bends_only_where_a_squat_cannot_reach() -> 
     assert any("from a squat seed" in r for r in placement.rejected)
     assert placement.seed == "squat and bend"
     assert np.linalg.norm(placement.pose().point("right_hand") - BLOCK) <= 0.01
+
+
+def test_a_mode_and_a_ground_position_chosen_by_the_plan_are_kept() -> None:
+    env = paper_env()
+    block = np.array([1.0, 0.1, 0.03])
+    at = (0.70, 0.62)  # beside the table, where the hand fits under the top
+    placed = next(place_for_reach(env, block, "left_hand", mode="squat-and-bend", at=at))
+    assert placed.position == at
+    assert np.linalg.norm(placed.pose().point("left_hand") - block) <= 0.01
+    assert placed.pelvis_height < 0.6  # squatting: the pelvis well below its 0.93 m
+    assert env.geometry.collision_free(placed.pose(), margin=0.0, ignore=("block",))
+    # Stretching the arm alone, about the shoulder, cannot get there from standing.
+    with pytest.raises(NoPlacementError, match="left_hand: reach: at \\(0.70, 0.62\\)"):
+        next(place_for_reach(env, block, "left_hand", mode="stretch", at=at))
+    with pytest.raises(NoPlacementError, match="unknown mode 'crawl'; known: stretch, bend"):
+        next(place_for_reach(env, block, "left_hand", mode="crawl"))

@@ -67,6 +67,12 @@ SAFETY = 0.005
 HEAD_MARGIN = 0.02
 #: How far [m] the head's clearance field looks for parts (beyond, the head is clear).
 HEAD_CUTOFF = 0.3
+#: In a mode the planner chose: how many turns in a row may leave the hand's miss within
+#: STALL_GAIN [m] of the best before the seed is given up.
+STALL_TURNS = 2
+STALL_GAIN = 0.01
+#: How far a crouched seed raises the arms forward [rad] (46°).
+SEED_ARM = 0.8
 #: The hand's tolerance at the goal [m].
 HAND_TOLERANCE = 5e-3
 #: Options of the built-in positioners for the search: few restarts, since the search itself
@@ -200,13 +206,17 @@ def place_for_reach(
             # In a mode the planner chose, an unguarded seed is tried facing the goal only:
             # when the head collides, the guarded stages turn the body (figures 4–5).
             turns = TURNS_DEG if guarded or mode is None else TURNS_DEG[:1]
+            best, stalled = np.inf, 0
             for turn in turns:
                 if tries >= max_candidates:
                     break
                 tries += 1
                 facing = cand.facing_deg + turn
                 q0 = env.moved(cand.position, facing).q
-                seed = crouched(body, q0, knee, torso) if knee or torso else q0
+                # In a mode, a crouched seed has the arms forward, towards the low goal:
+                # from arms hanging by the thighs the positioner often stalls short of it.
+                arm = SEED_ARM if mode is not None else 0.0
+                seed = crouched(body, q0, knee, torso, arm) if knee or torso else q0
                 extra = clearance if guarded else []
                 problem = _problem(body, g, hand, seed, regions, extra, held, pivot)
                 answer = solver.solve(problem)
@@ -217,6 +227,14 @@ def place_for_reach(
                     # (figures 4–5); any other failure is this seed's, whatever the heading.
                     head = any(c.name in answer.failed + answer.blocking for c in extra)
                     if answer.failed[0] == hand and not head:
+                        break
+                    # Turning that brings the hand no nearer does not free it: after
+                    # STALL_TURNS such turns the seed is given up.
+                    miss = answer.residuals.get(hand, np.inf)
+                    stalled = stalled + 1 if miss > best - STALL_GAIN else 0
+                    best = min(best, miss)
+                    if mode is not None and stalled >= STALL_TURNS:
+                        rejected.append(f"{where}: turning does not bring the hand nearer")
                         break
                     continue
                 pose = answer.pose()
