@@ -65,7 +65,7 @@ ON_GROUND = 5e-3
 #: and one random restart is given up (each further restart of a whole-figure problem with
 #: the head's clearance costs about half a second).
 PLANNING_OPTIONS = {"scipy-ik": {"restarts": 1, "polish": False, "seed": 0,
-                                 "max_iterations": 120}}  # fmt: skip
+                                 "max_iterations": 50}}  # fmt: skip
 #: The run-time fact that marks the plan's latest placement (``$placed(Agent, Index)``); the
 #: ``$`` keeps it out of any rule's reach.
 PLACED = "$placed"

@@ -69,7 +69,7 @@ HEAD_MARGIN = 0.02
 HEAD_CUTOFF = 0.3
 #: In a mode the planner chose: how many turns in a row may leave the hand's miss within
 #: STALL_GAIN [m] of the best before the seed is given up.
-STALL_TURNS = 2
+STALL_TURNS = 1
 STALL_GAIN = 0.01
 #: How far a crouched seed raises the arms forward [rad] (46°).
 SEED_ARM = 0.8
