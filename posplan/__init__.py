@@ -3,7 +3,13 @@
 The public API. Stages of the pipeline (DESIGN.md §2), each one function:
 
 - :func:`parse` — ``.rules`` text to an AST (paper §2.3);
-- :func:`compile_rules` — rule files to a :class:`Program` (goal-reduction program).
+- :func:`compile_rules` — rule files to a :class:`Program` (goal-reduction program);
+- :func:`load_task` — a task file to a :class:`~posplan.world.taskfile.Task` (DESIGN.md §9);
+- :func:`plan_task` — a task planned end to end, with the discrete search as the constraint
+  solver (paper §3.1–3.2), to a :class:`~posplan.task_planning.TaskPlan`.
+
+``load_task`` and ``plan_task`` are imported on first use, so that importing posplan (and
+starting the command line) does not load numpy, scipy and trimesh.
 """
 
 __version__ = "0.1.0"
@@ -13,6 +19,17 @@ from posplan.dsl.parser import parse_file, parse_goal, parse_text
 from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError
 
 parse = parse_text
+
+_LAZY = {"load_task": "posplan.world.taskfile", "plan_task": "posplan.task_planning"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from importlib import import_module
+
+        return getattr(import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'posplan' has no attribute {name!r}")
+
 
 __all__ = [
     "Compilation",
@@ -25,8 +42,10 @@ __all__ = [
     "check_rules",
     "compile_rules",
     "compile_text",
+    "load_task",
     "parse",
     "parse_file",
     "parse_goal",
     "parse_text",
+    "plan_task",
 ]
