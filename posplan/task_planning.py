@@ -6,7 +6,8 @@ search as its constraint solver (:class:`~posplan.solvers.discrete.planning.Plac
 for the task's goal. The answer, a :class:`TaskPlan`, holds the plan (or the explanation of
 why there is none), the key postures and the statistics that ``plan.json`` reports.
 
-Key postures: the agent as it starts (t = 0), then each body placement the plan took, at the
+Key postures: the agent as it starts (t = 0), the viewing postures (the eyes lowered and
+turned at what they look at, §2.2 rule 1), then each body placement the plan took, at the
 end of the hand's motion to the goal it was placed for (§2.2 rule 4: the pelvis lowers while
 the hand moves, so both end together).
 """
@@ -28,7 +29,10 @@ from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
 from posplan.planner.records import Explanation, PlanResult
 from posplan.planner.world import World
 from posplan.planner.writer import pretty
+from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
+from posplan.solvers.discrete.search import target_object
+from posplan.solvers.discrete.viewing import view_posture
 from posplan.world.environment import Environment
 from posplan.world.taskfile import Task
 
@@ -126,13 +130,19 @@ def plan_task(
     out = TaskPlan(task, program, result, explanation, seconds=seconds, steps=planner.steps,
                    backtracks=planner.backtracks, solves=search.solves)  # fmt: skip
     if result is not None:
-        out.keyframes = key_postures(env, result)
+        out.keyframes = key_postures(env, result, search.positioner)
     return out
 
 
-def key_postures(env: Environment, result: PlanResult) -> list[KeyPosture]:
-    """The start, then each placement at the end of the motion of the hand it placed."""
+def key_postures(env: Environment, result: PlanResult,
+                 positioner: Positioner | None = None) -> list[KeyPosture]:  # fmt: skip
+    """The start, each viewing posture (the eyes moved and turned at what they look at,
+    when ``positioner`` finds one) at the end of the turn, and each placement at the end of
+    the motion of the hand it placed.
+    """
     frames = [KeyPosture(0.0, "start", env.pose)]
+    if positioner is not None:
+        frames += _viewing(env, result, positioner)
     end = max((e.end for e in result.chart), default=0.0)
     for _solver, _group, _values, detail in result.solved:
         if not isinstance(detail, PlannedPlacement):
@@ -141,6 +151,39 @@ def key_postures(env: Environment, result: PlanResult) -> list[KeyPosture]:
         frames.append(KeyPosture(at, f"{detail.hand} {detail.mode}", detail.pose(), detail))
     frames.sort(key=lambda f: f.time)
     return frames
+
+
+def _viewing(env: Environment, result: PlanResult, positioner: Positioner) -> list[KeyPosture]:
+    """A key posture for each ``move(Ag, Ag.toes, Ag.eyes, EyePos)`` followed by the view
+    turned at a position (viewing.rules' lower_body_to_view), while the body has not moved.
+    """
+    out = []
+    chart = list(result.chart)
+    for k, entry in enumerate(chart):
+        a = entry.action
+        if entry.primitive != "move" or not pretty(a.args[2]).endswith(".eyes"):
+            continue
+        turn = next((e for e in chart[k + 1:] if e.primitive == "orient"
+                     and pretty(e.action.args[2]).startswith("view-vector-of(")), None)  # fmt: skip
+        eyes, target = _point(a.args[3]), _point(turn.action.args[3].args[1]) if turn else None
+        if eyes is None or target is None:
+            continue
+        obj = target_object(env, target)
+        pose = view_posture(env, eyes, target, positioner, (obj,) if obj else ())
+        if pose is not None:
+            out.append(KeyPosture(turn.end, "looking", pose))
+    return out
+
+
+def _point(term: Any) -> np.ndarray | None:
+    from posplan.compiler.terms import list_items
+
+    try:
+        items, _ = list_items(term)
+        values = np.array([float(v) for v in items])
+    except (TypeError, ValueError, AttributeError):
+        return None
+    return values if values.shape == (3,) else None
 
 
 def _hand_motion_end(result: PlanResult, placed: PlannedPlacement) -> float | None:
@@ -156,10 +199,5 @@ def _hand_motion_end(result: PlanResult, placed: PlannedPlacement) -> float | No
 
 
 def _near(term: Any, point: tuple[float, float, float]) -> bool:
-    from posplan.compiler.terms import list_items
-
-    try:
-        items, _ = list_items(term)
-        return bool(np.allclose([float(v) for v in items], point, atol=1e-6))
-    except (TypeError, ValueError, AttributeError):
-        return False
+    p = _point(term)
+    return p is not None and bool(np.allclose(p, point, atol=1e-6))

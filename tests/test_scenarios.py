@@ -83,6 +83,12 @@ def test_the_papers_scenario_looks_squats_and_bends_under_the_table():
     lower = pelvis[-1]  # after the steps that carry it to the side, the lowering
     hand = first(plan, "move(agent, agent.pelvis, agent.left_hand")
     assert lower[1] < hand[2] and hand[1] < lower[2]
+    # The key posture of the look: from the lowered eyes the top no longer hides the block.
+    env = Environment.from_task(plan.task)
+    block = plan.task.scene.object("block").centre
+    looking = next(k for k in plan.keyframes if k.label == "looking")
+    assert not env.sight.visible(env.pose.point("eyes"), block, ("block.body",))
+    assert env.sight.visible(looking.pose.point("eyes"), block, ("block.body",))
     # The head stays clear of the table (collision discovery's "under table.top").
     assert "under table.top" in final.placement.placement.discovered
 

@@ -171,7 +171,7 @@ def place_for_reach(
     )
     regions = discovery.constraints(hand)
     discovered = tuple(r.name for r in regions)
-    clearance = _head_clearance(env, ignore)
+    clearance = head_clearance(env, ignore)
     rejected: list[str] = []
     reach_only = True
     tries = 0
@@ -276,7 +276,7 @@ def target_object(env: Environment, goal: np.ndarray) -> str | None:
     return None
 
 
-def _head_clearance(env: Environment, ignore: tuple[str, ...]) -> list[Clearance]:
+def head_clearance(env: Environment, ignore: tuple[str, ...]) -> list[Clearance]:
     """The head and the shoulders kept clear of the scene (their capsules' radii)."""
     radius = {c.name: c.radius for c in capsules(env.body)}
     names = ("head", "neck", "left_shoulder", "right_shoulder")
