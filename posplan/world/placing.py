@@ -5,14 +5,15 @@ Table 5, §3.2, §2.2 rules 4–6, §4; DESIGN.md §9): ``position-of`` and ``tu
 best first, for the conditions the standard rules ask:
 
 - the pelvis, ``within-horizontal-reach(Goal, Hand)`` / ``within-comfortable-reach(Goal,
-  Hand)``: standing places, the least walking first (Table 5's minimum walking);
+  Hand)``: standing places, the least walking first (Table 5's minimum walking), from which
+  the arm can get to the goal (no wall between them);
 - the pelvis, ``within-comfortable-reach(Goal, Hand, Pivot)`` (pivot the shoulder or the
   pelvis): the pelvis lowered over its ground point, the highest first (lowered as little as
   needed, §2.2 rule 4); about the pelvis the torso may bend forward up to 90°;
 - the eyes, ``within-view-of(Goal, Ag.eyes)``: eye positions from which nothing occludes
   the goal (the view vector is turned there afterwards): the eyes lowered where they are,
-  or carried towards it by a bend, the feet fixed (those first, the least eye motion first),
-  then placed round the goal's free sides (:func:`posplan.world.discovery.discover`);
+  or carried towards it by a bend, the feet fixed (the least eye motion), then placed round
+  each of the goal's free sides (:func:`posplan.world.discovery.discover`): one place each;
 - a foot, ``supporting(Ag.pelvis, Position)`` / ``facing(Ag, Direction)``: the sole's centre
   on the ground at the figure's natural stance width, under the pelvis at that position
   (facing as now) or under the pelvis as it stands, turned to the direction.
@@ -20,7 +21,9 @@ best first, for the conditions the standard rules ask:
 A condition that cannot hold has no answer; one this module does not know is a
 :class:`~posplan.world.arguments.RelationError`. Limits: the lowered pelvis and the moved eyes
 are not checked against collisions of the whole figure (only of the line of sight), and the
-lowered body is the standing one translated down (its knees are the positioner's concern).
+lowered body is the standing one translated down (its knees are the positioner's concern);
+a standing place only needs one straight line from over it to the goal to miss the scene,
+neither the arm's path nor the walk there is planned.
 """
 
 from __future__ import annotations
@@ -80,6 +83,9 @@ VIEW_DISTANCES = (0.6, 0.9)
 SIGHT_MARGIN = 0.02
 #: Slack when a bound output is checked against the computed value.
 MATCH = 1e-6
+#: The largest height step [m] between the lines along which a standing place's arm may get
+#: to the goal (:func:`_arm_gets_there`).
+ARM_LINE_STEP = 0.25
 
 
 def position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
@@ -96,8 +102,6 @@ def position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
     which = part.args[1]
     key = (which, name, arity)
     if which == "pelvis" and name in STANDING and arity == 2:
-        from posplan.world.relations import standing_position_of
-
         return standing_position_of(world, out, part, condition)
     if key == ("pelvis", "within-comfortable-reach", 3):
         found = _lowered_pelvis(env, condition)
@@ -116,6 +120,102 @@ def position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
     fixed = position(env, Param("position-of", "Position", 1), out)
     hit = any(np.linalg.norm(fixed - at) <= 1e-3 for at in found)
     return [(out, part, condition)] if hit else []
+
+
+def standing_position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
+    """``position-of(-Position, Ag.pelvis, Condition)`` for the standing figure: pelvis
+    positions [x, y, z] at which ``Condition`` (one of :data:`STANDING`) holds with the figure
+    turned to face the goal, the standing figure clear of the scene and the goal not cut off
+    from it (:func:`_arm_gets_there`); the least walking first (Table 5's minimum walking),
+    the place where the agent stands when it already holds there. With ``Position`` bound,
+    whether the condition holds with the pelvis there.
+    """
+    env = environment_of(world, "position-of")
+    p3 = Param("position-of", "Condition", 3)
+    if not (isinstance(condition, Struct) and condition.name in STANDING
+            and len(condition.args) == 2):  # fmt: skip
+        raise p3.error(" or ".join(f"{n}(Goal, Ag.Hand)" for n in STANDING), condition)
+    ((_, pelvis),) = parts(env, Param("position-of", "Part", 2), part, ["pelvis"])
+    kind, (goal_term, hand_term) = condition.name, condition.args
+    goal = position(env, Param(kind, "Position", 1), goal_term)
+    hands = parts(env, Param(kind, "Part", 2), hand_term, reach.REACHING_PARTS, reach.HANDS)
+    if kind == "within-comfortable-reach" and any(n == "head" for n, _ in hands):
+        raise Param(kind, "Part", 2).error("a hand", hand_term)
+    fixed = (
+        None if isinstance(out, Var) else position(env, Param("position-of", "Position", 1), out)
+    )
+    ignore = own_parts(env, goal_term, goal)
+    found: list[tuple[tuple[int, float], Term, Term]] = []
+    for name, bound in hands:
+        held = Struct(kind, (goal_term, bound))
+        for walk, pelvis_xy, facing in _standing_candidates(env, goal, name, kind, fixed):
+            moved = env.moved(pelvis_xy, facing)
+            if (_holds(moved, kind, name, goal) and moved.geometry.collision_free(moved.pose)
+                    and _arm_gets_there(moved, goal, ignore)):  # fmt: skip
+                at = np.array([*pelvis_xy, env.pose.point("pelvis")[2]])
+                found.append((walk, out if fixed is not None else as_term(at), held))
+    # Where the agent stands, then the search's places, then the rest, the least walking
+    # first within each (Table 5's minimum walking); the sort is stable.
+    found.sort(key=lambda f: (f[0][0], f[0][1]))
+    return [(at, pelvis, held) for _, at, held in found]
+
+
+def _standing_candidates(env: Environment, goal: np.ndarray, hand: str, kind: str,
+                         fixed: np.ndarray | None):  # fmt: skip
+    if fixed is not None:
+        d = goal[:2] - fixed[:2]
+        facing = np.degrees(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else env.facing_deg
+        return [((0, 0.0), (float(fixed[0]), float(fixed[1])), float(facing))]
+    here = []
+    if _holds(env, kind, hand, goal):
+        here = [((0, 0.0), tuple(map(float, env.ground_position)), env.facing_deg)]
+    comfortable = kind == "within-comfortable-reach"
+    search = [] if comfortable else _search_positions(env, goal, hand)
+    rest = reach.approach_positions(env.body, env.pose, goal, hand, comfortable)
+    return (here + [((1, 0.0), at, f) for _, at, f in search]
+            + [((2, walk), at, f) for walk, at, f in rest])  # fmt: skip
+
+
+def _search_positions(env: Environment, goal: np.ndarray, hand: str):
+    """The ground positions the discrete search tries first for ``goal`` (paper §3.2: from
+    the open sides collision discovery finds, at a comfortable distance, the least walking
+    first; :func:`posplan.solvers.discrete.candidates.ground_candidates`), as
+    (walk [m], (x, y) [m], facing [deg]), so that the body is placed where a placement
+    can be found.
+    """
+    from posplan.solvers.discrete.candidates import ground_candidates
+
+    ignore = own_parts(env, None, goal)
+    objects = tuple(dict.fromkeys(k.split(".")[0] for k in ignore))
+    prefer = env.ground_position - goal[:2]
+    found = discover(env.scene, goal, ignore=objects,
+                     prefer=(*prefer, 0.0) if np.hypot(*prefer) > 1e-6 else None)  # fmt: skip
+    return [(c.walk, c.position, c.facing_deg)
+            for c in ground_candidates(env.body, env.pose, env.scene, goal, hand, found)
+            if not c.rejected]  # fmt: skip
+
+
+def _holds(env: Environment, kind: str, hand: str, goal: np.ndarray) -> bool:
+    if kind == "within-horizontal-reach":
+        return reach.within_horizontal_reach(env.body, env.pose, hand, goal)
+    return reach.comfortable_reach(env.body, env.pose, hand).contains(goal)
+
+
+def _arm_gets_there(env: Environment, goal: np.ndarray, ignore: tuple[str, ...]) -> bool:
+    """Whether the goal [m] is not cut off from the figure as it stands in ``env``: some
+    straight line to it from over the pelvis, at a height between the goal's and the
+    shoulders' (every :data:`ARM_LINE_STEP` or closer), misses the scene but ``ignore``.
+    Horizontal reach is a ground distance (Table 5), blind to a wall between the place and
+    the goal; this keeps out the places on the wall's far side, which the hand cannot get
+    through (nor the agent walk to), while a goal under a table top (the horizontal line) or
+    inside a bin (a line from above) stays reachable.
+    """
+    shoulder = max(float(env.pose.point(f"{s}_shoulder")[2]) for s in ("left", "right"))
+    lo, hi = sorted((float(goal[2]), shoulder))
+    n = max(int(np.ceil((hi - lo) / ARM_LINE_STEP)), 1)
+    xy = env.pose.point("pelvis")[:2]
+    return any(env.sight.visible(np.array([*xy, z]), goal, ignore)
+               for z in np.linspace(lo, hi, n + 1))  # fmt: skip
 
 
 def _lowered_pelvis(env: Environment, condition: Struct) -> list[np.ndarray]:
@@ -179,23 +279,32 @@ def _eyes_seeing(env: Environment, condition: Struct) -> list[np.ndarray]:
     heights = np.arange(float(eye[2]), LOWEST_EYES - 1e-9, -EYE_STEP)
     toward = eye[:2] - goal[:2]
     ahead = -toward / max(float(np.hypot(*toward)), 1e-9)
-    candidates = [np.array([*(eye[:2] + s * ahead), z]) for s in BENDS_AHEAD for z in heights]
+    # (group, eye position): -1 the feet fixed, k the k-th free side.
+    candidates = [(-1, np.array([*(eye[:2] + s * ahead), z])) for s in BENDS_AHEAD
+                  for z in heights]  # fmt: skip
     prefer = (*toward, 0.0) if np.hypot(*toward) > 1e-9 else None
     found = discover(env.scene, goal, ignore=ignore, prefer=prefer)
-    for sector in found.sectors:
+    for k, sector in enumerate(found.sectors):
         d = np.asarray(sector.direction)
         for r in VIEW_DISTANCES:
-            candidates += [np.array([*(goal[:2] + r * d[:2]), z]) for z in heights]
+            candidates += [(k, np.array([*(goal[:2] + r * d[:2]), z])) for z in heights]
     lift = np.array([0.0, 0.0, SIGHT_MARGIN])
     seen = [
-        c
-        for c in candidates
+        (k, c)
+        for k, c in candidates
         if env.sight.visible(c, goal, ignore) and env.sight.visible(c + lift, goal, ignore)
     ]
     # Feet fixed first (the eyes move about the toes), then the places that need steps.
-    seen.sort(key=lambda c: (float(np.hypot(*(c[:2] - eye[:2]))) > EYE_SHIFT + 1e-9,
-                             float(np.linalg.norm(c - eye))))  # fmt: skip
-    return seen
+    seen.sort(key=lambda kc: (float(np.hypot(*(kc[1][:2] - eye[:2]))) > EYE_SHIFT + 1e-9,
+                              float(np.linalg.norm(kc[1] - eye))))  # fmt: skip
+    # The best of each group only: the eyes 5 cm lower, or bent 15 cm further, are no new
+    # way of seeing the goal (nothing but within-view-of looks at the eyes), and each extra
+    # answer multiplies the plans tried when a later goal fails whatever the eyes do (the
+    # view is achieved again under Rule 1's holdat(within-view-of(...)), §2.3).
+    best: dict[int, np.ndarray] = {}
+    for k, c in seen:
+        best.setdefault(k, c)
+    return list(best.values())
 
 
 def own_parts(env: Environment, term: Term, point: np.ndarray) -> tuple[str, ...]:

@@ -46,8 +46,6 @@ from posplan.world.visibility import in_view_cone
 VIEW_HALF_ANGLE_DEG = 60.0
 VIEWERS = ("eyes", "head")
 TOL = reach.TOLERANCE
-#: What ``position-of`` can solve for: the pelvis placed so that the condition holds.
-SOLVABLE = ("within-horizontal-reach", "within-comfortable-reach")
 
 Answers = list[tuple[Term, ...]]
 
@@ -118,84 +116,6 @@ def within_comfortable_reach(world: Any, goal: Term, part: Term) -> Answers:
     found = parts(env, Param("within-comfortable-reach", "Part", 2), part, reach.HANDS)
     return [(goal, bound) for name, bound in found
             if reach.comfortable_reach(env.body, env.pose, name).contains(target)]  # fmt: skip
-
-
-def standing_position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
-    """``position-of(-Position, Ag.pelvis, Condition)`` for the standing figure (the rest is
-    :func:`posplan.world.placing.position_of`'s): pelvis positions [x, y, z] at which
-    ``Condition`` (one of :data:`SOLVABLE`) holds with the figure turned to face the goal,
-    the standing figure clear of the scene; the least walking first (Table 5's minimum
-    walking), the place where the agent stands when it already holds there. With
-    ``Position`` bound, whether the condition holds with the pelvis there.
-    """
-    env = environment_of(world, "position-of")
-    p3 = Param("position-of", "Condition", 3)
-    if not (isinstance(condition, Struct) and condition.name in SOLVABLE
-            and len(condition.args) == 2):  # fmt: skip
-        raise p3.error(" or ".join(f"{n}(Goal, Ag.Hand)" for n in SOLVABLE), condition)
-    ((_, pelvis),) = parts(env, Param("position-of", "Part", 2), part, ["pelvis"])
-    kind, (goal_term, hand_term) = condition.name, condition.args
-    goal = position(env, Param(kind, "Position", 1), goal_term)
-    hands = parts(env, Param(kind, "Part", 2), hand_term, reach.REACHING_PARTS, reach.HANDS)
-    if kind == "within-comfortable-reach" and any(n == "head" for n, _ in hands):
-        raise Param(kind, "Part", 2).error("a hand", hand_term)
-    fixed = (
-        None if isinstance(out, Var) else position(env, Param("position-of", "Position", 1), out)
-    )
-    found: list[tuple[float, Term, Term]] = []
-    for name, bound in hands:
-        held = Struct(kind, (goal_term, bound))
-        for walk, pelvis_xy, facing in _candidates(env, goal, name, kind, fixed):
-            moved = env.moved(pelvis_xy, facing)
-            if _holds(moved, kind, name, goal) and moved.geometry.collision_free(moved.pose):
-                at = np.array([*pelvis_xy, env.pose.point("pelvis")[2]])
-                found.append((walk, out if fixed is not None else as_term(at), held))
-    # Where the agent stands, then the search's places, then the rest, the least walking
-    # first within each (Table 5's minimum walking); the sort is stable.
-    found.sort(key=lambda f: (f[0][0], f[0][1]))
-    return [(at, pelvis, held) for _, at, held in found]
-
-
-def _candidates(env: Environment, goal: np.ndarray, hand: str, kind: str,
-                fixed: np.ndarray | None):  # fmt: skip
-    if fixed is not None:
-        d = goal[:2] - fixed[:2]
-        facing = np.degrees(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else env.facing_deg
-        return [((0, 0.0), (float(fixed[0]), float(fixed[1])), float(facing))]
-    here = []
-    if _holds(env, kind, hand, goal):
-        here = [((0, 0.0), tuple(map(float, env.ground_position)), env.facing_deg)]
-    comfortable = kind == "within-comfortable-reach"
-    search = [] if comfortable else _search_positions(env, goal, hand)
-    rest = reach.approach_positions(env.body, env.pose, goal, hand, comfortable)
-    return (here + [((1, 0.0), at, f) for _, at, f in search]
-            + [((2, walk), at, f) for walk, at, f in rest])  # fmt: skip
-
-
-def _search_positions(env: Environment, goal: np.ndarray, hand: str):
-    """The ground positions the discrete search tries first for ``goal`` (paper §3.2: from
-    the open sides collision discovery finds, at a comfortable distance, the least walking
-    first; :func:`posplan.solvers.discrete.candidates.ground_candidates`), as
-    (walk [m], (x, y) [m], facing [deg]), so that the body is placed where a placement
-    can be found.
-    """
-    from posplan.solvers.discrete.candidates import ground_candidates
-    from posplan.world.discovery import discover
-
-    ignore = own_parts(env, None, goal)
-    objects = tuple(dict.fromkeys(k.split(".")[0] for k in ignore))
-    prefer = env.ground_position - goal[:2]
-    found = discover(env.scene, goal, ignore=objects,
-                     prefer=(*prefer, 0.0) if np.hypot(*prefer) > 1e-6 else None)  # fmt: skip
-    return [(c.walk, c.position, c.facing_deg)
-            for c in ground_candidates(env.body, env.pose, env.scene, goal, hand, found)
-            if not c.rejected]  # fmt: skip
-
-
-def _holds(env: Environment, kind: str, hand: str, goal: np.ndarray) -> bool:
-    if kind == "within-horizontal-reach":
-        return reach.within_horizontal_reach(env.body, env.pose, hand, goal)
-    return reach.comfortable_reach(env.body, env.pose, hand).contains(goal)
 
 
 def goal_position_of(world: Any, obj: Term, out: Term) -> Answers:

@@ -14,6 +14,7 @@ from helpers.relations import BODY, holds, part, pos, values, world
 from posplan.compiler.terms import Struct, Var
 from posplan.world import placing, reach
 from posplan.world.arguments import RelationError
+from posplan.world.discovery import discover
 from posplan.world.placing import position_of, turn_angle
 from posplan.world.scene import paper_table_scene
 
@@ -101,6 +102,26 @@ def test_eyes_that_see_the_block_under_the_table_are_below_its_top(rel, as_mesh)
     assert [values(a[0]) for a in position_of(w, Var(0), part("eyes"), centre)] == [
         values(a[0]) for a in answers
     ]
+
+
+def test_the_eyes_are_placed_once_for_each_way_of_seeing(rel):
+    # Near-duplicates (5 cm lower, bent 15 cm further) would only multiply the plans tried
+    # when a later goal fails whatever the eyes do: the feet fixed, and each free side of
+    # the block, give one place each.
+    w = world(paper_table_scene(), at=(0.3, 0.1))
+    env = w.environment
+    block = env.scene.object("block").centre
+    answers = position_of(w, Var(0), part("eyes"), Struct("within-view-of",
+                                                          ("block", part("eyes"))))  # fmt: skip
+    eyes = [np.array(values(a[0])) for a in answers]
+    sides = discover(env.scene, block, ignore=("block.body",)).sectors
+    assert 2 <= len(eyes) <= 1 + len(sides)
+    assert all(env.sight.visible(e, block, ("block.body",)) for e in eyes)
+    # The first is where the eyes move least, the feet fixed: just low enough to see.
+    here = env.pose.point("eyes")
+    assert np.hypot(*(eyes[0][:2] - here[:2])) <= placing.EYE_SHIFT + 1e-9
+    above = eyes[0] + np.array([0.0, 0.0, placing.EYE_STEP])
+    assert not env.sight.visible(above, block, ("block.body",))
 
 
 def test_a_point_inside_an_object_is_not_hidden_by_it(rel):
