@@ -128,6 +128,30 @@ def test_an_object_behind_the_agent_is_faced_with_steps_first():
     assert names.index(look[0]) < names.index(first(plan, "grasp(")[0])
 
 
+def test_an_object_far_under_a_big_table_is_looked_at_first():
+    plan = planned("big_table/task.toml")
+    assert_physical(plan, "ball")
+    names = [m[0] for m in motions(plan)]
+    # The viewing goal comes first: the eyes are lowered below the top, then turned.
+    assert names[0].startswith("move(agent, agent.toes, agent.eyes")
+    look = first(plan, "orient(agent, agent.waist, view-vector-of(agent.eyes)")
+    assert look[2] <= first(plan, "move(agent, agent.pelvis, agent.")[1] + 1e-9
+    # The hand gets under the top from the long side the ball is near (+y).
+    final = plan.keyframes[-1]
+    assert final.placement.placement.position[1] > 0.6  # the top's long side is at y = 0.6
+    assert "under table.top" in final.placement.placement.discovered
+
+
+def test_an_object_on_a_shelf_within_reach_is_reached_over_the_worktop():
+    plan = planned("shelf/reachable.toml")
+    assert_physical(plan, "box")
+    final = plan.keyframes[-1]
+    worktop = plan.task.scene.object("worktop").bounds
+    # The agent stays in front of the worktop and leans over it.
+    assert final.pose.point("pelvis")[0] < worktop[0][0]
+    assert final.pose.point(final.placement.hand)[0] > worktop[0][0]
+
+
 def test_an_object_out_of_reach_fails_naming_the_reach_constraint():
     plan = planned("shelf/out_of_reach.toml")
     assert not plan.ok
