@@ -21,6 +21,18 @@ def no_parse_cache(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("POSPLAN_NO_CACHE", "1")
 
 
+@pytest.fixture(autouse=True, scope="module")
+def plugin_registry_left_clean() -> Iterator[None]:
+    """Each test module leaves the plug-in registry empty: planning a task registers the
+    world's relations (building an environment does), which later modules that compile
+    without them must not see.
+    """
+    yield
+    from posplan.plugins import plugins
+
+    plugins.reset()
+
+
 @pytest.fixture
 def broken_dir() -> Path:
     """``tests/data/broken``: one mistake per file (or per folder, for imports)."""
