@@ -41,6 +41,19 @@ _PRELUDE_PARTS: dict[str, int | str] = {
 LABEL_CHARS = 60
 
 
+#: Decimals of the numbers in a label (positions to the centimetre).
+LABEL_DECIMALS = 2
+
+
+def _rounded(term: Term) -> Term:
+    """``term`` with its floats rounded to :data:`LABEL_DECIMALS` (for labels only)."""
+    if isinstance(term, float):
+        return round(term, LABEL_DECIMALS)
+    if isinstance(term, Struct):
+        return Struct(term.name, tuple(_rounded(a) for a in term.args))
+    return term
+
+
 class ChartError(PosplanError):
     """A chart cannot be drawn (nothing in it, or an entry with impossible times)."""
 
@@ -135,7 +148,7 @@ def lay_out(
             ends.append(e.end)
         else:
             ends[row] = e.end
-        label = pretty(e.action, max_chars=LABEL_CHARS)
+        label = pretty(_rounded(e.action), max_chars=LABEL_CHARS)
         placed.setdefault(lane, []).append(Bar(lane, row, e.start, e.end, label))
     return [bar for bars in placed.values() for bar in bars]
 
@@ -185,8 +198,9 @@ def draw_chart(
         (rect,) = ax.barh(yb, width, height=0.8, left=b.start, align="edge",
                           color=colours[b.lane], alpha=0.75, edgecolor="black")  # fmt: skip
         rect.set_gid(f"bar-{n}")
-        ax.text(b.start + span * 0.005, yb + 0.4, b.label, va="center", ha="left",
-                fontsize=8, clip_on=True)  # fmt: skip
+        text = ax.text(b.start + span * 0.005, yb + 0.4, b.label, va="center", ha="left",
+                       fontsize=8, clip_on=True)  # fmt: skip
+        text.set_clip_path(rect)  # a label stays inside its bar, not over the next one
     ax.set_yticks([base[lane] + rows[lane] / 2 for lane in lanes], labels=lanes)
     for lane in lanes[1:]:
         ax.axhline(base[lane] + rows[lane] + 0.25, color="grey", linewidth=0.5)

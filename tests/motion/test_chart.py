@@ -189,3 +189,13 @@ def test_a_name_too_long_to_look_up_is_a_clear_error(tmp_path):
     with pytest.raises(PosplanError, match="cannot be written: File name too long"):
         draw_chart(HAND_MADE, tmp_path / ("x" * 300 + ".png"), tmp_path / "c.svg")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_numbers_in_labels_are_rounded_to_the_centimetre():
+    from posplan.compiler.terms import Struct, make_list
+    from posplan.motion.chart import lay_out
+    from posplan.planner.records import ChartEntry
+
+    move = Struct("move", ("ag", "toes", "pelvis", make_list([0.7020000000000002, 0.61615, 0.5])))
+    (bar,) = lay_out([ChartEntry(move, "move", 0.0, 1.0, None)])
+    assert bar.label == "move(ag, toes, pelvis, [0.7, 0.62, 0.5])"
