@@ -54,6 +54,23 @@ def _rounded(term: Term) -> Term:
     return term
 
 
+def _short(action: Term) -> str:
+    """What a bar shows: ``move toes eyes [0.08, 0, 1.04]`` for ``move(agent, agent.toes,
+    agent.eyes, [...])``: the agent (the first argument) left out, and from parts.
+    """
+    if not isinstance(action, Struct) or not action.args:
+        return pretty(action)
+    who = action.args[0]
+    out = []
+    for a in action.args[1:]:
+        if isinstance(a, Struct) and a.name == PART and a.args[0] == who:
+            out.append(str(a.args[1]))
+        else:
+            text = pretty(a)
+            out.append(text.replace(f"{pretty(who)}.", "") if isinstance(who, str) else text)
+    return " ".join([action.name, *out])
+
+
 class ChartError(PosplanError):
     """A chart cannot be drawn (nothing in it, or an entry with impossible times)."""
 
@@ -61,7 +78,8 @@ class ChartError(PosplanError):
 @dataclass(frozen=True)
 class Bar:
     """One motion as drawn: its lane (body part), its sub-row in the lane (0 first), its
-    start and end [s], and its label.
+    start and end [s], its label (the action as written) and the shorter ``text`` drawn on
+    the bar (the primitive and its arguments after the agent, parts without the agent).
     """
 
     lane: str
@@ -69,6 +87,7 @@ class Bar:
     start: float
     end: float
     label: str
+    text: str = ""
 
 
 def part_name(term: Term) -> str:
@@ -149,7 +168,8 @@ def lay_out(
         else:
             ends[row] = e.end
         label = pretty(_rounded(e.action), max_chars=LABEL_CHARS)
-        placed.setdefault(lane, []).append(Bar(lane, row, e.start, e.end, label))
+        bar = Bar(lane, row, e.start, e.end, label, _short(_rounded(e.action)))
+        placed.setdefault(lane, []).append(bar)
     return [bar for bars in placed.values() for bar in bars]
 
 
@@ -198,7 +218,8 @@ def draw_chart(
         (rect,) = ax.barh(yb, width, height=0.8, left=b.start, align="edge",
                           color=colours[b.lane], alpha=0.75, edgecolor="black")  # fmt: skip
         rect.set_gid(f"bar-{n}")
-        text = ax.text(b.start + span * 0.005, yb + 0.4, b.label, va="center", ha="left",
+        text = ax.text(b.start + span * 0.005, yb + 0.4, b.text or b.label, va="center",
+                       ha="left",
                        fontsize=8, clip_on=True)  # fmt: skip
         text.set_clip_path(rect)  # a label stays inside its bar, not over the next one
     ax.set_yticks([base[lane] + rows[lane] / 2 for lane in lanes], labels=lanes)

@@ -125,7 +125,7 @@ def test_the_hand_made_chart_is_drawn(tmp_path):
     words = texts(root)
     for lane in ("right_hand", "left_hand", "pelvis"):
         assert lane in words
-    assert "grasp(ag, ag.right_hand, block)" in words
+    assert "grasp right_hand block" in words  # the bar shows the action without the agent
     assert "walk(ag, door)" in words
     assert "time [s]" in words and "hands" in words
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.png", "c.svg"]
@@ -138,7 +138,7 @@ def test_a_planned_chart_is_drawn(tmp_path, shed_result):
     root = svg_of(svg)
     assert len(bar_groups(root)) == 2
     words = texts(root)
-    assert "fetch(ag, hammer)" in words and "close-door(ag)" in words
+    assert "fetch hammer" in words and "close-door" in words
     assert WHOLE_BODY in words
     # Sequential motions of one lane share a row.
     assert [b.row for b in lay_out(shed_result.chart)] == [0, 0]
@@ -199,3 +199,5 @@ def test_numbers_in_labels_are_rounded_to_the_centimetre():
     move = Struct("move", ("ag", "toes", "pelvis", make_list([0.7020000000000002, 0.61615, 0.5])))
     (bar,) = lay_out([ChartEntry(move, "move", 0.0, 1.0, None)])
     assert bar.label == "move(ag, toes, pelvis, [0.7, 0.62, 0.5])"
+    # The bar itself shows it without the agent.
+    assert bar.text == "move toes pelvis [0.7, 0.62, 0.5]"
