@@ -126,7 +126,7 @@ def test_the_hand_made_chart_is_drawn(tmp_path):
     for lane in ("right_hand", "left_hand", "pelvis"):
         assert lane in words
     assert "grasp right_hand block" in words  # the bar shows the action without the agent
-    assert "walk(ag, door)" in words
+    assert "walk door" in words
     assert "time [s]" in words and "hands" in words
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.png", "c.svg"]
 
