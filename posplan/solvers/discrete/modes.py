@@ -40,7 +40,7 @@ MODES = ("stretch", "bend", "squat", "squat-and-bend")
 #: mode -> (the seeds, what is held).
 _MODE_SEEDS: dict[str, tuple[tuple[tuple[str, float, float], ...], tuple[str, ...]]] = {
     "stretch": ((STANDING_SEED,), ()),
-    "bend": ((("bend", 0.0, 0.6), LOW_SEEDS[0]), ("knees",)),
+    "bend": ((LOW_SEEDS[0],), ("knees",)),
     "squat": ((WEAK_WAIST_SEED, ("squat", 1.2, 0.1)), ("torso",)),
     "squat-and-bend": (LOW_SEEDS, ()),
 }
