@@ -7,23 +7,17 @@ since the positioners' last digits may move when their numerics improve.
 
 from __future__ import annotations
 
-import contextlib
-import io
-import re
 from pathlib import Path
 
 import pytest
+from helpers.doc_examples import check_prints, page_examples
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "solvers.md"
-NUMBER = re.compile(r"-?\d+\.\d+|-?\d+")
 
 
 def examples() -> list[tuple[str, str]]:
-    text = PAGE.read_text(encoding="utf-8")
-    block = r"((?:(?!```).)*)"
-    pattern = re.compile(rf"```python\n{block}```\s*\n\s*prints\s*\n\s*```text\n{block}```", re.S)
-    return [(m.group(1), m.group(2)) for m in pattern.finditer(text)]
+    return page_examples(PAGE)
 
 
 def test_the_page_has_a_runnable_example() -> None:
@@ -32,12 +26,4 @@ def test_the_page_has_a_runnable_example() -> None:
 
 @pytest.mark.parametrize(("code", "expected"), examples())
 def test_example_prints_what_the_page_shows(code: str, expected: str) -> None:
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        exec(compile(code, str(PAGE), "exec"), {})
-    got_lines, want_lines = out.getvalue().splitlines(), expected.rstrip("\n").splitlines()
-    assert len(got_lines) == len(want_lines), out.getvalue()
-    for got, want in zip(got_lines, want_lines):
-        assert NUMBER.sub("#", got).split() == NUMBER.sub("#", want).split(), (got, want)
-        for g, w in zip(NUMBER.findall(got), NUMBER.findall(want)):
-            assert float(g) == pytest.approx(float(w), abs=2e-3), (got, want)
+    check_prints(PAGE, code, expected, 2e-3)
