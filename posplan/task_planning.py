@@ -35,6 +35,7 @@ from posplan.solvers.discrete.search import target_object
 from posplan.solvers.discrete.viewing import view_posture
 from posplan.world.environment import Environment
 from posplan.world.taskfile import Task
+from posplan.world.validation import TaskError
 
 #: The control points a key posture reports (DESIGN.md §10), by the figure's point names.
 KEY_POINTS = {"pelvis": "pelvis", "head": "head", "eyes": "eyes", "left_hand": "left_hand",
@@ -112,6 +113,11 @@ def plan_task(
     answer carries the explanation.
     """
     program = program or task_program(task)
+    for name in task.agent.profiles:
+        if name not in program.profiles:
+            known = ", ".join(sorted(program.profiles)) or "none"
+            raise TaskError(task.path, f"profiles: unknown profile `{name}`", entry="[agent]",
+                            field="profiles", hint=f"the rules define: {known}")  # fmt: skip
     env = Environment.from_task(task)
     profile = "weak-waist" if "weak-waist" in task.agent.profiles else None
     search = PlacementSearch(solver or task.solver or DEFAULT_SOLVER,

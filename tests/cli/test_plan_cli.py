@@ -123,3 +123,24 @@ def test_demo_plans_the_papers_scenario_from_the_installed_package(tmp_path):
     assert (out / "chart.png").read_bytes().startswith(PNG)
     assert len(list(out.glob("keyframe-*.png"))) == len(doc["keyframes"]) >= 2
     assert run.stdout.startswith("plan for pick-up(agent, block)")
+
+
+def test_a_rule_file_with_a_mistake_is_named_at_its_line_and_nothing_is_written(tmp_path, capsys):
+    (tmp_path / "extra.rules").write_text("rule broken:\n    p(X\n    => q(X).\n")
+    task = tmp_path / "task.toml"
+    task.write_text(FLOOR.read_text().replace("[task]\n", '[task]\nrules = ["extra.rules"]\n'))
+    out = tmp_path / "plan"
+    assert main(["plan", str(task), "--out", str(out), "--quiet"]) == 2
+    _, stderr = capsys.readouterr()
+    assert "extra.rules:3:" in stderr and "Traceback" not in stderr
+    assert not out.exists()
+
+
+def test_an_unknown_profile_is_named(tmp_path, capsys):
+    task = tmp_path / "task.toml"
+    task.write_text(FLOOR.read_text().replace("profiles = []", 'profiles = ["lazy-knees"]'))
+    assert main(["plan", str(task), "--out", str(tmp_path / "plan"), "--quiet"]) == 2
+    _, stderr = capsys.readouterr()
+    assert "task.toml: [agent]: profiles: unknown profile `lazy-knees`" in stderr
+    assert "the rules define: weak-waist" in stderr
+    assert not (tmp_path / "plan").exists()
