@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from helpers.doc_examples import check_prints, page_examples
+from helpers.doc_examples import mismatches, page_examples
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "planning.md"
@@ -19,4 +19,4 @@ def test_the_page_has_a_runnable_example() -> None:
 @pytest.mark.parametrize(("code", "expected"), page_examples(PAGE))
 def test_the_example_prints_what_the_page_says(code, expected, monkeypatch) -> None:
     monkeypatch.chdir(ROOT)  # the example names the task file from the project's root
-    check_prints(PAGE, code, expected, 0.02)
+    assert mismatches(PAGE, code, expected, 0.02) == []

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from helpers.doc_examples import check_prints, page_examples
+from helpers.doc_examples import mismatches, page_examples
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "solvers.md"
@@ -26,4 +26,4 @@ def test_the_page_has_a_runnable_example() -> None:
 
 @pytest.mark.parametrize(("code", "expected"), examples())
 def test_example_prints_what_the_page_shows(code: str, expected: str) -> None:
-    check_prints(PAGE, code, expected, 2e-3)
+    assert mismatches(PAGE, code, expected, 2e-3) == []
