@@ -41,7 +41,7 @@ def _is_part(term: Term, env: Environment, name: str) -> bool:
     return isinstance(term, Struct) and term.name == PART and term.args == (env.agent, name)
 
 
-def _placed(world: Any, env: Environment, part: str) -> np.ndarray | None:
+def placed_at(world: Any, env: Environment, part: str) -> np.ndarray | None:
     """Where the plan last put the agent's ``part`` [m], or None."""
     p = Param("positioned-at", "Position", 2)
     for fact in _facts(world, "positioned-at/2"):
@@ -82,7 +82,7 @@ def planned_body(world: Any, env: Environment) -> Environment:
     """``env`` with the figure's ground position and facing where the plan put them
     (``positioned-at(Ag.pelvis, P)`` and ``aligned(forward-axis-of(Ag.pelvis), D)``).
     """
-    pelvis = _placed(world, env, "pelvis")
+    pelvis = placed_at(world, env, "pelvis")
     facing_term = _aligned(world, env, "forward-axis-of", "pelvis")
     facing = None
     if facing_term is not None:
@@ -109,10 +109,10 @@ def planned_sight(world: Any, body: Environment) -> tuple[np.ndarray, np.ndarray
     """
     env = body
     eye = body.pose.point("eyes")
-    pelvis = _placed(world, env, "pelvis")
+    pelvis = placed_at(world, env, "pelvis")
     if pelvis is not None:  # a lowered (or raised) pelvis carries the eyes with it
         eye = eye + np.array([0.0, 0.0, pelvis[2] - body.pose.point("pelvis")[2]])
-    moved = _placed(world, env, "eyes")
+    moved = placed_at(world, env, "eyes")
     if moved is not None:
         eye = moved
     view = body.pose.vector("view_vector")

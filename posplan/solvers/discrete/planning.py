@@ -42,8 +42,9 @@ from posplan.solvers.discrete.search import (
 from posplan.solvers.placement import Placement
 from posplan.solvers.problem import PlacementProblem
 from posplan.solvers.registry import positioner as make_positioner
-from posplan.world.arguments import Param, RelationError, position
+from posplan.world.arguments import Param, position
 from posplan.world.environment import Environment, environment_of
+from posplan.world.planned import placed_at
 from posplan.world.reach import vertical_shortfall
 
 if TYPE_CHECKING:
@@ -170,7 +171,7 @@ class PlacementSearch:
         if hand not in ("left_hand", "right_hand"):
             raise Unsatisfiable(f"{pretty(term)}: the discrete search places a hand")
         standing = float(world.environment.pose.point("pelvis")[2])
-        pelvis = _placed_pelvis(world, env)
+        pelvis = placed_at(world, env, "pelvis")
         lowered = pelvis is not None and pelvis[2] < standing - LOWERED
         bend = pivot in ("pelvis", "torso", "waist")
         mode = (
@@ -249,20 +250,6 @@ def _check(world: Any, env: Environment, term: Struct) -> None:
         if hits:
             raise Unsatisfiable(f"{pretty(term)}: the {hits[0].segment} of {what} is in "
                                 f"{hits[0].part}")  # fmt: skip
-
-
-def _placed_pelvis(world: Any, env: Environment) -> np.ndarray | None:
-    p = Param("positioned-at", "Position", 2)
-    for fact in world.facts("positioned-at/2"):
-        from posplan.planner.runtime import resolve
-
-        f = resolve(fact)
-        if isinstance(f.args[0], Struct) and f.args[0].args == (env.agent, "pelvis"):
-            try:
-                return position(env, p, f.args[1])
-            except RelationError:
-                return None
-    return None
 
 
 def _describe(p: PlannedPlacement) -> str:
