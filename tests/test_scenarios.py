@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from posplan.body.balance import balance_of, sole_corners
+from posplan.compiler.terms import list_items
 from posplan.planner.writer import pretty
 from posplan.task_planning import TaskPlan, plan_task
 from posplan.world.environment import Environment
@@ -57,6 +58,13 @@ def assert_physical(plan: TaskPlan, obj: str) -> None:
         assert balance_of(pose).margin >= -1e-3, frame.label
         q = pose.q
         assert np.all(q >= body.lower - 1e-6) and np.all(q <= body.upper + 1e-6)
+    # The feet of the final posture stand where the plan's last steps put them.
+    for side in ("left", "right"):
+        steps = [e for e in plan.result.chart if e.primitive == "step"
+                 and pretty(e.action.args[1]) == f"agent.{side}_foot"]  # fmt: skip
+        if steps:
+            placed = [float(v) for v in list_items(steps[-1].action.args[2])[0]]
+            assert np.hypot(*(final.pose.point(f"{side}_foot")[:2] - placed[:2])) <= 0.03, side
     # Looking comes first, grasping follows the hand's motion, lifting comes last.
     hand_move = first(plan, f"move(agent, agent.pelvis, agent.{hand}")
     grasp, lift = first(plan, "grasp("), first(plan, "lift(")
@@ -76,6 +84,9 @@ def test_the_papers_scenario_looks_squats_and_bends_under_the_table():
     assert any(n.startswith("step(agent, agent.left_foot") for n in names)
     final = plan.keyframes[-1]
     assert final.placement.mode == "squat-and-bend"
+    # Placed beside the table, the body turns to face the block: past 45°, by stepping.
+    turn = first(plan, "orient(agent, agent.toes, forward-axis-of(agent.pelvis)")
+    assert turn[2] <= first(plan, "move(agent, agent.pelvis, agent.left_hand")[1] + 1e-9
     standing = Environment.from_task(plan.task).pose.point("pelvis")[2]
     assert final.pose.point("pelvis")[2] < standing - 0.1
     # §2.2 rule 4: the pelvis lowers while the hand moves (the two overlap in time).
