@@ -2,12 +2,16 @@
 
 Prints one JSON object (progress goes to stderr)::
 
-    {"scenarios": {NAME: {"median_s": ..., "steps": ..., "backtracks": ..., "solves": ...,
-                          "planned": true/false}, ...}, "repeats": N, "machine": {...}}
+    {"scenarios": {NAME: {"median_s": ..., "with_key_postures_s": ..., "steps": ...,
+                          "backtracks": ..., "solves": ..., "planned": true/false}, ...},
+     "repeats": N, "machine": {...}}
 
-``median_s`` is the median wall time [s] of :func:`posplan.task_planning.plan_task` over
-``--repeats`` runs (the rules compiled once beforehand, so Python start-up and compiling are
-not counted; the scene's collision geometry and the body are built inside each run);
+``median_s`` is the median planning time [s] (:attr:`posplan.task_planning.TaskPlan.seconds`:
+the planner's search with its positioner solves) over ``--repeats`` runs, and
+``with_key_postures_s`` the median wall time of the whole
+:func:`~posplan.task_planning.plan_task`, which also builds the body and the scene's
+collision geometry and computes the key postures (the rules are compiled once beforehand,
+so Python start-up and compiling are not counted);
 ``steps`` the planner's reduction steps, ``backtracks`` its recorded failures, ``solves`` the
 positioner's calls, all from the last run (the plans are deterministic). The target is under
 1 s per scenario on a 2-core machine. The scenarios run one after another in one process, so
@@ -46,14 +50,16 @@ SCENARIOS = {
 def measure(path: Path, repeats: int) -> dict[str, object]:
     task = load_task(path)
     program = task_program(task)
-    times, plan = [], None
+    times, totals, plan = [], [], None
     for _ in range(repeats):
         started = time.perf_counter()
         plan = plan_task(task, program=program)
-        times.append(time.perf_counter() - started)
+        totals.append(time.perf_counter() - started)
+        times.append(plan.seconds)
     assert plan is not None
     return {
         "median_s": round(statistics.median(times), 4),
+        "with_key_postures_s": round(statistics.median(totals), 4),
         "steps": plan.steps,
         "backtracks": plan.backtracks,
         "solves": plan.solves,

@@ -31,8 +31,9 @@ from posplan.world.environment import Environment
 from .candidates import crouched
 from .search import SAFETY, head_clearance
 
-#: Seeds tried: (knee flexion, torso flexion) [rad], upright first.
-VIEW_SEEDS = ((0.0, 0.0), (0.3, 0.9), (1.6, 0.5))
+#: Seeds tried: (knee flexion, torso flexion) [rad]: a squat first (the eyes are lowered to
+#: see under what hides the target), then a bend.
+VIEW_SEEDS = ((2.0, 0.3), (0.3, 0.9))
 #: How near the eyes must come to their planned place [m], and the view to the target [rad]
 #: (inside the 60° view cone with room to spare).
 EYE_TOLERANCE = 0.03
