@@ -62,11 +62,13 @@ BALANCE_SLACK = 1e-3
 #: How far [m] a sole may be above the ground and still be on it.
 ON_GROUND = 5e-3
 #: Options of the built-in positioners inside a plan: the planner backtracks into other
-#: alternatives and ground positions, so a candidate that does not converge from its seed
-#: and one random restart is given up (each further restart of a whole-figure problem with
-#: the head's clearance costs about half a second).
+#: alternatives and ground positions, so a candidate that does not converge within 30
+#: Gauss-Newton iterations from its seed and from one random restart is given up. (A
+#: placement the search takes converges in well under 30 from the seeds of
+#: :mod:`~posplan.solvers.discrete.modes`; a whole-figure problem with the head's clearance
+#: costs about 1.6 ms an evaluation, so each failing descent of 30 costs about 0.1 s.)
 PLANNING_OPTIONS = {"scipy-ik": {"restarts": 1, "polish": False, "seed": 0,
-                                 "max_iterations": 50}}  # fmt: skip
+                                 "max_iterations": 30}}  # fmt: skip
 #: The run-time fact that marks the plan's latest placement (``$placed(Agent, Index)``); the
 #: ``$`` keeps it out of any rule's reach.
 PLACED = "$placed"
