@@ -33,6 +33,7 @@ from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
 from posplan.solvers.discrete.search import target_object
 from posplan.solvers.discrete.viewing import view_posture
+from posplan.world.arguments import number_list
 from posplan.world.environment import Environment
 from posplan.world.taskfile import Task
 from posplan.world.validation import TaskError
@@ -182,14 +183,9 @@ def _viewing(env: Environment, result: PlanResult, positioner: Positioner) -> li
 
 
 def _point(term: Any) -> np.ndarray | None:
-    from posplan.compiler.terms import list_items
-
-    try:
-        items, _ = list_items(term)
-        values = np.array([float(v) for v in items])
-    except (TypeError, ValueError, AttributeError):
-        return None
-    return values if values.shape == (3,) else None
+    """A position term [x, y, z] as an array, or None."""
+    values = number_list(term)
+    return np.array(values) if values is not None and len(values) == 3 else None
 
 
 def _hand_motion_end(result: PlanResult, placed: PlannedPlacement) -> float | None:

@@ -28,7 +28,7 @@ import numpy as np
 
 from posplan.body import Pose
 from posplan.body.balance import balance_of, sole_corners
-from posplan.compiler.terms import PART, Struct, Term
+from posplan.compiler.terms import PART, Struct, Term, indicator
 from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
 from posplan.planner.writer import pretty
 from posplan.solvers.backend import Positioner
@@ -148,11 +148,11 @@ class PlacementSearch:
         return self.positioner.calls
 
     def accepts(self, group: ConstraintGroup) -> bool:
-        return not group.variables and all(_key(c.term) in HANDLED for c in group.constraints)
+        return not group.variables and all(indicator(c.term) in HANDLED for c in group.constraints)
 
     def solve(self, group: ConstraintGroup, world: World) -> Iterator[Solution]:
         env = environment_of(world, "the discrete search")
-        reach = [c for c in group.constraints if _key(c.term) == "within-comfortable-reach/3"]
+        reach = [c for c in group.constraints if indicator(c.term) == "within-comfortable-reach/3"]
         for c in group.constraints:
             if c not in reach:
                 try:
@@ -229,7 +229,7 @@ def current_placement(world: Any, env: Environment) -> PlannedPlacement | None:
 
 def _check(world: Any, env: Environment, term: Struct) -> None:
     """Check a constraint against the posture the plan has reached; raise Unsatisfiable."""
-    key = _key(term)
+    key = indicator(term)
     if key in ("maximum/1", "minimum/1"):
         return  # the search's comfort order (see the module's docstring)
     planned = current_placement(world, env)
@@ -258,12 +258,6 @@ def _describe(p: PlannedPlacement) -> str:
     b = p.placement
     return (f"{p.hand} {p.mode} at ({b.position[0]:.2f}, {b.position[1]:.2f}) facing "
             f"{b.facing_deg:.0f}°, pelvis {b.pelvis_height:.2f} m")  # fmt: skip
-
-
-def _key(term: Term) -> str:
-    if isinstance(term, Struct):
-        return f"{term.name}/{len(term.args)}"
-    return f"{term}/0"
 
 
 def _part(term: Term) -> str:
