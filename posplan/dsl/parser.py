@@ -25,7 +25,8 @@ from posplan.dsl import ast
 from posplan.dsl.source import Source
 from posplan.dsl.syntax_errors import describe_syntax_error
 from posplan.dsl.transform import ShapeError, ToAst
-from posplan.errors import Diagnostic, SourceError, UsageError
+from posplan.errors import Diagnostic, SourceError
+from posplan.input_files import read_text
 
 try:  # the fast driver reads CPython's regular-expression internals; without them, Lark alone
     from posplan.dsl import lalr_driver
@@ -159,19 +160,10 @@ def parse_text(text: str, path: str = "<text>") -> ast.RuleFile:
 
 
 def read_source(path: str | Path) -> Source:
-    """Read a ``.rules`` file as UTF-8; an unreadable file is a :class:`UsageError`."""
-    try:
-        # utf-8-sig: a byte-order mark, as some editors write, is not part of the text.
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise UsageError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise UsageError(f"{path}: is a folder, not a .rules file") from None
-    except UnicodeDecodeError as exc:
-        raise UsageError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot be read: {exc.strerror}") from None
-    return Source(str(path), text)
+    """Read a ``.rules`` file as UTF-8 within the rule-file size cap; a device, a folder, a
+    missing or unreadable file is a :class:`UsageError` (:mod:`posplan.input_files`).
+    """
+    return Source(str(path), read_text(path, "rules"))
 
 
 def parse_file(path: str | Path) -> ast.RuleFile:
