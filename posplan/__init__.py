@@ -8,27 +8,48 @@ The public API. Stages of the pipeline (DESIGN.md §2), each one function:
 - :func:`plan_task` — a task planned end to end, with the discrete search as the constraint
   solver (paper §3.1–3.2), to a :class:`~posplan.task_planning.TaskPlan`.
 
-``load_task`` and ``plan_task`` are imported on first use, so that importing posplan (and
-starting the command line) does not load numpy, scipy and trimesh.
+Every name is imported on first use: importing posplan runs no other module, so that the
+console script (:mod:`posplan.entry`) installs its Ctrl-C handling before the compiler and
+Lark load, and the command line's start does not load numpy, scipy and trimesh.
 """
+
+from typing import Any
 
 __version__ = "0.1.0"
 
-from posplan.compiler import Compilation, Program, check_rules, compile_rules, compile_text
-from posplan.dsl.parser import parse_file, parse_goal, parse_text
-from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError
+#: Each public name and (module, name in the module) it comes from.
+_LAZY = {
+    "Compilation": ("posplan.compiler", "Compilation"),
+    "Program": ("posplan.compiler", "Program"),
+    "check_rules": ("posplan.compiler", "check_rules"),
+    "compile_rules": ("posplan.compiler", "compile_rules"),
+    "compile_text": ("posplan.compiler", "compile_text"),
+    "parse": ("posplan.dsl.parser", "parse_text"),
+    "parse_file": ("posplan.dsl.parser", "parse_file"),
+    "parse_goal": ("posplan.dsl.parser", "parse_goal"),
+    "parse_text": ("posplan.dsl.parser", "parse_text"),
+    "Diagnostic": ("posplan.errors", "Diagnostic"),
+    "PosplanError": ("posplan.errors", "PosplanError"),
+    "SourceError": ("posplan.errors", "SourceError"),
+    "UsageError": ("posplan.errors", "UsageError"),
+    "load_task": ("posplan.world.taskfile", "load_task"),
+    "plan_task": ("posplan.task_planning", "plan_task"),
+}
 
-parse = parse_text
 
-_LAZY = {"load_task": "posplan.world.taskfile", "plan_task": "posplan.task_planning"}
-
-
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     if name in _LAZY:
         from importlib import import_module
 
-        return getattr(import_module(_LAZY[name]), name)
+        module, attr = _LAZY[name]
+        value = getattr(import_module(module), attr)
+        globals()[name] = value  # looked up once
+        return value
     raise AttributeError(f"module 'posplan' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])
 
 
 __all__ = [

@@ -26,6 +26,7 @@ from posplan.compiler import check_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.dsl.formatter import format_source
 from posplan.dsl.parser import read_source
+from posplan.entry import exit_code_of
 from posplan.errors import Diagnostic, PosplanError, SourceError, UsageError, render_all
 
 
@@ -202,10 +203,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RecursionError:  # a safety net: the compiler reports deep terms where it can
         print("error: a term is nested too deeply for posplan", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        return exit_code_of(exc)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Through the console script's entry, so that SIGTERM cleans up as it does there.
+    from posplan.entry import main as entry_main
+
+    sys.exit(entry_main())

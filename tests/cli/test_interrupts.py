@@ -1,0 +1,114 @@
+"""Ctrl-C and SIGTERM: one line, exit 130 or 143, no traceback, and nothing left behind
+(DESIGN.md §10–11), through the console script as installed (pyproject's entry point)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+FLOOR = ROOT / "examples" / "floor_object" / "task.toml"
+
+
+def console_script() -> list[str]:
+    """The command the installed ``posplan`` script runs, read from pyproject.toml (the
+    wrapper pip writes imports the entry point's module, then calls it).
+    """
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    module, func = scripts["posplan"].split(":")
+    code = f"import sys; from {module} import {func}; sys.exit({func}())"
+    return [sys.executable, "-c", code]
+
+
+def start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    return subprocess.Popen(
+        [*console_script(), *args],
+        cwd=cwd,
+        env=env,
+        text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+
+
+def test_the_console_script_is_the_small_entry_module():
+    # The entry point must not import the command line before its handling is in place.
+    run = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", "import posplan.entry"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    imported = {line.split("|")[-1].strip() for line in run.stderr.splitlines()}
+    assert "posplan.entry" in imported
+    assert {"posplan.cli", "posplan.compiler", "lark", "numpy"}.isdisjoint(imported)
+    assert console_script()[-1].startswith("import sys; from posplan.entry import main")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [0.4, 0.8, 1.5, 3.0, 5.0])
+def test_ctrl_c_at_any_moment_prints_one_line_and_exits_130(tmp_path, delay):
+    # The delays fall in the imports of posplan.cli, of the planner's libraries, and in
+    # planning itself (the demo's plan takes some seconds).
+    proc = start(["demo", "--out", str(tmp_path / "out")], tmp_path)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip(f"the plan finished within {delay} s")
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert stderr.splitlines()[-1] == "interrupted"
+    assert not (tmp_path / "out").exists()
+    assert [p.name for p in tmp_path.iterdir()] == []
+
+
+@pytest.mark.slow
+def test_sigterm_while_writing_leaves_no_staging_folder_and_no_partial_output(tmp_path):
+    out = tmp_path / "out"
+    proc = start(["plan", str(FLOOR), "--out", str(out)], tmp_path)
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:  # progress, line by line, until the files are being written
+        seen.append(line)
+        if "writing" in line:
+            break
+    proc.send_signal(signal.SIGTERM)
+    _, rest = proc.communicate(timeout=120)
+    stderr = "".join(seen) + rest
+    assert any("writing" in line for line in seen), stderr
+    assert proc.returncode == 143, stderr
+    assert "Traceback" not in stderr and stderr.splitlines()[-1] == "terminated"
+    # Nothing beside --out, and --out (new in this run) not created.
+    assert [p.name for p in tmp_path.iterdir()] == []
+
+
+@pytest.mark.slow
+def test_sigterm_on_a_rerun_keeps_the_old_plan_whole(tmp_path):
+    out = tmp_path / "out"
+    first = subprocess.run(
+        [*console_script(), "plan", str(FLOOR), "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert first.returncode == 0, first.stderr
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = start(["plan", str(FLOOR), "--out", str(out)], tmp_path)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if "writing" in line:
+            break
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 143, stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
