@@ -9,33 +9,26 @@ The top level carries ``"format": "posplan.program/1"``.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
-from types import MappingProxyType
+from pathlib import Path
 from typing import Any
 
-from posplan.compiler.program import (
-    LITERAL_KINDS,
-    Adjustment,
-    Clause,
-    Effect,
-    Literal,
-    Origin,
-    Param,
-    PredicateIndex,
-    Primitive,
-    Profile,
-    Program,
-    Signature,
-    Task,
-)
-from posplan.compiler.terms import CONS, Str, Struct, Term, Var, list_items, make_list
-from posplan.errors import PosplanError
+from posplan.compiler.json_fields import MAX_SLOTS, FieldReader, ProgramFormatError
+from posplan.compiler.program import Clause, Literal, Origin, Program
+from posplan.compiler.program_schema import FORMAT, read_program
+from posplan.compiler.terms import CONS, Str, Struct, Term, Var, list_items
+from posplan.input_files import read_text
 
-FORMAT = "posplan.program/1"
-
-
-class ProgramFormatError(PosplanError):
-    """A JSON document that is not a compiled posplan program."""
+__all__ = [
+    "FORMAT",
+    "ProgramFormatError",
+    "program_from_json",
+    "program_to_json",
+    "read_program_file",
+    "term_from_json",
+    "term_to_json",
+]
 
 
 def term_to_json(t: Term) -> Any:
@@ -53,22 +46,8 @@ def term_to_json(t: Term) -> Any:
 
 
 def term_from_json(d: Any) -> Term:
-    if isinstance(d, dict):
-        if "f" in d:
-            return Struct(d["f"], tuple(term_from_json(a) for a in d["args"]))
-        if "list" in d:
-            items = [term_from_json(i) for i in d["list"]]
-            if not items:
-                raise ProgramFormatError(f"not a term: {d!r}")
-            return make_list(items, term_from_json(d["tail"]))
-        if "var" in d:
-            return Var(d["var"])
-        if "str" in d:
-            return Str(d["str"])
-        raise ProgramFormatError(f"not a term: {d!r}")
-    if isinstance(d, bool) or d is None or isinstance(d, list):
-        raise ProgramFormatError(f"not a term: {d!r}")
-    return d
+    """One term read back, checked as a program's terms are (variables at any slot)."""
+    return FieldReader("<term>").term(d, "term", MAX_SLOTS)
 
 
 def _origin(o: Origin) -> list[Any]:
@@ -79,21 +58,9 @@ def _meta(pairs: tuple[tuple[str, Term], ...]) -> list[Any]:
     return [[k, term_to_json(v)] for k, v in pairs]
 
 
-def _meta_back(items: list[Any]) -> tuple[tuple[str, Term], ...]:
-    return tuple((k, term_from_json(v)) for k, v in items)
-
-
 def _literal(lit: Literal) -> dict[str, Any]:
     return {"kind": lit.kind, "term": term_to_json(lit.term), "negated": lit.negated,
             "origin": _origin(lit.origin)}  # fmt: skip
-
-
-def _literal_back(d: dict[str, Any]) -> Literal:
-    if d["kind"] not in LITERAL_KINDS:
-        raise ProgramFormatError(
-            f"unknown literal kind {d['kind']!r} (expected one of {', '.join(LITERAL_KINDS)})"
-        )
-    return Literal(d["kind"], term_from_json(d["term"]), d["negated"], Origin(*d["origin"]))
 
 
 def _clause(c: Clause) -> dict[str, Any]:
@@ -103,15 +70,6 @@ def _clause(c: Clause) -> dict[str, Any]:
         "var_names": list(c.var_names), "comfort": c.comfort, "tags": list(c.tags),
         "meta": _meta(c.meta), "origin": _origin(c.origin), "pure": c.pure,
     }  # fmt: skip
-
-
-def _clause_back(d: dict[str, Any]) -> Clause:
-    return Clause(
-        id=d["id"], key=d["key"], head=term_from_json(d["head"]),
-        body=tuple(_literal_back(b) for b in d["body"]), var_names=tuple(d["var_names"]),
-        style=d["style"], name=d["name"], comfort=d["comfort"], tags=tuple(d["tags"]),
-        meta=_meta_back(d["meta"]), origin=Origin(*d["origin"]), pure=d["pure"],
-    )  # fmt: skip
 
 
 def program_to_json(p: Program) -> dict[str, Any]:
@@ -183,60 +141,30 @@ def program_to_json(p: Program) -> dict[str, Any]:
     }
 
 
-def program_from_json(d: Mapping[str, Any]) -> Program:
-    """Read back what :func:`program_to_json` wrote; anything else is a
-    :class:`ProgramFormatError`.
+def program_from_json(d: Mapping[str, Any], source: str = "<program>") -> Program:
+    """Read back what :func:`program_to_json` wrote, every field checked first
+    (:mod:`posplan.compiler.program_schema`); anything else is a :class:`ProgramFormatError`
+    naming ``source`` and the field.
     """
-    if not isinstance(d, Mapping) or d.get("format") != FORMAT:
-        raise ProgramFormatError(f"not a compiled posplan program (expected format {FORMAT})")
+    return read_program(d, source)
+
+
+def read_program_file(path: str | Path) -> Program:
+    """The program in a JSON file (``posplan compile -o``), read as untrusted input: a
+    regular file within the size cap (:mod:`posplan.input_files`), valid JSON nested no
+    deeper than Python's parser goes, and a program whose every field checks.
+    """
+    text = read_text(path, "program")
     try:
-        return _program_from_json(d)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ProgramFormatError(f"malformed compiled program: {exc!r}") from exc
+        data = json.loads(text, parse_constant=_no_constant)
+    except json.JSONDecodeError as exc:
+        raise ProgramFormatError(f"{path}:{exc.lineno}:{exc.colno}: not JSON: {exc.msg}") from None
+    except RecursionError:
+        raise ProgramFormatError(f"{path}: the JSON nests too deeply to read") from None
+    except ValueError as exc:  # an integer of more digits than Python converts
+        raise ProgramFormatError(f"{path}: {exc}") from None
+    return program_from_json(data, str(path))
 
 
-def _program_from_json(d: Mapping[str, Any]) -> Program:
-    index = {
-        k: PredicateIndex(tuple(v["clauses"]),
-                          MappingProxyType({f: tuple(i) for f, i in v["by_first"].items()}),
-                          tuple(v["var_first"]))
-        for k, v in d["index"].items()
-    }  # fmt: skip
-    primitives = {
-        k: Primitive(v["name"], term_from_json(v["pattern"]), tuple(v["var_names"]),
-                     _meta_back(v["properties"]),
-                     tuple(Effect(e["kind"], term_from_json(e["fluent"]),
-                                  tuple(_literal_back(c) for c in e["conditions"]))
-                           for e in v["effects"]),
-                     Origin(*v["origin"]))
-        for k, v in d["primitives"].items()
-    }  # fmt: skip
-    signatures = {
-        k: Signature(s["kind"], s["name"], tuple(Param(*q) for q in s["params"]),
-                     _meta_back(s["meta"]), Origin(*s["origin"]))
-        for k, s in d["signatures"].items()
-    }  # fmt: skip
-    profiles = {
-        k: Profile(v["name"], tuple(Adjustment(*a) for a in v["adjustments"]),
-                   _meta_back(v["meta"]), Origin(*v["origin"]))
-        for k, v in d["profiles"].items()
-    }  # fmt: skip
-    tasks = {
-        k: Task(t["name"], term_from_json(t["pattern"]),
-                tuple(_literal_back(b) for b in t["body"]), tuple(t["var_names"]),
-                _meta_back(t["meta"]), Origin(*t["origin"]))
-        for k, t in d["tasks"].items()
-    }  # fmt: skip
-    return Program(
-        clauses=tuple(_clause_back(c) for c in d["clauses"]),
-        deductions=tuple(_clause_back(c) for c in d["deductions"]),
-        primitives=MappingProxyType(primitives),
-        signatures=MappingProxyType(signatures),
-        parts=MappingProxyType({k: _meta_back(v) for k, v in d["parts"].items()}),
-        profiles=MappingProxyType(profiles),
-        tasks=MappingProxyType(tasks),
-        dynamic=frozenset(d["dynamic"]),
-        sources=tuple(tuple(s) for s in d["sources"]),
-        profile_names=tuple(d["profile_names"]),
-        index=MappingProxyType(index),
-    )
+def _no_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number in a program (numbers are finite)")

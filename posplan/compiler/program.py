@@ -12,7 +12,7 @@ embed the compiler's output without the parser.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
 from posplan.compiler.terms import Struct, Term, first_arg_key
@@ -177,14 +177,6 @@ class PredicateIndex:
             return self.clauses
         return self.by_first.get(first, self.var_first)
 
-    def __reduce__(self) -> tuple:
-        # A mappingproxy cannot be pickled; the on-disk cache stores the plain dict.
-        return (_index_from_state, (self.clauses, dict(self.by_first), self.var_first))
-
-
-def _index_from_state(clauses, by_first, var_first) -> PredicateIndex:
-    return PredicateIndex(clauses, MappingProxyType(by_first), var_first)
-
 
 def goal_key(term: Term) -> str:
     """The key under which a head is indexed and a call looked up.
@@ -302,10 +294,15 @@ class Program:
         return program_to_json(self)
 
     @classmethod
-    def from_json(cls, data: Mapping[str, object]) -> Program:
+    def from_json(cls, data: Mapping[str, object], source: str = "<program>") -> Program:
+        """The program that :meth:`to_json` wrote, read as untrusted input: every field is
+        checked first, and anything else is a
+        :class:`~posplan.compiler.program_schema.ProgramFormatError` naming ``source`` (the
+        file it came from) and the field.
+        """
         from posplan.compiler.json_io import program_from_json
 
-        return program_from_json(data)
+        return program_from_json(data, source)
 
     def to_prolog(self) -> str:
         """The pure Horn part of the program as SWI-Prolog text."""
@@ -316,21 +313,3 @@ class Program:
     def evolve(self, **changes: object) -> Program:
         changes.setdefault("index", {})
         return replace(self, **changes)
-
-    def __reduce__(self) -> tuple:
-        """Pickled (for :mod:`posplan.compiler.cache`) with its mappings as plain dicts and
-        its index as built, so that loading it does not index the clauses again.
-        """
-        state = []
-        for f in fields(self):
-            value = getattr(self, f.name)
-            proxy = isinstance(value, MappingProxyType)
-            state.append((f.name, dict(value) if proxy else value, proxy))
-        return (_program_from_state, (tuple(state),))
-
-
-def _program_from_state(state: tuple) -> Program:
-    program = object.__new__(Program)
-    for name, value, proxy in state:
-        object.__setattr__(program, name, MappingProxyType(value) if proxy else value)
-    return program

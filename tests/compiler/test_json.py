@@ -171,7 +171,9 @@ def document():
 def test_wrong_format(data):
     with pytest.raises(ProgramFormatError) as info:
         Program.from_json(data)
-    assert str(info.value) == f"not a compiled posplan program (expected format {FORMAT})"
+    assert str(info.value) == (
+        f"<program>: not a compiled posplan program (expected format {FORMAT})"
+    )
     assert isinstance(info.value, PosplanError) and info.value.exit_code == 2
 
 
@@ -190,17 +192,23 @@ def broken(document, edit):
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda d: d["clauses"][0].pop("key"), "malformed compiled program: KeyError('key')"),
-        (lambda d: d["clauses"][0].update(body=5), "malformed compiled program: TypeError("),
-        (lambda d: d["clauses"][0]["body"][0].pop("term"), "KeyError('term')"),
-        (lambda d: d["clauses"][0]["body"][0].update(origin=[1]), "malformed compiled program"),
-        (lambda d: d["clauses"][0].update(head=[1]), "not a term: [1]"),
-        (lambda d: d["clauses"][0].update(head=None), "not a term: None"),
-        (lambda d: d["clauses"][0].update(head=True), "not a term: True"),
-        (lambda d: d["clauses"][0].update(head={"g": 1}), "not a term: {'g': 1}"),
-        (lambda d: d["clauses"][0].update(head={"f": "x"}), "KeyError('args')"),
-        (lambda d: d.pop("index"), "KeyError('index')"),
-        (lambda d: d["profiles"]["weak-waist"].update(adjustments=[["x"]]), "TypeError("),
+        (lambda d: d["clauses"][0].pop("key"), 'clauses[0]: missing key "key"'),
+        (lambda d: d["clauses"][0].update(body=5), "clauses[0].body: must be an array, not an"),
+        (lambda d: d["clauses"][0]["body"][0].pop("term"), 'clauses[0].body[0]: missing key "term"'),
+        (
+            lambda d: d["clauses"][0]["body"][0].update(origin=[1]),
+            "clauses[0].body[0].origin: an origin is [file, line, column], not [1]",
+        ),
+        (lambda d: d["clauses"][0].update(head=[1]), "clauses[0].head: not a term: [1]"),
+        (lambda d: d["clauses"][0].update(head=None), "clauses[0].head: not a term: null"),
+        (lambda d: d["clauses"][0].update(head=True), "clauses[0].head: not a term: true"),
+        (lambda d: d["clauses"][0].update(head={"g": 1}), 'clauses[0].head: not a term: {"g": 1}'),
+        (lambda d: d["clauses"][0].update(head={"f": "x"}), 'clauses[0].head: missing key "args"'),
+        (lambda d: d.pop("index"), 'extras.json: missing key "index"'),
+        (
+            lambda d: d["profiles"]["weak-waist"].update(adjustments=[["x"]]),
+            'profiles["weak-waist"].adjustments[0]: an adjustment is [target, op, amount]',
+        ),
     ],
     ids=[
         "no-key", "body-not-a-list", "literal-without-term", "short-origin", "list-term",
@@ -210,8 +218,9 @@ def broken(document, edit):
 )  # fmt: skip
 def test_malformed_document(document, edit, message):
     with pytest.raises(ProgramFormatError) as info:
-        Program.from_json(broken(document, edit))
+        Program.from_json(broken(document, edit), "extras.json")
     assert message in str(info.value)
+    assert str(info.value).startswith("extras.json: ")
     assert info.value.render().startswith("error: ")
 
 
