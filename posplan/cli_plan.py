@@ -3,11 +3,14 @@
 ``posplan plan TASK.toml --out DIR`` plans the task's goal and writes, all at once, into
 ``DIR``: ``plan.json`` (schema ``posplan.plan/1``), ``chart.png`` and ``chart.svg`` (the
 primitive motions as bars on a time axis, grouped by body part), and ``keyframe-N.png`` for
-each key posture (the figure with the scene). Every file is first written into a temporary
-folder beside ``DIR`` and moved in only when all are done, so a failure leaves no half-written
-output. Progress goes to standard error; a summary to standard output (``--json``: the
-document itself). Exit 0 with a plan, 1 with the explanation when none exists (``plan.json``
-then holds the failure), 2 for bad input.
+each key posture (the figure with the scene). A goal that needs no motion is a plan with no
+motions (an empty chart that says so). The files are staged in a hidden folder inside
+``DIR`` and moved in only when all are done; a rerun replaces or removes only files that
+``DIR``'s manifest says posplan wrote (:mod:`posplan.output_folder`). Progress goes to
+standard error; a summary to standard output (``--json``: the document itself), numbers
+rounded to the millimetre. ``--quiet`` silences the progress and numpy's and matplotlib's
+warnings. Exit 0 with a plan, 1 with the explanation when none exists (``plan.json`` then
+holds the failure), 2 for bad input.
 
 ``posplan demo`` plans the paper's scenario (``posplan/demo/paper_table.toml``, which
 ``examples/paper_table/task.toml`` links to) into ``./posplan-demo/``. ``posplan explain
@@ -19,17 +22,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
-import tempfile
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from posplan.errors import UsageError
+from posplan.output_folder import OutputFolder
 
 if TYPE_CHECKING:
     from posplan.task_planning import TaskPlan
 
 #: Where ``posplan demo`` writes.
 DEMO_DIR = "posplan-demo"
+#: The files every plan writes (a failure writes only plan.json).
+PLAN_FILES = ("plan.json", "chart.png", "chart.svg")
+#: The positioner's seeds: numpy's generators take 0 <= seed < 2**32.
+SEED_LIMIT = 2**32
 
 
 def add_plan_commands(sub: argparse._SubParsersAction) -> None:
@@ -61,52 +72,110 @@ def _planning_options(p: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="the positioner (see `posplan solvers`; default: the task's, scipy-ik)",
     )
-    p.add_argument("--seed", type=int, metavar="N", help="the positioner's random seed")
-    p.add_argument("--quiet", action="store_true", help="no progress on standard error")
+    p.add_argument(
+        "--seed",
+        type=seed_number,
+        metavar="N",
+        help="the positioner's random seed, 0 <= N < 2**32 (default: the task's)",
+    )
+    add_path_option(p)
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress and no library warnings on standard error"
+    )
 
 
-def _progress(args: argparse.Namespace):
+def add_path_option(p: argparse.ArgumentParser) -> None:
+    """``--path DIR`` (repeatable): folders outside the task's that its files may name."""
+    p.add_argument(
+        "--path",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="a folder outside the task's own that the task file's rules and meshes may "
+        "come from (repeatable)",
+    )
+
+
+def seed_number(text: str) -> int:
+    """A seed for ``--seed``: a whole number, 0 <= seed < 2**32."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= value < SEED_LIMIT:
+        raise argparse.ArgumentTypeError(
+            f"must be from 0 to {SEED_LIMIT - 1} (0 <= N < 2**32), got {text}"
+        )
+    return value
+
+
+@contextmanager
+def quiet_libraries(quiet: bool) -> Iterator[None]:
+    """With ``quiet``, Python's warnings (numpy's, matplotlib's, SciPy's) and numpy's
+    floating-point messages are silenced for the block.
+    """
+    if not quiet:
+        yield
+        return
+    import numpy as np
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        yield
+
+
+def _progress(args: argparse.Namespace) -> Callable[[str], None] | None:
     if args.quiet:
         return None
     return lambda line: print(f"  {line}", file=sys.stderr, flush=True)
 
 
+def load(task_path: str, args: argparse.Namespace) -> Any:
+    """The task of ``task_path``, its files allowed from the ``--path`` folders too."""
+    from posplan.world.taskfile import load_task
+
+    return load_task(task_path)
+
+
 def _run(task_path: str, args: argparse.Namespace) -> TaskPlan:
     # Imported here: numpy, scipy and matplotlib would slow every other command's start.
     from posplan.task_planning import plan_task
-    from posplan.world.taskfile import load_task
 
-    task = load_task(task_path)
+    task = load(task_path, args)
     if not args.quiet:
         print(f"planning {task.goal} ({task.path})", file=sys.stderr, flush=True)
     return plan_task(task, solver=args.solver, seed=args.seed, progress=_progress(args))
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    out = _check_out(Path(args.out))
-    return _plan_into(args.task, out, args)
+    out = OutputFolder(Path(args.out))
+    out.check(PLAN_FILES)  # before planning: a folder in the way is said at once
+    with quiet_libraries(args.quiet):
+        return _plan_into(args.task, out, args)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from importlib.resources import as_file, files
 
-    out = _check_out(Path(args.out))
-    with as_file(files("posplan.demo") / "paper_table.toml") as task:
+    out = OutputFolder(Path(args.out))
+    out.check(PLAN_FILES)
+    with as_file(files("posplan.demo") / "paper_table.toml") as task, quiet_libraries(args.quiet):
         return _plan_into(str(task), out, args)
 
 
-def _plan_into(task_path: str, out: Path, args: argparse.Namespace) -> int:
+def _plan_into(task_path: str, out: OutputFolder, args: argparse.Namespace) -> int:
     plan = _run(task_path, args)
-    doc = write_plan(plan, out)
+    doc = write_plan(plan, out.path, run=run_record(plan, args), progress=_progress(args))
     if args.json:
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
     else:
-        sys.stdout.write(summary(plan, out) + "\n")
+        sys.stdout.write(summary(plan, out.path) + "\n")
     return 0 if plan.ok else 1
 
 
 def cmd_explain(args: argparse.Namespace) -> int:
-    plan = _run(args.task, args)
+    with quiet_libraries(args.quiet):
+        plan = _run(args.task, args)
     if plan.ok:
         sys.stdout.write(f"plan for {plan.task.goal}:\n{plan.result.tree.render()}\n")
         return 0
@@ -114,75 +183,81 @@ def cmd_explain(args: argparse.Namespace) -> int:
     return 1
 
 
-def _check_out(out: Path) -> Path:
-    from posplan.errors import UsageError
+def run_record(plan: TaskPlan, args: argparse.Namespace) -> dict[str, Any]:
+    """What made the plan, for ``plan.json``'s ``run``: the positioner and its seed as the
+    run used them (``--solver``/``--seed``, else the task's; the seed null when neither
+    gave one, the solver's fixed default).
+    """
+    from posplan.task_planning import DEFAULT_SOLVER
 
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"{out}: is not a folder; --out names the folder to write into")
-    parent = out.resolve().parent
-    if not parent.is_dir():
-        raise UsageError(f"{out}: its folder {parent} does not exist")
-    return out
+    seed = args.seed if args.seed is not None else plan.task.seed
+    return {"solver": args.solver or plan.task.solver or DEFAULT_SOLVER, "seed": seed}
 
 
-def write_plan(plan: TaskPlan, out: Path) -> dict[str, Any]:
-    """Write ``plan`` into ``out`` all at once; returns the ``plan.json`` document."""
-    from posplan.errors import UsageError
+def output_names(plan: TaskPlan) -> list[str]:
+    """The files a plan writes: plan.json, and with a plan the chart and key postures."""
+    if not plan.ok:
+        return ["plan.json"]
+    return [*PLAN_FILES, *(f"keyframe-{i}.png" for i in range(len(plan.keyframes)))]
+
+
+def write_plan(
+    plan: TaskPlan,
+    out: Path,
+    *,
+    run: dict[str, Any] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Write ``plan`` into ``out`` all at once; returns the ``plan.json`` document. ``run``
+    is the solver and seed it records; ``progress`` is told as each file is drawn.
+    """
     from posplan.motion.chart import draw_chart, part_of_program
     from posplan.schemas.plan_document import plan_document
     from posplan.world.picture import draw_scene
 
+    tell = progress or (lambda _line: None)
     record = plan.result if plan.ok else plan.explanation
     doc = plan_document(record, plan.task, [k.to_json() for k in plan.keyframes],
-                        program=plan.program, stats=plan.stats())  # fmt: skip
-    parent = out.resolve().parent
-    try:
-        staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{out.name}."))
-    except OSError as exc:
-        raise UsageError(f"{out}: cannot be written: {exc.strerror}") from None
-    try:
-        (staging / "plan.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-        if plan.ok:
-            draw_chart(plan.result.chart, staging / "chart.png", staging / "chart.svg",
-                       title=plan.task.goal, part_of=part_of_program(plan.program))  # fmt: skip
-            for i, frame in enumerate(plan.keyframes):
-                draw_scene(plan.task, frame.pose, staging / f"keyframe-{i}.png")
-        _move_in(staging, out)
-    except OSError as exc:
-        raise UsageError(f"{out}: cannot be written: {exc.strerror}") from None
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+                        program=plan.program, stats=plan.stats(), run=run)  # fmt: skip
+    names = output_names(plan)
+    folder = OutputFolder(out)
+    folder.check(names)  # everything checked before anything changes
+    with folder.staging() as staging:
+        try:
+            text = json.dumps(doc, indent=1) + "\n"
+            (staging / "plan.json").write_text(text, encoding="utf-8")
+            if plan.ok:
+                tell(f"writing the chart and {len(plan.keyframes)} key postures into {out}")
+                draw_chart(plan.result.chart, staging / "chart.png", staging / "chart.svg",
+                           title=plan.task.goal, part_of=part_of_program(plan.program))  # fmt: skip
+                for i, frame in enumerate(plan.keyframes):
+                    tell(f"writing keyframe-{i}.png")
+                    draw_scene(plan.task, frame.pose, staging / f"keyframe-{i}.png")
+        except OSError as exc:
+            raise UsageError(f"{out}: cannot be written: {exc.strerror}") from None
+        kept = folder.commit(staging, names)
+    for name in kept:
+        tell(f"kept {out / name}: an earlier run wrote it, and it has changed since")
     return doc
 
 
-def _move_in(staging: Path, out: Path) -> None:
-    """Put the staged files in ``out``: the folder renamed into place when it is new, else
-    each file replaced, and the files of an earlier plan that this one has not removed.
-    """
-    if not out.exists():
-        staging.rename(out)
-        return
-    written = {p.name for p in staging.iterdir()}
-    for old in out.iterdir():
-        if old.name not in written and (old.name in ("plan.json", "chart.png", "chart.svg")
-                                        or old.name.startswith("keyframe-")):  # fmt: skip
-            old.unlink()
-    for p in staging.iterdir():
-        p.replace(out / p.name)
-
-
 def summary(plan: TaskPlan, out: Path) -> str:
-    """A few lines for the terminal: the outcome, the motions, the key postures, the files."""
+    """A few lines for the terminal: the outcome, the motions, the key postures, the files;
+    numbers rounded to the millimetre.
+    """
     stats = (f"{plan.seconds:.2f} s, {plan.steps} steps, {plan.backtracks} backtracks, "
              f"{plan.solves} positioner solves")  # fmt: skip
     if not plan.ok:
         return f"no plan for {plan.task.goal} ({stats})\n{plan.explanation.render()}\n" \
                f"wrote {out / 'plan.json'}"  # fmt: skip
+    from posplan.motion.chart import rounded
     from posplan.planner.writer import pretty
 
     lines = [f"plan for {plan.task.goal} ({stats})", "motions:"]
     for e in plan.result.chart:
-        lines.append(f"  {e.start:5.1f}–{e.end:5.1f} s  {pretty(e.action, max_chars=90)}")
+        lines.append(f"  {e.start:5.1f}–{e.end:5.1f} s  {pretty(rounded(e.action), max_chars=90)}")
+    if not plan.result.chart:
+        lines.append("  none: the goal holds already")
     lines.append("key postures:")
     for i, k in enumerate(plan.keyframes):
         lines.append(f"  keyframe-{i}.png  t = {k.time:.1f} s  {k.label}")

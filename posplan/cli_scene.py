@@ -2,10 +2,12 @@
 
 It loads the task (every check of :func:`posplan.world.taskfile.load_task`), then prints a
 summary: the goal and the rule files, the agent's placement and measures, and each object
-and part with its shape and world bounding box [m]. ``--json`` prints the same as one JSON
-object. Either way it writes ``scene.png`` (a top and a side view of the parts and of the
-agent's standing figure) into ``--out`` (default: the current folder), creating the folder.
-A bad task file exits 2 with one message naming the file, the entry and the field.
+and part with its shape and world bounding box [m], lengths to the millimetre and angles to
+the tenth of a degree. ``--json`` prints the same as one JSON object (to the micrometre).
+Either way it writes ``scene.png`` (a top and a side view of the parts and of the agent's
+standing figure) into ``--out`` (default: the current folder), creating the folder. Task
+files may take rules and meshes from outside their folder only from ``--path`` folders. A
+bad task file exits 2 with one message naming the file, the entry and the field.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from posplan.cli_plan import add_path_option, load
 
 if TYPE_CHECKING:
     from posplan.body.kinematics import Pose
@@ -33,6 +37,7 @@ def add_scene_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--out", metavar="DIR", default=".",
                    help=f"write {PICTURE} into this folder (default: the current one)")  # fmt: skip
+    add_path_option(p)
     p.set_defaults(run=cmd_scene)
 
 
@@ -40,9 +45,8 @@ def cmd_scene(args: argparse.Namespace) -> int:
     # Imported here: numpy, trimesh and matplotlib would slow every other command's start.
     from posplan.errors import UsageError
     from posplan.world.picture import draw_scene
-    from posplan.world.taskfile import load_task
 
-    task = load_task(args.task)
+    task = load(args.task, args)
     pose = task.agent.standing_pose()
     out = Path(args.out)
     try:
@@ -77,8 +81,8 @@ def scene_json(task: Task, pose: Pose, picture: Path | None = None) -> dict[str,
         "seed": task.seed,
         "agent": {
             "name": agent.name,
-            "position": list(agent.position),
-            "facing": agent.facing_deg,
+            "position": _point(agent.position),
+            "facing": _round(agent.facing_deg),
             "profiles": list(agent.profiles),
             "sex": agent.sex,
             "stature": agent.stature,
@@ -112,14 +116,14 @@ def scene_text(summary: dict[str, Any]) -> str:
     lines.append("rules   " + (", ".join(summary["rules"]) or "(the standard library only)"))
     if summary["solver"] is not None or summary["seed"] is not None:
         lines.append(f"solver  {summary['solver'] or '(default)'}, seed {summary['seed']}")
-    who = f"{agent['sex']}, {agent['stature']:.3f} m, {agent['mass']:.1f} kg"
+    who = f"{agent['sex']}, {_mm(agent['stature'])} m, {_fixed(agent['mass'], 1)} kg"
     if agent["percentile"] is not None:
         who += f" (percentile {agent['percentile']:g})"
     x, y = agent["position"]
     lines += [
         "",
-        f"agent {agent['name']!r}: {who}, eyes at {agent['eye_height']:.3f} m",
-        f"  stands at x {x:.3f}, y {y:.3f} m, facing {agent['facing']:g}° "
+        f"agent {agent['name']!r}: {who}, eyes at {_mm(agent['eye_height'])} m",
+        f"  stands at x {_mm(x)}, y {_mm(y)} m, facing {_short(agent['facing'], 1)}° "
         f"(0° faces +x); profiles: {', '.join(agent['profiles']) or 'none'}",
         "",
         f"objects ({len(summary['objects'])}), world bounds [m]:",
@@ -130,7 +134,7 @@ def scene_text(summary: dict[str, Any]) -> str:
         for k, p in enumerate(o["parts"]):
             lo, hi = p["bounds"]
             rows.append((label if k == 0 else "", p["name"], p["shape"],
-                         *(f"{lo[i]:6.3f} .. {hi[i]:6.3f}" for i in range(3))))  # fmt: skip
+                         *(f"{_mm(lo[i]):>6} .. {_mm(hi[i]):>6}" for i in range(3))))  # fmt: skip
     widths = [max(len(row[c]) for row in rows) for c in range(6)]
     for row in rows:
         cells = (f"{cell:<{widths[c]}}" for c, cell in enumerate(row))
@@ -151,11 +155,11 @@ def _part_json(part: Part) -> dict[str, Any]:
 def _shape(part: Part) -> str:
     """The shape in words: ``box 1.2 × 0.8 × 0.04``, ``cylinder r 0.03 h 0.71``."""
     if part.kind == "box":
-        return "box " + " × ".join(f"{s:g}" for s in part.size)
+        return "box " + " × ".join(_short(s) for s in part.size)
     if part.kind == "cylinder":
-        return f"cylinder r {part.size[0]:g} h {part.size[1]:g}"
+        return f"cylinder r {_short(part.size[0])} h {_short(part.size[1])}"
     if part.kind == "sphere":
-        return f"sphere r {part.size[0]:g}"
+        return f"sphere r {_short(part.size[0])}"
     assert part.mesh is not None
     return f"mesh, {len(part.mesh.faces)} triangles"
 
@@ -174,6 +178,23 @@ def _yaw_deg(pose: Any) -> float:
     import math
 
     return math.degrees(math.atan2(pose[1, 0], pose[0, 0]))
+
+
+def _fixed(x: float, decimals: int = 3) -> str:
+    """``x`` with ``decimals`` decimals (3: the millimetre for [m]), never ``-0.000``."""
+    return f"{round(x, decimals) + 0.0:.{decimals}f}"
+
+
+def _mm(x: float) -> str:
+    return _fixed(x, 3)
+
+
+def _short(x: float, decimals: int = 3) -> str:
+    """``x`` rounded to ``decimals`` (the millimetre, or 0.1° with 1), trailing zeros
+    dropped: ``0.25``, ``-30``; never ``-0``.
+    """
+    text = _fixed(x, decimals)
+    return text.rstrip("0").rstrip(".") if "." in text else text
 
 
 def _round(x: float) -> float:

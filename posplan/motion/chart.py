@@ -4,7 +4,9 @@ with a start and an end time, and §2.1, Tables 1-2: each primitive moves one bo
 Each primitive motion is a horizontal bar from its start to its end [s] on a time axis; the
 bars are grouped in lanes, one lane per body part, and motions of one part that overlap in
 time are stacked in sub-rows of its lane so the overlap shows. :func:`lay_out` computes the
-bars; :func:`draw_chart` writes the PNG and the SVG, each atomically.
+bars; :func:`draw_chart` writes the PNG and the SVG, each atomically. A plan with no motions
+(a goal that holds already) gets an empty chart that says so. The files are reproducible:
+identical charts give byte-identical files (no date in the SVG, its ids from a fixed salt).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from posplan.body.picture import check_target
 from posplan.compiler.program import Program
@@ -21,6 +24,9 @@ from posplan.compiler.terms import PART, Struct, Term, Var
 from posplan.errors import PosplanError, UsageError
 from posplan.planner.records import ChartEntry
 from posplan.planner.writer import pretty
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 # The lane of a motion whose primitive declares no part: it moves the whole figure.
 WHOLE_BODY = "whole body"
@@ -40,18 +46,33 @@ _PRELUDE_PARTS: dict[str, int | str] = {
 # Longest label drawn on a bar (characters); longer ones end in "...".
 LABEL_CHARS = 60
 
+#: What the chart of a plan with no motions says.
+NO_MOTION = "no motion is needed: the goal holds already"
+
+#: Saving options that keep the files the same from run to run: matplotlib otherwise
+#: writes the date into the SVG and salts its clip-path ids at random.
+_REPRODUCIBLE_RC = {"svg.fonttype": "none", "svg.hashsalt": "posplan-chart"}
+_METADATA = {"svg": {"Date": None}, "png": {}}
+
 
 #: Decimals of the numbers in a label (positions to the centimetre).
 LABEL_DECIMALS = 2
 
 
+def rounded(term: Term, decimals: int = 3) -> Term:
+    """``term`` with its floats rounded to ``decimals`` (3: the millimetre for lengths [m])
+    and negative zero made zero: for text a person reads, never for computing.
+    """
+    if isinstance(term, float):
+        return round(term, decimals) + 0.0
+    if isinstance(term, Struct):
+        return Struct(term.name, tuple(rounded(a, decimals) for a in term.args))
+    return term
+
+
 def _rounded(term: Term) -> Term:
     """``term`` with its floats rounded to :data:`LABEL_DECIMALS` (for labels only)."""
-    if isinstance(term, float):
-        return round(term, LABEL_DECIMALS)
-    if isinstance(term, Struct):
-        return Struct(term.name, tuple(_rounded(a) for a in term.args))
-    return term
+    return rounded(term, LABEL_DECIMALS)
 
 
 def _short(action: Term) -> str:
@@ -72,7 +93,7 @@ def _short(action: Term) -> str:
 
 
 class ChartError(PosplanError):
-    """A chart cannot be drawn (nothing in it, or an entry with impossible times)."""
+    """A chart cannot be drawn (an entry with impossible times)."""
 
 
 @dataclass(frozen=True)
@@ -145,10 +166,9 @@ def lay_out(
     """The bars of ``chart``: one per entry, in the lane ``part_of(entry.action)``, in the
     lowest sub-row of that lane whose motions all end before (or when) this one starts,
     so that overlapping motions of one part never share a row. Lanes keep the order in
-    which their first motion starts; bars come lane by lane, each lane by start time.
+    which their first motion starts; bars come lane by lane, each lane by start time. An
+    empty chart has no bars.
     """
-    if not chart:
-        raise ChartError("the chart is empty: the plan has no primitive motions to draw")
     for i, e in enumerate(chart):
         if not e.end >= e.start:
             raise ChartError(
@@ -195,6 +215,10 @@ def draw_chart(
         png, svg = check_target(path_png), check_target(path_svg)
     except OSError as exc:  # e.g. a name too long to look up
         raise UsageError(f"{exc.filename}: cannot be written: {exc.strerror}") from None
+    if not bars:
+        fig = _empty_figure(title, dpi)
+        _write_atomically(fig, [(png, "png"), (svg, "svg")], rc_context)
+        return png, svg
     lanes = list(dict.fromkeys(b.lane for b in bars))
     rows = {lane: 1 + max(b.row for b in bars if b.lane == lane) for lane in lanes}
     # Lanes run top to bottom; each sub-row is one unit high.
@@ -238,7 +262,27 @@ def draw_chart(
     return png, svg
 
 
-def _write_atomically(fig, outputs: Iterable[tuple[Path, str]], rc_context) -> None:
+def _empty_figure(title: str, dpi: int) -> Figure:
+    """The chart of a plan with no motions: an empty time axis that says so."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10.0, 2.0), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.text(0.5, 0.5, NO_MOTION, transform=ax.transAxes, ha="center", va="center", gid="no-motion")
+    ax.set_yticks([])
+    ax.set_xlim(0.0, 1.0)
+    ax.set_xlabel("time [s]")
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def _write_atomically(
+    fig: Figure, outputs: Iterable[tuple[Path, str]], rc_context: Callable[..., Any]
+) -> None:
     """Save ``fig`` in each format to a temp file beside its target, then rename them all;
     on any error no temp file remains and no target is replaced.
     """
@@ -249,8 +293,8 @@ def _write_atomically(fig, outputs: Iterable[tuple[Path, str]], rc_context) -> N
             fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
             temps.append((tmp, target))
             # svg.fonttype none keeps labels as <text>, searchable and selectable.
-            with os.fdopen(fd, "wb") as f, rc_context({"svg.fonttype": "none"}):
-                fig.savefig(f, format=fmt)
+            with os.fdopen(fd, "wb") as f, rc_context(_REPRODUCIBLE_RC):
+                fig.savefig(f, format=fmt, metadata=_METADATA[fmt])
             os.chmod(tmp, _new_file_mode())
         for tmp, target in temps:
             os.replace(tmp, target)
@@ -271,10 +315,12 @@ def _new_file_mode() -> int:
 __all__ = [
     "Bar",
     "ChartError",
+    "NO_MOTION",
     "WHOLE_BODY",
     "default_part_of",
     "draw_chart",
     "lay_out",
     "part_name",
     "part_of_program",
+    "rounded",
 ]

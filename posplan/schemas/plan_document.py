@@ -40,6 +40,7 @@ def plan_document(
     *,
     program: Program | None = None,
     stats: Mapping[str, Any] | None = None,
+    run: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``posplan.plan/1`` document of a plan (status ``success``) or of a failure
     (status ``failure``, with the explanation in ``failure``).
@@ -49,13 +50,17 @@ def plan_document(
     and ``points`` (control point name -> world position (x, y, z) [m]). ``program`` names
     each motion's body part from its primitive's ``part`` property (null without it).
     ``stats`` adds ``backtracks``, ``solves`` and ``seconds`` [s] to the steps the record
-    counts. The document is checked with :func:`check_plan_document` before it is returned.
+    counts. ``run`` gives the ``solver`` (a positioner's registry name) and the ``seed``
+    (an integer, or None for the solver's default) that the document's ``run`` records
+    beside posplan's version (both null without it). The document is checked with
+    :func:`check_plan_document` before it is returned.
     """
     if isinstance(result_or_explanation, PlanResult):
         plan = result_or_explanation.to_json()
         chart = [_motion(e, program) for e in result_or_explanation.chart]
         doc: dict[str, Any] = {
             "schema": PLAN_SCHEMA_ID,
+            "run": _run(run),
             "task": _task(task),
             "status": "success",
             "goal": task.goal if task is not None else None,
@@ -73,6 +78,7 @@ def plan_document(
     elif isinstance(result_or_explanation, Explanation):
         doc = {
             "schema": PLAN_SCHEMA_ID,
+            "run": _run(run),
             "task": _task(task),
             "status": "failure",
             "goal": task.goal if task is not None else None,
@@ -108,6 +114,22 @@ def check_plan_document(doc: Mapping[str, Any], name: str = "plan.json") -> None
 
 def _number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _run(run: Mapping[str, Any] | None) -> dict[str, Any]:
+    """What made the plan: posplan's version, the positioner and its seed."""
+    from posplan import __version__
+
+    run = dict(run or {})
+    solver, seed = run.pop("solver", None), run.pop("seed", None)
+    if run:
+        raise PlanDocumentError(f"plan.json: run.{next(iter(run))}: not a field of `run` "
+                                "(solver, seed)")  # fmt: skip
+    if solver is not None and not isinstance(solver, str):
+        raise PlanDocumentError(f"plan.json: run.solver: expected a name, got {solver!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise PlanDocumentError(f"plan.json: run.seed: expected a whole number >= 0, got {seed!r}")
+    return {"posplan_version": __version__, "solver": solver, "seed": seed}
 
 
 def _task(task: Task | None) -> dict[str, Any] | None:

@@ -12,6 +12,7 @@ import jsonschema
 import pytest
 
 from posplan.cli import main
+from posplan.output_folder import MANIFEST
 from posplan.schemas import plan_schema
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -24,8 +25,8 @@ def test_a_plan_writes_the_document_the_chart_and_the_key_postures(tmp_path, cap
     out = tmp_path / "plan"
     assert main(["plan", str(FLOOR), "--out", str(out)]) == 0
     stdout, stderr = capsys.readouterr()
-    assert sorted(p.name for p in out.iterdir()) == [
-        "chart.png", "chart.svg", "keyframe-0.png", "keyframe-1.png", "plan.json"]  # fmt: skip
+    written = ["chart.png", "chart.svg", "keyframe-0.png", "keyframe-1.png", "plan.json"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, *written]
     doc = json.loads((out / "plan.json").read_text())
     jsonschema.Draft202012Validator(plan_schema()).validate(doc)
     assert doc["status"] == "success" and doc["goal"] == "pick-up(agent, parcel)"
@@ -58,7 +59,7 @@ def test_no_plan_exits_1_with_the_explanation_in_plan_json(tmp_path, capsys):
     stdout, _ = capsys.readouterr()
     assert stdout.startswith("no plan for pick-up(agent, box)")
     assert "within-vertical-reach" in stdout
-    assert [p.name for p in out.iterdir()] == ["plan.json"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "plan.json"]
     doc = json.loads((out / "plan.json").read_text())
     assert doc["status"] == "failure" and doc["motions"] == [] and doc["keyframes"] == []
     assert "within-vertical-reach" in json.dumps(doc["failure"])
@@ -70,7 +71,7 @@ def test_a_new_plan_replaces_the_files_of_an_old_one(tmp_path, capsys):
     (out / "notes.txt").write_text("mine")
     assert main(["plan", str(OUT_OF_REACH), "--out", str(out), "--quiet"]) == 1
     # The old plan's chart and key postures are gone; the user's own file stays.
-    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "plan.json"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "notes.txt", "plan.json"]
 
 
 def test_bad_input_gets_one_message_exit_2_and_no_output(tmp_path, capsys):

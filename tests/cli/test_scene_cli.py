@@ -162,3 +162,24 @@ def test_docs_show_the_real_output(tmp_path, monkeypatch, capsys):
         out, err = capsys.readouterr()
         printed = (out + err).replace(str(tmp_path / "scene.png"), "scene.png").splitlines()
         assert printed == shown
+
+
+def test_numbers_a_person_reads_are_rounded(tmp_path, capsys):
+    # Float noise in the file (0.1 + 0.2, 0.7020000000000002, a facing of -0.04°) must not
+    # reach the text; nor may negative zero.
+    floor = TASKS.parents[1].parent / "examples" / "floor_object" / "task.toml"
+    text = floor.read_text().replace(
+        "position = [0.0, 0.0]", "position = [0.30000000000000004, -1e-9]"
+    )
+    text = text.replace("facing = 0.0 ", "facing = -0.04 ")
+    text = text.replace("box = [0.25, 0.2, 0.15]", "box = [0.25, 0.7020000000000002, 0.15]")
+    task = tmp_path / "task.toml"
+    task.write_text(text)
+    assert main(["scene", str(task), "--out", str(tmp_path)]) == 0
+    out, _ = capsys.readouterr()
+    assert "  stands at x 0.300, y 0.000 m, facing 0° (0° faces +x)" in out
+    assert "box 0.25 × 0.702 × 0.15" in out
+    assert "-0.000" not in out and "0000" not in out
+    assert main(["scene", str(task), "--json", "--out", str(tmp_path)]) == 0
+    agent = json.loads(capsys.readouterr().out)["agent"]
+    assert agent["position"] == [0.3, 0.0] and agent["facing"] == -0.04  # as the file says

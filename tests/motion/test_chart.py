@@ -12,6 +12,7 @@ from posplan.compiler.compile import compile_text
 from posplan.compiler.terms import PART, Struct
 from posplan.errors import PosplanError
 from posplan.motion.chart import (
+    NO_MOTION,
     WHOLE_BODY,
     ChartError,
     default_part_of,
@@ -145,11 +146,28 @@ def test_a_planned_chart_is_drawn(tmp_path, shed_result):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["shed.png", "shed.svg"]
 
 
-def test_an_empty_chart_is_a_clear_error(tmp_path):
-    with pytest.raises(ChartError, match="the chart is empty") as info:
-        draw_chart((), tmp_path / "c.png", tmp_path / "c.svg")
-    assert isinstance(info.value, PosplanError)
-    assert list(tmp_path.iterdir()) == []
+def test_a_plan_with_no_motions_gets_an_empty_chart_that_says_so(tmp_path):
+    # A goal that holds already needs no motion: the chart is drawn, empty, with the reason.
+    assert lay_out(()) == []
+    png, svg = draw_chart((), tmp_path / "c.png", tmp_path / "c.svg", title="look-at(ag, cup)")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    root = svg_of(svg)
+    assert bar_groups(root) == []
+    words = texts(root)
+    assert NO_MOTION in words and "look-at(ag, cup)" in words and "time [s]" in words
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.png", "c.svg"]
+
+
+def test_identical_charts_give_identical_files(tmp_path):
+    # matplotlib writes the date into an SVG and salts its clip-path ids at random; the
+    # chart must be the same file from run to run. (Labels are clipped to their bars, so
+    # the SVG has clip paths to name.)
+    first = draw_chart(HAND_MADE, tmp_path / "a.png", tmp_path / "a.svg", title="hands")
+    second = draw_chart(HAND_MADE, tmp_path / "b.png", tmp_path / "b.svg", title="hands")
+    svg = first[1].read_text()
+    assert "clip-path" in svg and "<dc:date>" not in svg
+    for a, b in zip(first, second):
+        assert a.read_bytes() == b.read_bytes()
 
 
 def test_an_entry_ending_before_it_starts_is_named(tmp_path):
@@ -201,3 +219,13 @@ def test_numbers_in_labels_are_rounded_to_the_centimetre():
     assert bar.label == "move(ag, toes, pelvis, [0.7, 0.62, 0.5])"
     # The bar itself shows it without the agent.
     assert bar.text == "move toes pelvis [0.7, 0.62, 0.5]"
+
+
+def test_rounded_keeps_the_millimetre_and_drops_negative_zero():
+    from posplan.compiler.terms import make_list
+    from posplan.motion.chart import rounded
+    from posplan.planner.writer import pretty
+
+    goal = make_list([0.55, 5.5109105961630896e-17, 0.9275, -0.0001, 0.7020000000000002])
+    assert pretty(rounded(goal)) == "[0.55, 0, 0.927, 0, 0.702]"
+    assert str(rounded(-0.0)) == "0.0"

@@ -152,6 +152,10 @@ def test_part_of_each_motion_comes_from_its_primitive():
         (lambda d: d["motions"][1].pop("primitive"), "motions/1: 'primitive' is a required"),
         (lambda d: d["stats"].update(steps="7"), "stats/steps: '7' is not of type 'integer'"),
         (lambda d: d.update(failure={"steps": 1}), "failure: {'steps': 1} is not of"),
+        (lambda d: d.pop("run"), "'run' is a required property"),
+        (lambda d: d["run"].update(seed=-1), "run/seed: -1 is less than the minimum of 0"),
+        (lambda d: d["run"].update(seed=2**32), "run/seed: 4294967296 is greater than"),
+        (lambda d: d["run"].pop("posplan_version"), "run: 'posplan_version' is a required"),
     ],
 )
 def test_corrupted_documents_are_rejected_naming_the_field(validator, planned, corrupt, names):
@@ -193,3 +197,30 @@ def test_bad_postures_are_rejected_naming_the_field(planned):
         )
     with pytest.raises(PlanDocumentError, match=r"stats\.speed: not a statistic"):
         plan_document(planned, stats={"speed": 1})
+
+
+def test_the_document_records_the_version_the_solver_and_the_seed(validator, planned):
+    from posplan import __version__
+
+    doc = plan_document(planned, run={"solver": "scipy-ik", "seed": 7})
+    assert errors_of(validator, doc) == []
+    assert doc["run"] == {"posplan_version": __version__, "solver": "scipy-ik", "seed": 7}
+    # Built without them, the version is still there; the solver and seed are null.
+    bare = plan_document(planned)
+    assert bare["run"] == {"posplan_version": __version__, "solver": None, "seed": None}
+    assert errors_of(validator, bare) == []
+
+
+def test_a_bad_run_record_is_named(planned):
+    with pytest.raises(PlanDocumentError, match=r"run\.seed: expected a whole number >= 0"):
+        plan_document(planned, run={"solver": "scipy-ik", "seed": -1})
+    with pytest.raises(PlanDocumentError, match=r"run\.speed: not a field of `run`"):
+        plan_document(planned, run={"speed": 1})
+
+
+def test_a_plan_with_no_motions_validates(validator):
+    # A goal that holds already: a plan (status success) whose chart is empty.
+    leaf = GoalNode(kind="task", term="look-at(ag, cup)", origin=None, depth=0, how="task")
+    doc = plan_document(PlanResult({}, leaf, (), (), (), (), 1))
+    assert errors_of(validator, doc) == []
+    assert doc["status"] == "success" and doc["motions"] == []
