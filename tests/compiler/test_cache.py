@@ -1,8 +1,14 @@
-"""The on-disk cache: parsed files and linked programs, keyed by content hash."""
+"""The on-disk cache: parsed files and linked programs, keyed by content hash, stored as
+plain JSON that is checked on the way back (nothing in the cache folder can run code), in a
+folder only the user may write to.
+"""
 
 from __future__ import annotations
 
+import json
+import os
 import pickle
+import stat
 from pathlib import Path
 
 import pytest
@@ -10,6 +16,7 @@ import pytest
 import posplan.compiler.cache as cache
 import posplan.compiler.compile as compile_module
 from posplan.compiler.compile import check_rules
+from posplan.compiler.program import Program
 from posplan.dsl.parser import parse_source
 
 RULES = """\
@@ -39,8 +46,8 @@ def rules_file(tmp_path: Path) -> Path:
     return path
 
 
-def entries(folder: Path, suffix: str) -> list[Path]:
-    return sorted(folder.glob(f"*.{suffix}"))
+def entries(folder: Path, kind: str) -> list[Path]:
+    return sorted(folder.glob(f"*.{kind}.json"))
 
 
 def forbid(monkeypatch: pytest.MonkeyPatch, module, name: str) -> None:
@@ -142,7 +149,11 @@ def test_syntax_errors_are_not_cached(cache_dir, tmp_path):
     assert entries(cache_dir, "program") == []
 
 
-@pytest.mark.parametrize("garbage", [b"", b"not a pickle", pickle.dumps(["a", "list"])[:-3]])
+@pytest.mark.parametrize(
+    "garbage",
+    [b"", b"not json", b'{"format": "posplan-cache-3", "tree": [', b"[1, 2]", b"\xff\xfe"],
+    ids=["empty", "text", "truncated", "not-an-object", "not-utf8"],
+)
 def test_corrupt_entries_are_ignored_and_rewritten(cache_dir, rules_file, garbage):
     first = check_rules([rules_file])
     written = entries(cache_dir, "ast") + entries(cache_dir, "program")
@@ -152,15 +163,115 @@ def test_corrupt_entries_are_ignored_and_rewritten(cache_dir, rules_file, garbag
     assert second.program == first.program
     assert second.diagnostics == first.diagnostics
     for entry in written:
-        with entry.open("rb") as f:
-            assert pickle.load(f) is not None  # rewritten with a good pickle
+        assert json.loads(entry.read_text("utf-8"))["format"] == "posplan-cache-3"
 
 
-def test_entry_of_the_wrong_type_is_ignored(cache_dir, rules_file):
+def test_entry_of_the_wrong_shape_is_ignored(cache_dir, rules_file):
     first = check_rules([rules_file])
     for entry in entries(cache_dir, "ast") + entries(cache_dir, "program"):
-        entry.write_bytes(pickle.dumps({"not": "a rule file"}))
+        wrong = {"format": "posplan-cache-3", "tree": ["Atom", "x"], "program": {"not": 1}}
+        entry.write_text(json.dumps(wrong), "utf-8")
     assert check_rules([rules_file]).program == first.program
+
+
+class Planted:
+    """A pickle that, when loaded, creates the file ``SENTINEL`` names."""
+
+    def __init__(self, sentinel: Path) -> None:
+        self.sentinel = sentinel
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.sentinel}",))
+
+
+def test_a_planted_pickle_is_never_loaded(cache_dir, rules_file, tmp_path):
+    """A pickle, at the very names the entries have and at the names the pickle cache of
+    earlier versions used, is ignored: loading it would create the sentinel file.
+    """
+    sentinel = tmp_path / "SENTINEL"
+    payload = pickle.dumps(Planted(sentinel))
+    first = check_rules([rules_file])
+    for entry in entries(cache_dir, "ast") + entries(cache_dir, "program"):
+        entry.write_bytes(payload)
+        entry.with_suffix("").write_bytes(payload)  # `<key>.ast`, `<key>.program`
+    second = check_rules([rules_file])
+    assert second.program == first.program
+    assert not sentinel.exists()
+    pickle.loads(payload)  # the payload is live: the test would see it run
+    assert sentinel.exists()
+
+
+def test_a_planted_program_is_checked_like_any_program_file(cache_dir, rules_file, tmp_path):
+    """A program entry whose clause has a code payload for a variable slot: the cache's
+    program goes through Program.from_json's checks, fails them, and is compiled afresh.
+    """
+    sentinel = tmp_path / "SENTINEL"
+    first = check_rules([rules_file])
+    (entry,) = entries(cache_dir, "program")
+    document = json.loads(entry.read_text("utf-8"))
+    clause = next(c for c in document["program"]["clauses"] if c["key"] == "grandparent/2")
+    clause["head"]["args"][0] = {"var": f"__import__('os').system('touch {sentinel}')"}
+    entry.write_text(json.dumps(document), "utf-8")
+    second = check_rules([rules_file])
+    assert second.program == first.program
+    from posplan.planner.engine import Engine
+
+    answers = list(Engine(second.program).solve_text("grandparent(tom, Z)"))
+    assert answers == [] and not sentinel.exists()
+    assert json.loads(entry.read_text("utf-8")) != document  # rewritten
+
+
+def test_the_cache_folder_is_created_private(cache_dir, rules_file):
+    check_rules([rules_file])
+    assert stat.S_IMODE(cache_dir.stat().st_mode) == 0o700
+    for entry in entries(cache_dir, "ast") + entries(cache_dir, "program"):
+        assert stat.S_IMODE(entry.stat().st_mode) & 0o077 == 0
+
+
+@pytest.mark.parametrize("mode", [0o777, 0o770, 0o702], ids=["world", "group", "other"])
+def test_a_folder_others_may_write_is_not_used(cache_dir, rules_file, monkeypatch, mode):
+    first = check_rules([rules_file])
+    cache_dir.chmod(mode)
+    forbid(monkeypatch, cache, "_read")
+    forbid(monkeypatch, cache, "_write")
+    second = check_rules([rules_file])
+    assert second.program == first.program
+    assert cache.usable_dir() is None
+
+
+def test_an_entry_others_may_write_is_ignored_and_rewritten(cache_dir, rules_file, monkeypatch):
+    first = check_rules([rules_file])
+    written = entries(cache_dir, "ast") + entries(cache_dir, "program")
+    for entry in written:
+        entry.chmod(0o666)
+    real_parse = cache.parse_source
+    parsed = []
+    monkeypatch.setattr(cache, "parse_source", lambda s: parsed.append(s) or real_parse(s))
+    assert check_rules([rules_file]).program == first.program
+    assert len(parsed) == 2  # both files parsed again, neither entry trusted
+    for entry in written:
+        assert stat.S_IMODE(entry.stat().st_mode) & 0o077 == 0
+
+
+def test_entries_of_another_owner_are_ignored(cache_dir, rules_file, monkeypatch):
+    first = check_rules([rules_file])
+    monkeypatch.setattr(os, "getuid", lambda: os.stat(cache_dir).st_uid + 1)
+    assert cache.usable_dir() is None
+    assert check_rules([rules_file]).program == first.program
+    entry = entries(cache_dir, "program")[0]
+    assert not cache._own_and_private(entry.stat())
+
+
+def test_a_link_in_place_of_an_entry_is_not_followed(cache_dir, rules_file, tmp_path):
+    first = check_rules([rules_file])
+    (entry,) = entries(cache_dir, "program")
+    elsewhere = tmp_path / "elsewhere.json"
+    elsewhere.write_bytes(entry.read_bytes())
+    entry.unlink()
+    entry.symlink_to(elsewhere)
+    assert cache._read(entry, lambda d: d) is None
+    assert check_rules([rules_file]).program == first.program
+    assert not entry.is_symlink()  # replaced by a file of its own
 
 
 def test_no_cache_env_writes_nothing(cache_dir, rules_file, monkeypatch):
@@ -213,9 +324,9 @@ def test_content_key_depends_on_name_and_text():
     assert len(keys) == 3
 
 
-def test_program_pickles_with_its_index():
+def test_program_goes_through_its_json_with_its_index():
     program = check_rules(texts=[("t.rules", RULES)], use_cache=False).program
-    loaded = pickle.loads(pickle.dumps(program, protocol=pickle.HIGHEST_PROTOCOL))
+    loaded = Program.from_json(json.loads(json.dumps(program.to_json())))
     assert loaded == program
     assert dict(loaded.index) == dict(program.index)
     call = program.clauses[-1].head
