@@ -13,7 +13,6 @@ literals or as entries of a constant table, never as user text spliced into code
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 
 from posplan.compiler.program import Clause, Literal
@@ -73,8 +72,25 @@ class Emitter:
         self.lines.append("    " * indent + text)
 
 
-def function_name(key: str, number: int) -> str:
-    return f"p{number}_" + re.sub(r"\W", "_", key)[:40]
+def number(value: object) -> int:
+    """``value`` if it is a non-negative integer (a slot, a clause id, an arity), else a
+    ValueError: only such numbers, never text from the program, go into generated names.
+    """
+    if type(value) is not int or value < 0:
+        raise ValueError(f"not a slot, id or arity: {value!r}")
+    return value
+
+
+def function_name(index: int) -> str:
+    """The generated function of predicate number ``index``."""
+    return f"p{number(index)}"
+
+
+def function_number(name: str) -> int:
+    """The predicate number of a name made by :func:`function_name`."""
+    if not (name[:1] == "p" and name[1:].isdigit() and name[1:].isascii()):
+        raise ValueError(f"not a generated function name: {name!r}")
+    return int(name[1:])
 
 
 class ClauseCompiler:
@@ -90,7 +106,7 @@ class ClauseCompiler:
         self.alias: dict[int, str] = {}
 
     def var(self, slot: int) -> str:
-        return self.alias.get(slot) or f"v{slot}"
+        return self.alias.get(slot) or f"v{number(slot)}"
 
     # --- head -----------------------------------------------------------------------
 
@@ -115,7 +131,7 @@ class ClauseCompiler:
                 if expr.isidentifier():  # an argument: use it under its own name
                     self.alias[pat.slot] = expr
                 else:
-                    em.add(indent, f"v{pat.slot} = {expr}")
+                    em.add(indent, f"v{number(pat.slot)} = {expr}")
             return
         x = expr if derefed else self.deref(indent, expr)
         if isinstance(pat, Struct) and _is_big(pat):  # see build_big
@@ -157,7 +173,7 @@ class ClauseCompiler:
             if t.slot in self.seen:
                 return self.var(t.slot)
             self.seen.add(t.slot)
-            return f"(v{t.slot} := Ref())"
+            return f"(v{number(t.slot)} := Ref())"
         if isinstance(t, Struct):
             if _is_big(t):
                 return self.build_big(t)
@@ -178,7 +194,7 @@ class ClauseCompiler:
         f, out = self.em.fresh("f"), self.em.fresh("t")
         new = [i for i in slots if i not in self.seen]
         self.seen.update(new)
-        reads = "".join(f" (v{i} := {f}[{i}])," for i in new)
+        reads = "".join(f" (v{number(i)} := {f}[{i}])," for i in new)
         return f"(({out} := build({template}, ({f} := [{frame}]))),{reads})[0]"
 
     # --- body -----------------------------------------------------------------------
@@ -249,7 +265,7 @@ class ClauseCompiler:
         op, (a, b) = term.name, term.args
         if op == "=":
             if isinstance(a, Var) and a.slot not in self.seen and a.slot not in slots_of(b):
-                self.em.add(indent, f"v{a.slot} = {self.build(b)}")
+                self.em.add(indent, f"v{number(a.slot)} = {self.build(b)}")
                 self.seen.add(a.slot)
                 return True
             return f"unify({self.build(a)}, {self.build(b)})"
@@ -264,7 +280,7 @@ class ClauseCompiler:
             if value.startswith("("):  # inline + - *: a float result may overflow
                 value = f"chk{value}"
             if isinstance(a, Var) and a.slot not in self.seen:
-                self.em.add(indent, f"v{a.slot} = {value}")
+                self.em.add(indent, f"v{number(a.slot)} = {value}")
                 self.seen.add(a.slot)
                 return True
             # The value first: a variable first met on the right (`C is C + 1`) must be

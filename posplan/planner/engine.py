@@ -26,12 +26,14 @@ from posplan.planner.engine_errors import (
     KEPT_FRAMES,
     BudgetExceeded,
     Budgets,
+    CompileBudget,
     EngineError,
     EvaluationError,
     Frame,
     NotHornError,
     goal_text,
 )
+from posplan.planner.fact_table import FactTable, fact_row
 from posplan.planner.query import CompiledGoal, compile_goal
 from posplan.planner.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
 from posplan.planner.segments import split_long_bodies
@@ -60,7 +62,12 @@ class Engine:
     ['[]', '[1]']
     """
 
-    def __init__(self, program: Program, budgets: Budgets | None = None) -> None:
+    def __init__(
+        self, program: Program, budgets: Budgets | None = None, started: float | None = None
+    ) -> None:
+        """``started``: when the clock of the time budget started (``time.perf_counter``),
+        if earlier stages (reading and compiling the rules) are to count against it.
+        """
         self.program = program
         self.budgets = budgets or Budgets()
         self.pure = pure_predicates(program)
@@ -68,22 +75,32 @@ class Engine:
         self.steps = 0
         self._deadline = 0.0
         self.ns: dict[str, Any] = {}
+        #: Goal key -> the name of its generated function, ``p<number>``: the number is the
+        #: key's place in ``_keys``, so no name in the generated code comes from the program.
         self.names: dict[str, str] = {}
+        self._keys: list[str] = []
         self._queries = 0
         self._segments = itertools.count()  # numbers the `$segN` of long bodies
         # Per generated file: where each clause's code starts, and function -> predicate.
         self._lines: dict[str, list[tuple[int, int]]] = {}
         self._functions: dict[str, tuple[str, dict[int, Clause]]] = {}
-        self._compile()
+        self._by_id = {c.id: c for c in program.clauses}
+        self._compile(time.perf_counter() if started is None else started)
 
     # --- compilation ---------------------------------------------------------------
 
-    def _compile(self) -> None:
+    def _number(self, key: str) -> int:
+        """A new number for predicate ``key`` (of the program or of a goal)."""
+        self._keys.append(key)
+        return len(self._keys) - 1
+
+    def _compile(self, started: float) -> None:
         program = self.program
         keys = [k for k in program.index if k in self.pure]
         for ind in program.dynamic:  # declared dynamic, no clauses: simply empty
             if ind not in program.index:
                 keys.append(ind)
+        budget = CompileBudget(self.budgets, started)
         groups: dict[str, list[Clause]] = {}
         for key in keys:
             entry = program.index.get(key)
@@ -91,24 +108,30 @@ class Engine:
             groups[key], aux = split_long_bodies(clauses, self._segments)
             for c in aux:
                 groups[c.key] = [c]
-        self.names = {k: codegen.function_name(k, n) for n, k in enumerate(groups)}
+            budget.spend(len(clauses), "indexing the clauses")
+        for key in groups:
+            self.names[key] = codegen.function_name(self._number(key))
         em = codegen.Emitter()
         tables: list[tuple[str, list[Clause]]] = []
         for key, clauses in groups.items():
             arity = int(key.rsplit("/", 1)[1])
-            predicates.predicate_source(em, self.names, key, arity, clauses)
-            if (
-                arity
-                and len({predicates.first_key(c) for c in clauses} - {None}) > codegen.INLINE_KEYS
-            ):
-                fname = self.names[key]
+            fname = self.names[key]
+            if predicates.as_table(clauses, arity):
+                predicates.table_source(em, fname, arity, clauses)
                 for c in clauses:
-                    predicates.clause_function(em, self.names, fname, c, arity)
+                    if c.body:
+                        predicates.clause_function(em, self.names, fname, c, arity)
+                        budget.spend(len(c.body), "generating the code of rules")
                 tables.append((fname, clauses))
+                budget.spend(len(clauses), "storing fact tables")
+            else:
+                predicates.predicate_source(em, self.names, key, arity, clauses)
+                budget.spend(sum(1 + len(c.body) for c in clauses), "generating the code of rules")
         self.ns = self._namespace(em)
         self._exec(em, "<posplan engine>", self.names)
         for fname, clauses in tables:
-            self._fill_table(fname, clauses)
+            self.ns[fname.replace("p", "t", 1)] = self._table(fname, clauses)
+            budget.spend(len(clauses), "indexing fact tables")
 
     def _namespace(self, em: codegen.Emitter) -> dict[str, Any]:
         trail = self.trail
@@ -131,26 +154,18 @@ class Engine:
             ns[name] = value
         return ns
 
-    def _fill_table(self, fname: str, clauses: list[Clause]) -> None:
-        """The dispatch tables of a table-dispatched predicate: clause functions by
-        first-argument key, each key's list merged in order with the variable-first ones.
-        """
-        by: dict[tuple, list] = {}
+    def _table(self, fname: str, clauses: list[Clause]) -> FactTable:
+        """The rows of a table predicate: facts as data, rules as their clause functions."""
+        rows, heads = [], []
         for c in clauses:
-            if predicates.first_key(c) is not None:
-                by.setdefault(predicates.dispatch_key(c.head.args[0]), [])  # type: ignore[union-attr]
-        var: list = []
-        for c in clauses:
-            fn = self.ns[f"{fname}_c{c.id}"]
-            if predicates.first_key(c) is None:
-                var.append(fn)
-                for lst in by.values():
-                    lst.append(fn)
+            if c.body:
+                rows.append(self.ns[f"{fname}_c{c.id}"])
+                heads.append(None)
             else:
-                by[predicates.dispatch_key(c.head.args[0])].append(fn)  # type: ignore[union-attr]
-        self.ns[f"{fname}_ALL"] = tuple(self.ns[f"{fname}_c{c.id}"] for c in clauses)
-        self.ns[f"{fname}_BY"] = {k: tuple(v) for k, v in by.items()}
-        self.ns[f"{fname}_VAR"] = tuple(var)
+                rows.append(fact_row(c))
+                heads.append(c.head.args if isinstance(c.head, Struct) else ())
+        arity = len(heads[0]) if heads and heads[0] is not None else _arity(clauses)
+        return FactTable(arity, rows, heads, self.ns["unify"], self.trail.append)
 
     def _check_time(self) -> None:
         """Called by a long unification: the time budget holds inside one step too."""
@@ -159,8 +174,9 @@ class Engine:
                 "seconds", self.budgets.seconds, "a unification of two cyclic or huge terms"
             )
 
-    def _tick(self, key: str, args: tuple, depth: int) -> None:
+    def _tick(self, number: int, args: tuple, depth: int) -> None:
         """Called when a budget check trips: raise, or schedule the next time check."""
+        key = self._keys[number]
         ns = self.ns
         steps = ns["STEPS"]
         if depth > ns["MAXDEPTH"]:
@@ -180,13 +196,11 @@ class Engine:
         self._queries += 1
         em = codegen.Emitter(prefix=f"Q{self._queries}_")
         names = dict(self.names)
-        for c in goal.aux:  # the goal's own `$negN`, not the program's of the same name
-            names[c.key] = codegen.function_name(c.key, self._queries) + "_q"
-        names[goal.clause.key] = f"posplan_goal_{self._queries}"
         clauses, segments = split_long_bodies([goal.clause, *goal.aux], self._segments)
-        for c in segments:
-            names[c.key] = codegen.function_name(c.key, self._queries) + "_q"
         goal = CompiledGoal(clauses[0], (*clauses[1:], *segments), goal.text)
+        # The goal's own `$negN` and segments, not the program's of the same name.
+        for c in (goal.clause, *goal.aux):
+            names[c.key] = codegen.function_name(self._number(c.key))
         for c in (goal.clause, *goal.aux):
             for lit in c.body:
                 if lit.kind == "builtin":
@@ -212,11 +226,11 @@ class Engine:
     ) -> None:
         exec(compile("\n".join(em.lines), filename, "exec"), self.ns)
         self._lines[filename] = sorted(em.clause_lines)
-        by_id = {c.id: c for c in self.program.clauses}
-        by_id.update({c.id: c for c in extra})
+        by_id = self._by_id
+        if extra:
+            by_id = {**by_id, **{c.id: c for c in extra}}
         for key, fname in names.items():
             self._functions[fname] = (key, by_id)
-            self._functions[fname + "_c"] = (key, by_id)
 
     def solve(self, goal: CompiledGoal) -> Iterator[list[Any]]:
         """Solutions of a compiled goal: each is the list of its variables' values
@@ -271,10 +285,11 @@ class Engine:
         """
         found = []
         while tb is not None:
-            name = tb.tb_frame.f_code.co_name
-            if name not in self._functions and "_c" in name:
-                name = name.rsplit("_c", 1)[0]  # a clause function of a fact table
-            if name in self._functions:
+            code = tb.tb_frame.f_code
+            name = code.co_name
+            if name not in self._functions:
+                name = name.rsplit("_c", 1)[0]  # a clause function of a table: p17_c3
+            if name in self._functions and code.co_filename.startswith("<posplan "):
                 found.append((name, tb.tb_frame, tb.tb_lineno))
             tb = tb.tb_next
         found.reverse()  # innermost first; only the frames shown are read (resolving the
@@ -310,6 +325,11 @@ class Engine:
             count += 1
             if limit is not None and count >= limit:
                 return  # before asking for one more solution, which may not end well
+
+
+def _arity(clauses: list[Clause]) -> int:
+    head = clauses[0].head if clauses else None
+    return len(head.args) if isinstance(head, Struct) else 0
 
 
 def values_of(values: list[Any]) -> list[Term]:

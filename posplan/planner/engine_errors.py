@@ -4,6 +4,7 @@ errors that name the goal and the chain of calls that led to it.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 from posplan.compiler.program import Clause, Origin
@@ -71,7 +72,9 @@ class EngineError(PosplanError):
 
 
 class BudgetExceeded(EngineError):
-    """The step, depth or time budget ran out; ``kind`` says which."""
+    """The step, depth or time budget ran out; ``kind`` says which, ``goal`` what was being
+    solved (or, for a budget that ran out before any goal, ``stage`` the stage).
+    """
 
     HINTS = {
         "steps": "raise it with --max-steps, or look for a rule that calls itself "
@@ -81,15 +84,48 @@ class BudgetExceeded(EngineError):
         "seconds": "raise it with --timeout",
     }
 
-    def __init__(self, kind: str, limit: float, goal: str) -> None:
+    def __init__(self, kind: str, limit: float, goal: str, stage: str = "") -> None:
         unit = {"steps": "steps", "depth": "nested calls", "seconds": "s"}[kind]
-        super().__init__(
-            f"the {kind} budget ({limit:g} {unit}) ran out while solving {goal}",
-            self.HINTS[kind],
-        )
+        doing = f"while {stage}" if stage else f"while solving {goal}"
+        hint = self.HINTS[kind]
+        if stage:  # no goal ran yet: a loop in the rules is not the cause
+            hint = hint.split(", or ")[0] + " (compiling the rules counts against it)"
+        super().__init__(f"the {kind} budget ({limit:g} {unit}) ran out {doing}", hint)
         self.kind = kind
         self.limit = limit
         self.goal = goal
+        self.stage = stage
+
+
+class CompileBudget:
+    """The step and time budgets applied to compiling a program for the engine: every
+    clause indexed, stored or turned into code costs steps, and the clock runs from
+    ``started`` (``time.perf_counter``), so no stage before the first goal runs unbounded.
+    """
+
+    #: Steps between two looks at the clock.
+    CHECK_EVERY = 2048
+
+    def __init__(self, budgets: Budgets, started: float) -> None:
+        self.budgets = budgets
+        self.deadline = started + budgets.seconds
+        self.steps = 0
+        self._next_check = 0
+
+    def spend(self, steps: int, stage: str) -> None:
+        """Count ``steps`` of ``stage``; raise :class:`BudgetExceeded` past a budget."""
+        self.steps += steps
+        if self.steps < self._next_check:
+            return
+        self._next_check = self.steps + self.CHECK_EVERY
+        if self.steps > self.budgets.steps:
+            raise BudgetExceeded("steps", self.budgets.steps, "", self._stage(stage))
+        if time.perf_counter() > self.deadline:
+            raise BudgetExceeded("seconds", self.budgets.seconds, "", self._stage(stage))
+
+    @staticmethod
+    def _stage(stage: str) -> str:
+        return f"compiling the rules for the engine ({stage})"
 
 
 class EvaluationError(EngineError):

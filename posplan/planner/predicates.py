@@ -2,13 +2,26 @@
 each a generator function that counts its step, checks the budgets, dispatches on its first
 argument and runs its clauses in comfort order (see :mod:`posplan.planner.codegen` for
 the code of one clause).
+
+A predicate made of facts, or with many clauses, is a *table* instead
+(:mod:`posplan.planner.fact_table`): its generator chooses rows through the table's indexes
+and matches facts as data; only its rules, if it has any, are code, one function each.
+Every name in the generated code is made here: ``p17`` for predicate number 17,
+``p17_c3`` for its clause of id 3, ``t17`` for its table.
 """
 
 from __future__ import annotations
 
 from posplan.compiler.program import Clause
 from posplan.compiler.terms import Str, Struct, Term, term_key
-from posplan.planner.codegen import INLINE_KEYS, ClauseCompiler, Emitter, same_constant
+from posplan.planner.codegen import (
+    INLINE_KEYS,
+    ClauseCompiler,
+    Emitter,
+    function_number,
+    number,
+    same_constant,
+)
 
 
 def first_key(clause: Clause) -> str | None:
@@ -77,16 +90,7 @@ def predicate_source(
 ) -> None:
     """The generator function for predicate ``key``: budgets, dispatch, clauses."""
     fname = names[key]
-    args = [f"a{i}" for i in range(arity)]
-    params = ", ".join([*args, "d"])
-    tup = "(" + "".join(f"{a}, " for a in args) + ")"
-    em.add(0, f"def {fname}({params}):")
-    em.clause_lines.append((len(em.lines), -1))  # before any clause: the head's call
-    em.add(1, "global STEPS")
-    em.add(1, "STEPS += 1")
-    em.add(1, f"if STEPS > LIMIT or d > MAXDEPTH: tick({key!r}, {tup}, d)")
-    # No try/except here: it would cost a fifth of the speed. An error's frames are read
-    # back from its traceback instead (see Engine._attach_frames).
+    args = _header(em, fname, arity)
     keys: dict[str, Term] = {}
     for c in clauses:
         k = first_key(c)
@@ -105,46 +109,80 @@ def predicate_source(
             clause_sequence(em, names, own, 2, args, "x0", known=True)
         em.add(1, "else:")
         clause_sequence(em, names, [c for c in clauses if first_key(c) is None], 2, args, "x0")
-    else:
-        table_dispatch(em, fname, clauses, args)
+    else:  # many keys: `as_table` sends such predicates to `table_source`
+        raise ValueError(f"{key}: {len(keys)} first-argument keys need a table")
+    _footer(em)
+
+
+def _header(em: Emitter, fname: str, arity: int) -> list[str]:
+    """``def pN(a0, ..., d):``, its step counted and the budgets checked; the argument
+    names returned.
+    """
+    args = [f"a{i}" for i in range(number(arity))]
+    tup = "(" + "".join(f"{a}, " for a in args) + ")"
+    em.add(0, f"def {fname}({', '.join([*args, 'd'])}):")
+    em.clause_lines.append((len(em.lines), -1))  # before any clause: the head's call
+    em.add(1, "global STEPS")
+    em.add(1, "STEPS += 1")
+    em.add(1, f"if STEPS > LIMIT or d > MAXDEPTH: tick({function_number(fname)}, {tup}, d)")
+    # No try/except here: it would cost a fifth of the speed. An error's frames are read
+    # back from its traceback instead (see Engine._attach_frames).
+    return args
+
+
+def _footer(em: Emitter) -> None:
     # A generator even when no clause can yield (every one ends in `fail`).
     em.add(1, "return")
     em.add(1, "yield")
     em.add(0, "")
 
 
-def table_dispatch(em: Emitter, fname: str, clauses: list[Clause], args: list[str]) -> None:
-    """Many distinct first arguments (a table of facts): one function per clause, chosen
-    through a dict from the first argument's key (built by the engine, see
-    :func:`dispatch_key`), so a call costs O(1) whatever the table's size.
+def as_table(clauses: list[Clause], arity: int) -> bool:
+    """Whether a predicate is stored as a table: when it is made of facts only, or has
+    more facts or more distinct first arguments than an ``if`` chain is worth.
     """
+    if not clauses:
+        return False
+    facts = sum(1 for c in clauses if not c.body)
+    if facts == len(clauses):
+        return True
+    return facts > INLINE_KEYS or (
+        arity > 0 and len({first_key(c) for c in clauses} - {None}) > INLINE_KEYS
+    )
+
+
+def table_source(em: Emitter, fname: str, arity: int, clauses: list[Clause]) -> None:
+    """The generator of a table predicate ``fname``: the rows its table offers for the
+    call, each fact matched by the table (data, not code), each rule run by its function
+    (see :func:`clause_function`); each row after undoing the bindings of the one before.
+    """
+    args = _header(em, fname, arity)
+    table = "t" + fname[1:]
+    rules = any(c.body for c in clauses)
     em.add(1, "mark = len(TR)")
-    em.add(1, "x0 = a0")
-    em.add(1, "while type(x0) is Ref and x0.val is not None: x0 = x0.val")
-    em.add(1, f"if type(x0) is Ref: cands = {fname}_ALL")
-    em.add(1, f"elif type(x0) is tuple: cands = {fname}_BY.get((x0[0], len(x0)), {fname}_VAR)")
-    em.add(1, f"else: cands = {fname}_BY.get((type(x0), x0), {fname}_VAR)")
-    em.add(1, "for c in cands:")
-    em.add(2, f"yield from c({', '.join([*args, 'd'])})")
+    em.add(1, f"args = ({''.join(f'{a}, ' for a in args)})")
+    em.add(1, f"match = {table}.match")
+    em.add(1, f"for row in {table}.candidates(args):")
+    if rules:
+        em.add(2, "if type(row) is not tuple:")
+        em.add(3, f"yield from row({', '.join([*args, 'd'])})")
+        em.add(2, "elif match(row, args):")
+    else:
+        em.add(2, "if match(row, args):")
+    em.add(3, "yield")
     em.add(2, "while len(TR) > mark: TR.pop().val = None")
+    _footer(em)
 
 
 def clause_function(
     em: Emitter, names: dict[str, str], fname: str, clause: Clause, arity: int
 ) -> str:
-    """A clause of a table-dispatched predicate as a generator of its own."""
-    args = [f"a{i}" for i in range(arity)]
-    cname = f"{fname}_c{clause.id}"
+    """A rule of a table predicate as a generator of its own."""
+    args = [f"a{i}" for i in range(number(arity))]
+    cname = f"{fname}_c{number(clause.id)}"
     em.add(0, f"def {cname}({', '.join([*args, 'd'])}):")
     clause_block(em, names, clause, 1, args, None)
     em.add(1, "return")
     em.add(1, "yield")
     em.add(0, "")
     return cname
-
-
-def dispatch_key(sample: Term) -> tuple[object, object]:
-    """The dict key :func:`table_dispatch` computes for a first argument like ``sample``."""
-    if isinstance(sample, Struct):
-        return (sample.name, len(sample.args) + 1)
-    return (type(sample), sample)

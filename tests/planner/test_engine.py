@@ -14,6 +14,7 @@ from posplan.planner.engine import (
     EvaluationError,
     values_of,
 )
+from posplan.planner.fact_table import FactTable
 from posplan.planner.query import compile_goal
 from posplan.planner.writer import term_text
 
@@ -113,7 +114,12 @@ INLINE = (
 
 
 def is_table(e: Engine) -> bool:
-    return any(name.endswith("_BY") for name in e.ns)
+    return any(isinstance(value, FactTable) for value in e.ns.values())
+
+
+def as_rules(text: str) -> str:
+    """The same clauses with a body (`:- true`), which are code, not rows of a table."""
+    return text.replace(").\n", ") :- true.\n")
 
 
 @pytest.mark.parametrize(
@@ -127,9 +133,12 @@ def is_table(e: Engine) -> bool:
     ],
 )  # fmt: skip
 def test_if_chain_dispatch_on_every_kind_of_first_argument(goal, expected):
-    e = engine(INLINE)
+    e = engine(as_rules(INLINE))
     assert not is_table(e)
     assert [s["T"] for s in e.solve_text(goal)] == expected
+    facts = engine(INLINE)  # the same facts as a table: the same answers
+    assert is_table(facts)
+    assert [s["T"] for s in facts.solve_text(goal)] == expected
 
 
 # 50 facts with distinct first arguments of every kind, a variable-first clause among them
@@ -173,12 +182,12 @@ def test_table_dispatch_finds_each_first_argument(first, expected):
     assert [s["N"] for s in engine(TABLE).solve_text(f"t({first}, N)")] == expected
 
 
-@pytest.mark.parametrize("n", [8, 9])
-def test_dispatch_either_side_of_the_inline_limit(n):
+@pytest.mark.parametrize(("n", "facts"), [(8, False), (9, False), (8, True), (9, True)])
+def test_dispatch_either_side_of_the_inline_limit(n, facts):
     text = "".join(f"u(k{i}, {i}).\n" for i in range(n - 1))
     text += f"u(X, any).\nu(k{n - 1}, last).\n"  # n distinct first arguments in all
-    e = engine(text)
-    assert is_table(e) == (n > 8)
+    e = engine(text if facts else as_rules(text))
+    assert is_table(e) == (facts or n > 8)
     assert [s["V"] for s in e.solve_text("u(k0, V)")] == ["0", "any"]
     assert [s["V"] for s in e.solve_text(f"u(k{n - 1}, V)")] == ["any", "last"]
     assert [s["V"] for s in e.solve_text("u(nope, V)")] == ["any"]

@@ -1,0 +1,228 @@
+"""Predicates made of facts, kept as data (paper §3.1: goal reduction is resolution; a table
+of 200,000 facts must not become 200,000 functions of generated Python).
+
+A :class:`FactTable` holds a predicate's clauses in comfort order as *rows*. A fact (a
+clause without a body) is a tuple ``(nvars, args)``: when ``nvars`` is 0 the fact is ground
+and ``args`` are its head arguments as run-time terms, built once and shared by every call
+(run-time terms are never changed, only :class:`~posplan.planner.runtime.Ref` cells are);
+otherwise ``args`` are the compiled head arguments, matched against a call by
+:meth:`FactTable.match` with a frame of ``nvars`` slots. A rule among the facts is the
+generator function that the engine generated for that clause alone.
+
+Calls are indexed the way SWI-Prolog's clause indexing would: by the first argument (a
+dict built with the table), and, when the first argument is unbound or its rows are many, by
+another bound argument (an index built on the first call that wants it). An index only
+leaves out rows that cannot match, and keeps the rest in order: solutions, their order and
+every binding are those of trying each clause in turn.
+
+:meth:`FactTable.match` does exactly what the code :mod:`posplan.planner.codegen` generates
+for a head does: a variable's first occurrence is the call's term itself, a structure against
+an unbound variable is built with fresh variables in the same order, large structures are
+built then unified. So answers, the ages of new variables (the standard order of terms) and
+error frames are the same whichever way a predicate is stored.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from posplan.compiler.program import Clause
+from posplan.compiler.terms import Struct, Term, Var
+from posplan.planner.runtime import Ref, build
+
+#: A table of fewer rows than this is scanned whole rather than indexed on a later argument.
+INDEX_FROM = 16
+
+#: A row: a fact ``(nvars, args)``, or a rule clause's generator function.
+Row = Any
+
+
+def is_fact(clause: Clause) -> bool:
+    return not clause.body
+
+
+def index_key(t: Any) -> tuple[object, object] | None:
+    """The index key of a bound run-time term (or of a compiled one without variables at the
+    top): ``(name, arity + 1)`` for a compound, ``(type, value)`` otherwise; None for an
+    unbound variable. The same key as the generated table dispatch computes.
+    """
+    if type(t) is Ref:
+        while type(t) is Ref:
+            if t.val is None:
+                return None
+            t = t.val
+    if type(t) is tuple:
+        return (t[0], len(t))
+    if type(t) is Struct:
+        return (t.name, len(t.args) + 1)
+    if type(t) is Var:
+        return None
+    return (type(t), t)
+
+
+def _is_big(t: Term, limit: int = 40, deepest: int = 10) -> bool:
+    """The generated code's test for a head structure unified as a whole (see
+    :func:`posplan.planner.codegen._is_big`, which this must agree with).
+    """
+    from posplan.planner.codegen import _is_big as generated_is_big
+
+    return generated_is_big(t, limit, deepest)
+
+
+class FactTable:
+    """The rows of one predicate, their indexes, and the matching of a fact against a call.
+
+    ``unify`` and ``push`` are the engine's (they record bindings on its trail).
+    """
+
+    __slots__ = (
+        "arity",
+        "rows",
+        "by_first",
+        "var_first",
+        "unify",
+        "push",
+        "_by_arg",
+        "_big",
+        "_heads",
+    )
+
+    def __init__(
+        self,
+        arity: int,
+        rows: Sequence[Row],
+        heads: Sequence[tuple[Term, ...] | None],
+        unify: Callable[[Any, Any], bool],
+        push: Callable[[Any], None],
+    ) -> None:
+        """``heads[i]`` is row ``i``'s compiled head arguments (None for a rule row, whose
+        own code matches its head): they give the index keys.
+        """
+        self.arity = arity
+        self.rows = tuple(rows)
+        self.unify = unify
+        self.push = push
+        self._big: dict[int, bool] = {}  # by id of a compiled structure: built as a whole?
+        self._by_arg: dict[int, tuple[dict, tuple]] = {}
+        if arity:
+            self.by_first, self.var_first = _index(self.rows, heads, 0)
+            self._by_arg[0] = (self.by_first, self.var_first)
+        else:
+            self.by_first, self.var_first = {}, self.rows
+        self._heads = None if len(self.rows) < INDEX_FROM else heads
+
+    # --- choosing the rows a call can match ----------------------------------------
+
+    def candidates(self, args: tuple) -> tuple[Row, ...]:
+        """The rows that may match a call with arguments ``args``, in order."""
+        if not self.arity:
+            return self.rows
+        key = index_key(args[0])
+        if key is None:
+            rows = self.rows
+        else:
+            rows = self.by_first.get(key, self.var_first)
+        if len(rows) < INDEX_FROM or self._heads is None:
+            return rows
+        for i in range(1, self.arity):  # another bound argument may narrow it down
+            key = index_key(args[i])
+            if key is not None:
+                by, var = self._arg_index(i)
+                other = by.get(key, var)
+                if len(other) < len(rows):
+                    rows = other
+        return rows
+
+    def _arg_index(self, i: int) -> tuple[dict, tuple]:
+        found = self._by_arg.get(i)
+        if found is None:
+            found = self._by_arg[i] = _index(self.rows, self._heads, i)  # type: ignore[arg-type]
+        return found
+
+    # --- matching one fact --------------------------------------------------------------
+
+    def match(self, row: tuple, args: tuple) -> bool:
+        """Unify the call's arguments with fact ``row`` (bindings on the trail)."""
+        nvars, values = row
+        unify = self.unify
+        if not nvars:
+            for a, v in zip(args, values):
+                if not unify(a, v):
+                    return False
+            return True
+        frame: list = [None] * nvars
+        for a, pat in zip(args, values):
+            if not self._match(a, pat, frame):
+                return False
+        return True
+
+    def _match(self, x: Any, pat: Term, frame: list) -> bool:
+        """``x`` against head pattern ``pat``, as the generated head code does it."""
+        if type(pat) is Var:
+            seen = frame[pat.slot]
+            if seen is None:
+                frame[pat.slot] = x  # the first occurrence is the call's own term
+                return True
+            return self.unify(seen, x)
+        while type(x) is Ref and x.val is not None:
+            x = x.val
+        if type(pat) is Struct:
+            big = self._big.get(id(pat))
+            if big is None:
+                big = self._big[id(pat)] = _is_big(pat)
+            if big:
+                return self.unify(x, build(pat, frame))
+            if type(x) is Ref:
+                x.val = build(pat, frame)
+                self.push(x)
+                return True
+            if type(x) is not tuple or len(x) != len(pat.args) + 1 or x[0] != pat.name:
+                return False
+            for i, arg in enumerate(pat.args, 1):
+                if not self._match(x[i], arg, frame):
+                    return False
+            return True
+        if type(x) is Ref:
+            x.val = pat
+            self.push(x)
+            return True
+        return same_constant(x, pat)
+
+
+def same_constant(x: Any, c: Any) -> bool:
+    """Whether bound term ``x`` is the constant ``c``: same type and value, and for 0.0 the
+    same sign (Prolog tells -0.0 from 0.0).
+    """
+    if type(x) is not type(c) or x != c:
+        return False
+    return type(c) is not float or c != 0 or str(x) == str(c)
+
+
+def fact_row(clause: Clause) -> tuple[int, tuple]:
+    """The row of a fact: its ground head arguments built once, or its patterns."""
+    args = clause.head.args if isinstance(clause.head, Struct) else ()
+    if not clause.nvars:
+        return (0, tuple(build(a, []) for a in args))
+    return (clause.nvars, args)
+
+
+def _index(
+    rows: tuple[Row, ...], heads: Sequence[tuple[Term, ...] | None], i: int
+) -> tuple[dict, tuple]:
+    """Rows by the key of their argument ``i``, each key's rows merged in order with the
+    rows that have a variable there (or are rules); and those alone, for unknown keys.
+    """
+    positions: dict[object, list[int]] = {}
+    open_rows: list[int] = []
+    for pos, head in enumerate(heads):
+        key = None if head is None else index_key(head[i])
+        if key is None:
+            open_rows.append(pos)
+        else:
+            positions.setdefault(key, []).append(pos)
+    by: dict[object, tuple] = {}
+    for key, own in positions.items():
+        merged = sorted(own + open_rows) if open_rows else own
+        by[key] = tuple([rows[p] for p in merged])
+    return by, tuple(rows[p] for p in open_rows)
