@@ -4,11 +4,35 @@ Every problem a user can cause surfaces as a :class:`PosplanError`; the command 
 and exits with its ``exit_code`` (2 for bad input or usage, DESIGN.md §10), never with a
 traceback. Errors in source text carry :class:`Diagnostic` objects that print as
 ``file:line:col: error: message`` followed by the line and a caret (STYLE.md habit 5).
+
+Whatever a user's file holds reaches the terminal only through :func:`escape_controls`: an
+ESC sequence in a rule file (``ESC[2J`` clears the screen), a NUL, a carriage return or a
+bidirectional override (which reorders what the reader sees, DESIGN.md §11) is shown as its
+escape (``\\x1b``, ``\\u202e``), and the caret under a source line counts the escapes.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
+
+#: What a terminal would act on rather than show: the C0 controls but the newline (which
+#: only posplan's own messages hold: source lines never do), DEL, the C1 controls, the
+#: bidirectional marks, embeddings, overrides and isolates, and the line and paragraph
+#: separators.
+_CONTROLS = re.compile("[\x00-\x09\x0b-\x1f\x7f-\x9f\u061c\u200e\u200f\u2028-\u202e\u2066-\u2069]")
+
+
+def _escape_one(match: re.Match[str]) -> str:
+    code = ord(match.group())
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def escape_controls(text: str) -> str:
+    """``text`` with every character a terminal would act on shown as its escape
+    (``\\x1b``, ``\\x00``, ``\\u202e``); newlines are kept.
+    """
+    return _CONTROLS.sub(_escape_one, text)
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,19 +61,22 @@ class Diagnostic:
 
     def render(self) -> str:
         """The diagnostic as text: header, source line, caret, then hint and notes."""
-        out = [f"{self.location}: {self.severity}: {self.message}"]
+        out = [escape_controls(f"{self.location}: {self.severity}: {self.message}")]
         if self.source_line:
             text = self.source_line.expandtabs(1)
             gutter = f"{self.line:>5} | "
-            out.append(gutter + text)
+            out.append(gutter + escape_controls(text))
             pad = " " * (len(gutter) - 2) + "| "
             start = max(self.column - 1, 0)
             width = max(1, min(self.width, max(len(text) - start, 1)))
-            out.append(pad + " " * start + "^" + "~" * (width - 1))
+            # The caret sits under the escaped text: each escape is several characters wide.
+            shift = len(escape_controls(text[:start]))
+            marked = max(1, len(escape_controls(text[start : start + width])))
+            out.append(pad + " " * shift + "^" + "~" * (marked - 1))
         for note in self.notes:
-            out.append(f"      = note: {note}")
+            out.append(escape_controls(f"      = note: {note}"))
         if self.hint:
-            out.append(f"      = help: {self.hint}")
+            out.append(escape_controls(f"      = help: {self.hint}"))
         return "\n".join(out)
 
     def to_json(self) -> dict[str, object]:
@@ -74,7 +101,7 @@ class PosplanError(Exception):
     exit_code = 2
 
     def render(self) -> str:
-        return f"error: {self}"
+        return escape_controls(f"error: {self}")
 
 
 class UsageError(PosplanError):

@@ -6,6 +6,13 @@ with a path, and a path that starts with ``./`` or ``../`` is taken from the imp
 folder only. Every file imports the prelude (``stdlib_rules/prelude.rules``: the declarations
 of the standard relations, constraints, parts and primitives) unless it says ``no prelude.``.
 A cycle of imports is an error that names the cycle.
+
+An import may only reach a file inside the *allowed folders* (DESIGN.md §11: a rule file
+handed to posplan must not make it read any file on the machine): the folders of the root
+files (those named on the command line, or a task file's ``rules``, each with every folder
+below it), the standard library, and the folders of the search path (``--path``). Links are
+resolved first. An absolute path or a ``..`` that climbs out of them is the error
+``import-outside`` at the import, saying which folder to pass with ``--path``.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from posplan.dsl import ast
 from posplan.dsl.parser import read_source
 from posplan.dsl.source import Source
 from posplan.errors import Diagnostic, SourceError, UsageError
+from posplan.input_files import is_inside
 
 STDLIB_LABEL = "<stdlib>"
 PRELUDE = "prelude"
@@ -47,7 +55,9 @@ def display_name(path: Path) -> str:
 
 
 class Loader:
-    """Loads root files and, depth first, everything they import (each file once)."""
+    """Loads root files and, depth first, everything they import (each file once), keeping
+    every import inside :attr:`allowed` (the stdlib, the search path, the root files' folders).
+    """
 
     def __init__(
         self,
@@ -56,12 +66,21 @@ class Loader:
     ) -> None:
         self.parse = parse
         self.search_path = [Path(p) for p in search_path]
+        self.allowed: list[Path] = [stdlib_dir(), *self.search_path]
         self.files: list[LoadedFile] = []
         self.diagnostics: list[Diagnostic] = []
         self._done: set[Path] = set()
         self._stack: list[Path] = []
 
     def load(self, path: Path, source: Source | None = None) -> None:
+        """Load the root file ``path`` (its text is ``source`` if given, else the file's):
+        its folder joins the allowed folders.
+        """
+        if path.parent not in self.allowed:
+            self.allowed.append(path.parent)
+        self._load(path, source)
+
+    def _load(self, path: Path, source: Source | None = None) -> None:
         resolved = path.resolve()
         if resolved in self._done:
             return
@@ -71,7 +90,7 @@ class Loader:
         tree = self.parse(source)
         self._stack.append(resolved)
         if not any(_is_no_prelude(i) for i in tree.items):
-            self.load(stdlib_dir() / f"{PRELUDE}.rules")
+            self._load(stdlib_dir() / f"{PRELUDE}.rules")
         for item in tree.items:
             if isinstance(item, ast.Declaration) and item.keyword == "import":
                 self._import(item, path, source)
@@ -103,6 +122,14 @@ class Loader:
             self._error(source, subject.span, "missing-import",
                         f"cannot find `{wanted}` to import; looked in {where}", hint)  # fmt: skip
             return
+        if not is_inside(found, self.allowed):
+            message = (
+                f"`{wanted}` is outside the folders an import may read (the folders of the "
+                "files given, the standard library and the --path folders)"
+            )
+            hint = f"pass its folder with --path {found.resolve().parent} to allow it"
+            self._error(source, subject.span, "import-outside", message, hint)
+            return
         resolved = found.resolve()
         if resolved in self._stack:
             cycle = self._stack[self._stack.index(resolved) :] + [resolved]
@@ -112,7 +139,7 @@ class Loader:
             self._error(source, subject.span, "import-cycle", f"import cycle: {names}", hint)
             return
         try:
-            self.load(found)
+            self._load(found)
         except SourceError as exc:
             self.diagnostics.extend(exc.diagnostics)
         except UsageError as exc:  # unreadable: say so at the import that wanted it

@@ -19,9 +19,14 @@ class Source:
     _lines: list[str] | None = field(default=None, repr=False)
 
     def line(self, number: int) -> str:
-        """Line ``number`` (1-based) without its newline, or "" past the end."""
+        """Line ``number`` (1-based) without its newline, or "" past the end.
+
+        Lines end at ``\\n`` only (a ``\\r`` before it is dropped), as the parser counts
+        them: ``str.splitlines`` would also break at a form feed, ``\\x1c`` or ``\\u2028``
+        and show the wrong line under a caret.
+        """
         if self._lines is None:
-            self._lines = self.text.splitlines()
+            self._lines = [line.removesuffix("\r") for line in self.text.split("\n")]
         if 1 <= number <= len(self._lines):
             return self._lines[number - 1]
         return ""

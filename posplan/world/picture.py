@@ -85,24 +85,40 @@ def draw_scene(task: Task, pose: Pose, path: str | os.PathLike[str], dpi: int = 
 
 def _draw_parts(ax: Axes, task: Task, plane: tuple[int, int], depth: int, far_is_low: bool,
                 colours: dict[str, str]) -> None:  # fmt: skip
-    from matplotlib.patches import Polygon
+    from matplotlib.collections import PolyCollection
 
     def nearness(part: Part) -> float:
         b = part.bounds
         return b[1, depth] if far_is_low else -b[0, depth]
 
     drawn = [(part, part_outlines(part, plane)) for part in sorted(task.scene.parts, key=nearness)]
+    # One collection per part, not one patch per polygon: a mesh part of thousands of
+    # triangles then draws in milliseconds rather than seconds.
     for part, outlines in drawn:
-        for outline, _ in outlines:
-            ax.add_patch(Polygon(outline, closed=True, facecolor=colours[part.object],
-                                 alpha=0.55, edgecolor="none"))  # fmt: skip
+        fill = PolyCollection(
+            [outline for outline, _ in outlines],
+            closed=True,
+            facecolors=colours[part.object],
+            alpha=0.55,
+            edgecolors="none",
+        )
+        ax.add_collection(fill, autolim=True)
     # The outlines again, over every fill: a part hidden by a nearer one (the block under
     # the table top, seen from above) still shows where it is.
     for part, outlines in drawn:
-        for outline, edged in outlines:
-            if edged:
-                ax.add_patch(Polygon(outline, closed=True, fill=False, linewidth=0.8,
-                                     edgecolor=colours[part.object], zorder=5))  # fmt: skip
+        edges = [outline for outline, edged in outlines if edged]
+        if edges:
+            ax.add_collection(
+                PolyCollection(
+                    edges,
+                    closed=True,
+                    facecolors="none",
+                    linewidths=0.8,
+                    edgecolors=colours[part.object],
+                    zorder=5,
+                ),
+                autolim=True,
+            )
     ax.autoscale_view()
 
 

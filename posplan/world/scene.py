@@ -38,7 +38,9 @@ class Part:
     ``mesh`` is the mesh in the part's own frame (already scaled) for ``kind == "mesh"``;
     ``pose`` is the part frame's world transform (4 × 4, rotation and translation [m]).
     ``object`` names the object it belongs to; ``where`` says where it was written (for
-    messages: ``"task.toml: object 'table', part 'top'"``).
+    messages: ``"task.toml: object 'table', part 'top'"``). ``file_faces`` is the number of
+    triangles in a mesh part's file: ``mesh`` holds fewer when the file had more than
+    :data:`posplan.world.meshfile.SIMPLIFIED_FACES` (0 for the other shapes).
     """
 
     object: str
@@ -48,6 +50,7 @@ class Part:
     pose: np.ndarray
     mesh: trimesh.Trimesh | None = None
     where: str = ""
+    file_faces: int = 0
 
     @property
     def key(self) -> str:

@@ -1,15 +1,23 @@
 """Task files: one problem in a ``task.toml`` (DESIGN.md §9; paper §1, figure 1: an agent in
 front of a table, told to pick up the block under it).
 
-:func:`load_task` reads the file with :mod:`tomllib` and returns a frozen :class:`Task`: the
-goal in the rule language, the extra rule files, the agent (:class:`AgentSpec`) and the scene
-(:class:`~posplan.world.scene.Scene`). Units in the file are metres and degrees, z up; the
-scene holds metres and 4 × 4 transforms, the agent its heading in both degrees and radians.
+:func:`load_task` reads the file with :mod:`tomllib` and returns a frozen :class:`Task`
+(:mod:`posplan.world.task`): the goal in the rule language, the extra rule files, the agent
+(:class:`AgentSpec`) and the scene (:class:`~posplan.world.scene.Scene`). Units in the file
+are metres and degrees, z up; the scene holds metres and 4 × 4 transforms, the agent its
+heading in both degrees and radians.
 Every mistake is one :class:`TaskError` (defined beside the checks, in
 :mod:`posplan.world.validation`) naming the file, the entry and the field, e.g.
 ``task.toml: object 'table', part 'leg1': cylinder.radius must be positive, got -0.03``.
-``docs/task-file.md`` lists every field. The geometric checks (an agent standing inside an
-object, interpenetrating objects) are in :mod:`posplan.world.validation`.
+``docs/task-file.md`` lists every field and its range. The fields are read by
+:mod:`posplan.world.fields`, the meshes by :mod:`posplan.world.meshfile`; the geometric
+checks (an agent standing inside an object, interpenetrating objects) are in
+:mod:`posplan.world.validation`.
+
+The file itself is read through :mod:`posplan.input_files` (a regular file within
+``POSPLAN_MAX_TASK_MB``), and the files it names, ``rules`` and each part's ``mesh``, must
+lie inside the *allowed folders*: the task file's folder (and every folder below it), the
+standard library, and the folders of ``search_path`` (the command line's ``--path``).
 """
 
 from __future__ import annotations
@@ -18,77 +26,17 @@ import math
 import os
 import re
 import tomllib
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from posplan.errors import UsageError
+from posplan.world.fields import ANGLE, COORDINATE, SCALE, SIZE, FieldReader, did_you_mean, show
 from posplan.world.scene import Part, Scene, SceneObject, pose_matrix
-from posplan.world.validation import FieldReader, TaskError, did_you_mean, show
-
-if TYPE_CHECKING:
-    from posplan.body.kinematics import Pose
-    from posplan.body.model import Body
+from posplan.world.task import AgentSpec, Task
+from posplan.world.validation import TaskError
 
 __all__ = ["AgentSpec", "Task", "TaskError", "load_task"]
-
-
-@dataclass(frozen=True)
-class AgentSpec:
-    """The agent of ``[agent]``: who it is and where it stands.
-
-    ``stature`` [m] and ``mass`` [kg] are the figure's measures (given, or derived from
-    ``percentile`` of the ANSUR II population of ``sex``, see
-    :func:`posplan.body.anthropometry.measures`); ``position`` is the ground point under the
-    pelvis ``(x, y)`` [m]; ``facing_deg`` [deg] and ``facing_rad`` [rad] the heading about +z
-    (0 faces +x); ``profiles`` name agent profiles defined in the rules (``weak-waist``).
-    """
-
-    name: str
-    sex: str
-    stature: float
-    mass: float
-    percentile: float | None
-    position: tuple[float, float]
-    facing_deg: float
-    facing_rad: float
-    profiles: tuple[str, ...]
-
-    def body(self) -> Body:
-        """The figure built from these measures."""
-        from posplan.body.model import build_body
-
-        return build_body(self.stature, self.mass, self.sex, self.percentile)
-
-    def standing_pose(self, body: Body | None = None) -> Pose:
-        """The neutral standing posture with the root moved to ``position`` and turned to
-        ``facing`` (posture parameters ``Hips.x``, ``Hips.y``, ``Hips.yaw``).
-        """
-        from posplan.body.kinematics import Pose
-
-        body = body or self.body()
-        q = body.neutral().copy()
-        q[body.param_index["Hips.x"]] += self.position[0]
-        q[body.param_index["Hips.y"]] += self.position[1]
-        q[body.param_index["Hips.yaw"]] += self.facing_rad
-        return Pose(body, q)
-
-
-@dataclass(frozen=True, eq=False)
-class Task:
-    """One problem: ``goal`` (rule-language text), ``rules`` (absolute paths of the extra
-    rule files, loaded beside the standard library), ``agent``, ``scene``; optional
-    ``solver`` (a positioner backend's name, ``posplan solvers``), ``seed`` (for the
-    solvers' random starts) and ``description``. ``path`` is the task file as given.
-    """
-
-    path: Path
-    goal: str
-    rules: tuple[Path, ...]
-    agent: AgentSpec
-    scene: Scene
-    solver: str | None = None
-    seed: int | None = None
-    description: str = ""
 
 
 #: Where tomllib's messages put the place of the error.
@@ -96,27 +44,30 @@ _AT = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 _AT_END = re.compile(r"\s*\(at end of document\)\s*$")
 
 
-def load_task(path: str | os.PathLike[str]) -> Task:
+#: The largest seed: numpy's legacy generators and many solvers take 32-bit seeds.
+SEED_MAX = 2**32 - 1
+
+
+def load_task(
+    path: str | os.PathLike[str], *, search_path: Sequence[str | os.PathLike[str]] = ()
+) -> Task:
     """Read, check and build the task of ``path``; raise :class:`TaskError` at the first
-    problem (syntax, a field, a missing file, an agent standing inside an object, two
-    objects interpenetrating).
+    problem (syntax, a field, a missing file, a file outside the allowed folders, an agent
+    standing inside an object, two objects interpenetrating). ``search_path`` holds the
+    folders besides the task's own from which its ``rules`` and meshes may come (``--path``).
     """
     path = Path(path)
-    return _Reader(path).task(_parse(path, _read(path)))
+    extra = tuple(Path(p).resolve() for p in search_path)
+    return _Reader(path, extra).task(_parse(path, _read(path)))
 
 
 def _read(path: Path) -> str:
+    from posplan.input_files import read_text
+
     try:
-        # utf-8-sig: a byte-order mark, as some editors write, is not part of the text.
-        return path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise TaskError(path, "no such file") from None
-    except IsADirectoryError:
-        raise TaskError(path, "is a folder, not a task file") from None
-    except UnicodeDecodeError as exc:
-        raise TaskError(path, f"not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise TaskError(path, f"cannot be read: {exc.strerror}") from None
+        return read_text(path, "task")
+    except UsageError as exc:  # the same words, as a TaskError about the file
+        raise TaskError(path, str(exc).removeprefix(f"{path}: ")) from None
 
 
 def _parse(path: Path, text: str) -> dict[str, Any]:
@@ -142,6 +93,9 @@ def _parse(path: Path, text: str) -> dict[str, Any]:
             path, f"TOML syntax error: {message[0].lower()}{message[1:]}", line=line,
             column=column or 1, source_line=source_line,
         ) from None  # fmt: skip
+    except ValueError:  # Python's cap on the digits of an integer it converts
+        message = "a number has more than 4,300 digits; numbers here are metres, degrees, kg"
+        raise TaskError(path, message) from None
 
 
 TOP_FIELDS = ("task", "agent", "object")
@@ -153,7 +107,16 @@ SHAPE_FIELDS = {"cylinder": ("radius", "height"), "sphere": ("radius",)}
 
 
 class _Reader(FieldReader):
-    """Turns the TOML document into a :class:`Task`, entry by entry."""
+    """Turns the TOML document into a :class:`Task`, entry by entry; the files it names
+    must lie in :attr:`roots`.
+    """
+
+    def __init__(self, path: Path, search_path: tuple[Path, ...]) -> None:
+        from posplan.compiler.imports import stdlib_dir
+
+        super().__init__(path)
+        self.search_path = search_path
+        self.roots = [path.parent, stdlib_dir(), *search_path]
 
     def task(self, data: dict[str, Any]) -> Task:
         self.fields(data, None, TOP_FIELDS, what="table")
@@ -168,11 +131,15 @@ class _Reader(FieldReader):
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
                 raise self.fail("[task]", "seed", f"seed must be a non-negative integer, "
                                 f"got {show(seed)}")  # fmt: skip
+            if seed > SEED_MAX:
+                message = f"seed must be at most {SEED_MAX}, got {show(seed)}"
+                raise self.fail("[task]", "seed", message)
         description = self.string(raw.get("description", ""), "[task]", "description")
         agent = self.agent(self.table(data.get("agent", {}), "[agent]", None, "[agent]"))
         scene = self.scene(data.get("object", []), agent.name)
         self.placement(agent, scene)
-        return Task(self.path, goal, rules, agent, scene, solver, seed, description)
+        extra = self.search_path
+        return Task(self.path, goal, rules, agent, scene, solver, seed, description, extra)
 
     def goal(self, value: Any) -> str:
         example = 'goal = "pick-up(agent, block)"'
@@ -201,6 +168,7 @@ class _Reader(FieldReader):
         for i, name in enumerate(value):
             name = self.string(name, "[task]", f"rules[{i}]")
             target = self.path.parent / name
+            self.inside(target, self.roots, "[task]", f"rules[{i}]", name)
             if not target.exists():
                 raise self.fail("[task]", f"rules[{i}]", f"rules[{i}] {name!r}: no such file "
                                 f"(looked for {target})")  # fmt: skip
@@ -236,8 +204,9 @@ class _Reader(FieldReader):
         except BodyError as exc:
             field = str(exc).split(":", 1)[0]
             raise self.fail(entry, field, str(exc)) from None
-        position = self.vector(raw.get("position", [0.0, 0.0]), entry, "position", 2, "[m]")
-        facing = self.number(raw.get("facing", 0.0), entry, "facing", "[deg]")
+        at = raw.get("position", [0.0, 0.0])
+        position = self.vector(at, entry, "position", 2, "[m]", within=COORDINATE)
+        facing = self.number(raw.get("facing", 0.0), entry, "facing", "[deg]", within=ANGLE)
         profiles = raw.get("profiles", [])
         if not isinstance(profiles, list):
             raise self.fail(entry, "profiles", "profiles must be a list of profile names, "
@@ -302,8 +271,9 @@ class _Reader(FieldReader):
         movable = raw.get("movable", False)
         if not isinstance(movable, bool):
             raise self.fail(entry, "movable", f"movable must be true or false, got {show(movable)}")
-        position = self.vector(raw.get("position", [0.0, 0.0, 0.0]), entry, "position", 3, "[m]")
-        yaw = self.number(raw.get("yaw", 0.0), entry, "yaw", "[deg]")
+        at = raw.get("position", [0.0, 0.0, 0.0])
+        position = self.vector(at, entry, "position", 3, "[m]", within=COORDINATE)
+        yaw = self.number(raw.get("yaw", 0.0), entry, "yaw", "[deg]", within=ANGLE)
         pose = pose_matrix(position, (0.0, 0.0, yaw))
         specs = raw.get("part", [])
         if not isinstance(specs, list):
@@ -338,33 +308,47 @@ class _Reader(FieldReader):
         kind = shapes[0]
         if "scale" in raw and kind != "mesh":
             raise self.fail(entry, "scale", "scale applies to a mesh part only")
-        at = self.vector(raw.get("at", [0.0, 0.0, 0.0]), entry, "at", 3, "[m]")
-        rpy = self.vector(raw.get("rpy", [0.0, 0.0, 0.0]), entry, "rpy", 3, "[deg]")
+        at = self.vector(raw.get("at", [0.0, 0.0, 0.0]), entry, "at", 3, "[m]", within=COORDINATE)
+        rpy = self.vector(raw.get("rpy", [0.0, 0.0, 0.0]), entry, "rpy", 3, "[deg]", within=ANGLE)
         pose = object_pose @ pose_matrix(at, rpy)
         where = f"{self.path}: {entry}"
-        mesh = None
+        mesh, file_faces = None, 0
         if kind == "box":
-            size = self.vector(raw["box"], entry, "box", 3, "[m]", positive=True)
+            size = self.vector(raw["box"], entry, "box", 3, "[m]", positive=True, within=SIZE)
         elif kind == "mesh":
             size = ()
-            mesh = self.mesh(self.string(raw["mesh"], entry, "mesh"), entry, self.scale(raw, entry))
+            file = self.string(raw["mesh"], entry, "mesh")
+            read = self.mesh(file, entry, self.scale(raw, entry), self.roots)
+            mesh, file_faces = read.mesh, read.file_faces
         else:
             spec = self.table(raw[kind], entry, kind, kind, _EXAMPLE[kind])
             self.fields(spec, entry, SHAPE_FIELDS[kind], prefix=f"{kind}.")
             size = tuple(self.shape_size(spec, entry, kind, f) for f in SHAPE_FIELDS[kind])
-        return Part(obj, name, kind, size, pose, mesh, where)
+        part = Part(obj, name, kind, size, pose, mesh, where, file_faces)
+        self.within_world(part, entry)
+        return part
+
+    def within_world(self, part: Part, entry: str) -> None:
+        """The part lies within :data:`COORDINATE` of the origin on every axis [m]."""
+        lo, hi = part.bounds
+        limit = COORDINATE[1]
+        far = max(abs(float(lo.min())), abs(float(hi.max())))
+        if not far <= limit:
+            message = f"reaches {far:.6g} m from the origin; the scene must lie within "
+            raise self.fail(entry, None, message + f"±{limit:g} m on every axis")
 
     def shape_size(self, spec: dict[str, Any], entry: str, kind: str, field: str) -> float:
         if field not in spec:
             raise self.fail(entry, f"{kind}.{field}", f"{kind}.{field} is missing; write e.g. "
                             f"{kind} = {_EXAMPLE[kind]}")  # fmt: skip
-        return self.number(spec[field], entry, f"{kind}.{field}", "[m]", positive=True)
+        name = f"{kind}.{field}"
+        return self.number(spec[field], entry, name, "[m]", positive=True, within=SIZE)
 
     def scale(self, raw: dict[str, Any], entry: str) -> tuple[float, float, float]:
         value = raw.get("scale", 1.0)
         if isinstance(value, list):
-            return self.vector(value, entry, "scale", 3, positive=True)  # type: ignore[return-value]
-        s = self.number(value, entry, "scale", positive=True)
+            return self.vector(value, entry, "scale", 3, positive=True, within=SCALE)  # type: ignore[return-value]
+        s = self.number(value, entry, "scale", positive=True, within=SCALE)
         return (s, s, s)
 
 

@@ -1,12 +1,8 @@
-"""Checking a task file's values (DESIGN.md §9, §11; paper §1, figure 1).
+"""Checking a task file's scene (DESIGN.md §9, §11; paper §1, figure 1), and the error that
+every check of a task file raises, :class:`TaskError`, naming the file, the entry and the
+field (the checks of the fields themselves are in :mod:`posplan.world.fields`).
 
-Two kinds of check, each failing with one :class:`TaskError` that names the file, the entry
-and the field:
-
-- the fields (:class:`FieldReader`): unknown names (with "did you mean"), types, finite
-  numbers, positive sizes, vector lengths, and the mesh files (:meth:`FieldReader.mesh`:
-  missing, unreadable by trimesh, empty);
-- the geometry: the agent must not stand inside an object (:func:`agent_conflict`: its
+- The geometry: the agent must not stand inside an object (:func:`agent_conflict`: its
   standing footprint, a vertical cylinder of :data:`FOOTPRINT_RADIUS` around its ground point
   up to its stature, against every part) and two objects may touch but not interpenetrate
   (:func:`first_overlap`: parts of different objects, deeper than :data:`TOUCH`).
@@ -16,9 +12,7 @@ from __future__ import annotations
 
 import math
 import os
-import re
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,8 +29,6 @@ TOUCH = 1e-3
 #: The radius [m] of the agent's standing footprint: about half a shoulder breadth, so that
 #: the feet, the hips and the hanging arms of a standing adult fit inside.
 FOOTPRINT_RADIUS = 0.25
-#: Names of the agent, objects and parts are atoms of the rule language (grammar.lark ATOM).
-NAME = re.compile(r"[a-z][A-Za-z0-9_]*(?:-[a-z][A-Za-z0-9_]*)*\Z")
 
 
 class TaskError(PosplanError):
@@ -78,119 +70,6 @@ class TaskError(PosplanError):
                            self.column or 1, 1, self.source_line, self.hint)  # fmt: skip
             return d.render()
         return f"error: {self}" + (f"\n      = help: {self.hint}" if self.hint else "")
-
-
-class FieldReader:
-    """Reads typed fields of the task file at ``path``; every ``fail`` names the file, the
-    entry (``[agent]``, ``object 'table', part 'top'``) and the field.
-    """
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def fail(self, entry: str | None, field: str | None, message: str, hint: str | None = None
-             ) -> TaskError:  # fmt: skip
-        return TaskError(self.path, message, entry=entry, field=field, hint=hint)
-
-    def fields(self, raw: dict[str, Any], entry: str | None, known: tuple[str, ...],
-               prefix: str = "", what: str = "field") -> None:  # fmt: skip
-        """Every key of ``raw`` is one of ``known``; else "unknown field" with a guess."""
-        for key in raw:
-            if key not in known:
-                listed = ", ".join(f"'{prefix}{k}'" for k in known)
-                guess = did_you_mean(key, known, prefix) or f"; expected one of {listed}"
-                raise self.fail(entry, prefix + key, f"unknown {what} '{prefix}{key}'{guess}")
-
-    def table(self, value: Any, entry: str | None, field: str | None, name: str,
-              example: str = "") -> dict[str, Any]:  # fmt: skip
-        if not isinstance(value, dict):
-            such = f" such as {example}" if example else ""
-            raise self.fail(entry, field, f"{name} must be a table{such}, got {show(value)}")
-        return value
-
-    def string(self, value: Any, entry: str | None, field: str) -> str:
-        if not isinstance(value, str):
-            raise self.fail(entry, field, f"{field} must be a string, got {show(value)}")
-        return value
-
-    def name(self, value: Any, entry: str | None, field: str = "name") -> str:
-        text = self.string(value, entry, field)
-        if not NAME.match(text):
-            raise self.fail(entry, field, f"{field} {text!r} is not a name of the rule language:"
-                            " start with a lowercase letter, then letters, digits, '_' or "
-                            "single '-' between words")  # fmt: skip
-        return text
-
-    def number(self, value: Any, entry: str | None, field: str, unit: str = "", *,
-               positive: bool = False, finite: bool = True) -> float:  # fmt: skip
-        """A number (an integer or a float, not a Boolean), finite and, if asked, > 0."""
-        unit = f" {unit}" if unit else ""
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(entry, field, f"{field} must be a number{unit}, got {show(value)}")
-        if finite and not math.isfinite(value):
-            raise self.fail(entry, field, f"{field} must be a finite number{unit}, "
-                            f"got {show(value)}")  # fmt: skip
-        if positive and value <= 0:
-            raise self.fail(entry, field, f"{field} must be positive, got {show(value)}")
-        return float(value)
-
-    def vector(self, value: Any, entry: str | None, field: str, n: int, unit: str = "", *,
-               positive: bool = False) -> tuple[float, ...]:  # fmt: skip
-        if not isinstance(value, list) or len(value) != n:
-            raise self.fail(entry, field, f"{field} must be a list of {n} numbers"
-                            f"{' ' + unit if unit else ''}, got {show(value)}")  # fmt: skip
-        return tuple(self.number(v, entry, f"{field}[{i}]", unit, positive=positive)
-                     for i, v in enumerate(value))  # fmt: skip
-
-    def mesh(self, name: str, entry: str, scale: tuple[float, float, float]) -> trimesh.Trimesh:
-        """The mesh file ``name`` (relative to the task file) read by trimesh and scaled;
-        a missing file, a format trimesh does not read, a file it fails on, or a mesh without
-        triangles fails naming the part and the file.
-        """
-        import trimesh
-
-        target = self.path.parent / name
-        if not target.is_file():
-            what = "is a folder" if target.is_dir() else "not found"
-            raise self.fail(entry, "mesh", f"mesh file {name!r} {what} (looked for {target})")
-        formats = sorted(trimesh.available_formats())
-        suffix = "".join(target.suffixes[-2:]) if target.name.endswith(".tar.gz") else target.suffix
-        if suffix.lower().lstrip(".") not in formats:
-            raise self.fail(entry, "mesh", f"mesh {name!r}: trimesh reads no '{suffix}' files; "
-                            f"it reads {', '.join('.' + f for f in formats)}")  # fmt: skip
-        try:
-            mesh = trimesh.load_mesh(target)
-        except Exception as exc:  # noqa: BLE001 - trimesh's readers raise anything at a bad file
-            detail = str(exc) or type(exc).__name__
-            raise self.fail(entry, "mesh", f"mesh {name!r} cannot be read by trimesh: "
-                            f"{detail}") from exc  # fmt: skip
-        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-            raise self.fail(entry, "mesh", f"mesh {name!r} holds no triangles")
-        if not np.isfinite(mesh.vertices).all():
-            raise self.fail(entry, "mesh", f"mesh {name!r} has non-finite vertex coordinates")
-        if scale != (1.0, 1.0, 1.0):
-            mesh.apply_transform(np.diag([*scale, 1.0]))
-        return mesh
-
-
-def did_you_mean(word: str, known: Any, prefix: str = "") -> str:
-    import difflib
-
-    close = difflib.get_close_matches(word, list(known), n=1)
-    return f"; did you mean '{prefix}{close[0]}'?" if close else ""
-
-
-def show(value: Any) -> str:
-    """A value as a message shows it: TOML's spelling for Booleans, tables by kind."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, list):
-        return "[" + ", ".join(show(v) for v in value) + "]"
-    if isinstance(value, str | int | float):
-        return repr(value)
-    return str(value)
 
 
 # -- the agent's footprint ----------------------------------------------------------------
