@@ -1,10 +1,13 @@
 """Compiling a goal typed on the command line (or passed by a program embedding the
 engine) against an already compiled program (paper §2.3: a query is a body of literals).
 
-The goal is compiled by the real compiler, as the body of a clause in a small text of its
-own in which every predicate of the program is declared ``dynamic``: names and arities are
-checked, literals classified and conjunctions under negation split off, exactly as in a rule
-file, and the diagnostics point into the goal itself (``<goal>:1:7``).
+The goal is parsed on its own, as the body of one query clause, and refused unless it is
+exactly that (a full stop inside it cannot start a declaration or an ``import``: nothing is
+read or declared before the goal is known to be one goal). The clause is then compiled by
+the real compiler against the program's own symbol table
+(:func:`posplan.compiler.goal.compile_query`): names and arities are checked, literals
+classified and conjunctions under negation split off, exactly as in a rule file, whatever
+the predicates are called, and the diagnostics point into the goal itself (``<goal>:1:7``).
 """
 
 from __future__ import annotations
@@ -12,12 +15,13 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, replace
 
-from posplan.compiler.compile import check_rules
+from posplan.compiler.goal import compile_query
 from posplan.compiler.program import Clause, Origin, Program
 from posplan.compiler.terms import Struct, Var
-from posplan.dsl.parser import parse_text
+from posplan.dsl import ast
+from posplan.dsl.parser import parse_source
+from posplan.dsl.source import Source
 from posplan.errors import Diagnostic, SourceError
-from posplan.planner.writer import quote_atom
 
 GOAL_PATH = "<goal>"
 _HEAD = "posplan_goal"
@@ -55,33 +59,28 @@ def compile_goal(program: Program, text: str) -> CompiledGoal:
                 )
             ]
         )
-    # The program's predicates, and the relations it declares, so that a goal using one
-    # compiles and the engine can say why it cannot run it.
-    relations = {k for k, sig in program.signatures.items() if sig.kind == "relation"}
-    known = sorted(
-        {*program.index, *program.dynamic, *relations} - {k for k in program.index if ":" in k}
-    )
-    decls = "".join(
-        f":- dynamic {quote_atom(k.rsplit('/', 1)[0])}/{k.rsplit('/', 1)[1]}.\n" for k in known
-    )
     # The full stop on a line of its own: a comment at the end of the goal stays one.
-    source = f"{_PREFIX}{goal}\n.\nno prelude.\n{decls}"
-    result = check_rules(texts=[(GOAL_PATH, source)], use_cache=False)
-    errors = [d for d in result.diagnostics if d.severity == "error"]
-    if errors or result.program is None:
-        raise SourceError([_relocate(d, goal) for d in errors or result.diagnostics])
-    compiled = result.program
-    items = parse_text(f"{_PREFIX}{goal}\n.\n", GOAL_PATH).items
-    if len(items) != 1:  # `X = a. p(X)`: a full stop ended the goal, the rest is a clause
+    source = Source(GOAL_PATH, f"{_PREFIX}{goal}\n.\n")
+    try:
+        items = parse_source(source).items
+    except SourceError as exc:
+        raise SourceError([_relocate(d, goal) for d in exc.diagnostics]) from None
+    item = items[0] if items else None
+    if len(items) != 1 or not (isinstance(item, ast.Clause) and item.head == ast.Atom(_HEAD)):
+        # `X = a. p(X)`: a full stop ended the goal, and the rest would be more items.
+        end = item.span if item is not None else None
+        line, column = (max(end.end_line - 1, 1), max(end.end_column - 1, 1)) if end else (1, 1)
         raise SourceError([_diagnostic(
             "goal-full-stop", "a goal is one conjunction, ended by at most one full stop",
-            goal, 1, "join the goals with `,`",
+            goal, column, "join the goals with `,`", line,
         )])  # fmt: skip
-    compiled = compiled.evolve(clauses=tuple(_one_line_up(c) for c in compiled.clauses))
-    main = next(c for c in compiled.clauses if c.key == f"{_HEAD}/0")
+    main, aux, diagnostics = compile_query(program, item, source)
+    errors = [d for d in diagnostics if d.severity == "error"]
+    if errors or main is None:
+        raise SourceError([_relocate(d, goal) for d in errors or diagnostics])
+    main, aux = _one_line_up(main), tuple(_one_line_up(c) for c in aux)
     head = Struct(_HEAD, tuple(Var(i) for i in range(main.nvars)))
     clause = replace(main, head=head, key=f"{_HEAD}/{main.nvars}")
-    aux = tuple(c for c in compiled.clauses if c.key.startswith("$"))
     return CompiledGoal(clause, aux, goal)
 
 
@@ -104,5 +103,10 @@ def _relocate(d: Diagnostic, goal: str) -> Diagnostic:
     return replace(d, path=GOAL_PATH, line=line, message=message, source_line=lines[line - 1])
 
 
-def _diagnostic(code: str, message: str, goal: str, column: int, hint: str) -> Diagnostic:
-    return Diagnostic("error", code, message, GOAL_PATH, 1, column, 1, goal, hint)
+def _diagnostic(
+    code: str, message: str, goal: str, column: int, hint: str, line: int = 1
+) -> Diagnostic:
+    """An error at ``line:column`` of the goal, shown under that line of it."""
+    lines = goal.split("\n")
+    line = min(line, len(lines))
+    return Diagnostic("error", code, message, GOAL_PATH, line, column, 1, lines[line - 1], hint)
