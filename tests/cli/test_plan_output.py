@@ -1,0 +1,250 @@
+"""``posplan plan``'s output folder: only posplan's own files replaced or removed (the
+manifest), every check before any change, staging inside the folder, reproducible files,
+and the options and numbers a person reads (DESIGN.md §10–11)."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from posplan import __version__
+from posplan.cli import main
+from posplan.motion.chart import NO_MOTION
+from posplan.output_folder import MANIFEST, STAGING_PREFIX
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+FLOOR = EXAMPLES / "floor_object" / "task.toml"
+OUT_OF_REACH = EXAMPLES / "shelf" / "out_of_reach.toml"
+PLAN_FILES = ["chart.png", "chart.svg", "keyframe-0.png", "keyframe-1.png", "plan.json"]
+
+
+def listing(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir())
+
+
+def no_staging_left(*folders: Path) -> bool:
+    return not any(p.name.startswith(STAGING_PREFIX) for f in folders for p in f.iterdir())
+
+
+def test_user_files_with_posplan_like_names_survive_reruns_in_the_current_folder(
+    tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    mine = {"keyframe-notes.txt": "notes", "keyframe-9.png.bak": "old", "chart.png.orig": "x"}
+    for name, text in mine.items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "keyframe-drafts").mkdir()
+    (tmp_path / "keyframe-drafts" / "keyframe-0.png").write_text("draft")
+    assert main(["plan", str(FLOOR), "--out", ".", "--quiet"]) == 0
+    assert set(PLAN_FILES) <= set(listing(tmp_path))
+    # A rerun that fails writes only plan.json: posplan's chart and key postures go, the
+    # user's files stay, whatever their names.
+    assert main(["plan", str(OUT_OF_REACH), "--out", ".", "--quiet"]) == 1
+    assert listing(tmp_path) == sorted([MANIFEST, "keyframe-drafts", "plan.json", *mine])
+    assert {n: (tmp_path / n).read_text() for n in mine} == mine
+    assert (tmp_path / "keyframe-drafts" / "keyframe-0.png").read_text() == "draft"
+
+
+def test_a_rerun_into_a_folder_with_a_keyframe_folder_succeeds(tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "keyframe-drafts").mkdir(parents=True)
+    (out / "keyframe-drafts" / "a.txt").write_text("mine")
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 0
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 0
+    assert listing(out) == sorted([MANIFEST, "keyframe-drafts", *PLAN_FILES])
+    assert (out / "keyframe-drafts" / "a.txt").read_text() == "mine"
+    manifest = json.loads((out / MANIFEST).read_text())
+    assert manifest["format"] == "posplan.manifest/1"
+    listed = {f["name"]: f["sha256"] for f in manifest["files"]}
+    assert listed == {n: hashlib.sha256((out / n).read_bytes()).hexdigest() for n in PLAN_FILES}
+
+
+@pytest.mark.parametrize("folder_name", ["chart.svg", "plan.json"])
+def test_a_folder_in_the_way_stops_the_run_before_planning(tmp_path, capsys, folder_name):
+    out = tmp_path / "out"
+    (out / folder_name).mkdir(parents=True)
+    (out / "keep.txt").write_text("mine")
+    assert main(["plan", str(FLOOR), "--out", str(out)]) == 2
+    _, stderr = capsys.readouterr()
+    assert f"{out / folder_name}: is a folder, in the way of posplan's {folder_name}" in stderr
+    assert "planning" not in stderr  # said before the planning starts
+    assert listing(out) == sorted([folder_name, "keep.txt"])
+
+
+def test_a_users_file_is_never_overwritten(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "plan.json").write_text('{"mine": true}')
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 2
+    _, stderr = capsys.readouterr()
+    assert f"{out / 'plan.json'}: is in the way: posplan did not write it" in stderr
+    assert "move it away, or choose another --out" in stderr
+    assert listing(out) == ["plan.json"] and (out / "plan.json").read_text() == '{"mine": true}'
+
+
+def test_a_file_the_user_changed_is_kept_and_no_longer_posplans(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 0
+    (out / "keyframe-1.png").write_bytes(b"edited by hand")
+    assert main(["plan", str(OUT_OF_REACH), "--out", str(out)]) == 1
+    _, stderr = capsys.readouterr()
+    assert f"kept {out / 'keyframe-1.png'}: an earlier run wrote it, and it has changed" in stderr
+    assert listing(out) == [MANIFEST, "keyframe-1.png", "plan.json"]
+    assert (out / "keyframe-1.png").read_bytes() == b"edited by hand"
+    # Now it is the user's: a plan that would write it stops, and changes nothing.
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 2
+    assert "keyframe-1.png: is in the way" in capsys.readouterr().err
+    assert listing(out) == [MANIFEST, "keyframe-1.png", "plan.json"]
+
+
+def test_a_manifest_cannot_name_a_file_outside_its_folder(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    digest = hashlib.sha256(b"precious").hexdigest()
+    entry = {"name": "../victim.txt", "sha256": digest}
+    (out / MANIFEST).write_text(json.dumps({"format": "posplan.manifest/1", "files": [entry]}))
+    assert main(["plan", str(OUT_OF_REACH), "--out", str(out), "--quiet"]) == 2
+    _, stderr = capsys.readouterr()
+    assert f"{out / MANIFEST}: files[0]: not a file name and its SHA-256" in stderr
+    assert victim.read_text() == "precious" and listing(out) == [MANIFEST]
+
+
+def test_files_are_staged_inside_the_output_folder(tmp_path, capsys, monkeypatch):
+    # Staging beside --out fails across filesystems (--out a mount point): it is inside.
+    import posplan.motion.chart as chart
+
+    seen: list[Path] = []
+    real = chart.draw_chart
+
+    def spy(entries, png, svg, **kw):
+        seen.append(Path(png).parent)
+        return real(entries, png, svg, **kw)
+
+    monkeypatch.setattr(chart, "draw_chart", spy)
+    out = tmp_path / "out"
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 0
+    (staging,) = seen
+    assert staging.parent == out and staging.name.startswith(STAGING_PREFIX)
+    assert no_staging_left(tmp_path, out) and listing(tmp_path) == ["out"]
+
+
+def test_an_interruption_while_writing_leaves_nothing_behind(tmp_path, capsys, monkeypatch):
+    import posplan.world.picture as picture
+
+    def interrupted(*_args, **_kw):
+        raise KeyboardInterrupt
+
+    out = tmp_path / "out"
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    monkeypatch.setattr(picture, "draw_scene", interrupted)
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 130
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    fresh = tmp_path / "fresh"
+    assert main(["plan", str(FLOOR), "--out", str(fresh), "--quiet"]) == 130
+    assert capsys.readouterr().err.splitlines()[-1] == "interrupted"
+    assert not fresh.exists() and listing(tmp_path) == ["out"]
+
+
+def test_two_identical_runs_write_identical_files(tmp_path, capsys):
+    # plan.json keeps the planning time (stats.seconds), which differs from run to run:
+    # it is the one field left out of the comparison.
+    a, b = tmp_path / "a", tmp_path / "b"
+    for out in (a, b):
+        assert main(["plan", str(FLOOR), "--out", str(out), "--quiet", "--seed", "3"]) == 0
+    docs = [json.loads((out / "plan.json").read_text()) for out in (a, b)]
+    assert docs[0]["run"] == {"posplan_version": __version__, "solver": "scipy-ik", "seed": 3}
+    for doc in docs:
+        assert doc["stats"].pop("seconds") > 0
+    assert docs[0] == docs[1]
+    for name in ("chart.svg", "chart.png", "keyframe-0.png", "keyframe-1.png"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+def test_without_a_seed_the_run_records_the_tasks(tmp_path, capsys):
+    assert main(["plan", str(OUT_OF_REACH), "--out", str(tmp_path / "p"), "--quiet"]) == 1
+    doc = json.loads((tmp_path / "p" / "plan.json").read_text())
+    assert doc["run"] == {"posplan_version": __version__, "solver": "scipy-ik", "seed": None}
+
+
+@pytest.mark.parametrize("seed", ["-1", "4294967296", "1.5", "many"])
+@pytest.mark.parametrize("command", ["plan", "explain", "demo"])
+def test_a_bad_seed_is_named_exit_2(tmp_path, capsys, seed, command):
+    args = {
+        "plan": [str(FLOOR), "--out", str(tmp_path / "p")],
+        "explain": [str(FLOOR)],
+        "demo": ["--out", str(tmp_path / "p")],
+    }[command]
+    with pytest.raises(SystemExit) as exited:
+        main([command, *args, "--seed", seed])
+    assert exited.value.code == 2
+    _, stderr = capsys.readouterr()
+    assert "argument --seed: " in stderr and "Traceback" not in stderr
+    assert "0 <= N < 2**32" in stderr or "whole number" in stderr
+    assert listing(tmp_path) == []
+
+
+def test_the_summary_rounds_to_the_millimetre(tmp_path, capsys):
+    assert main(["plan", str(FLOOR), "--out", str(tmp_path / "p"), "--quiet"]) == 0
+    stdout, stderr = capsys.readouterr()
+    assert stderr == ""  # --quiet: nothing at all on standard error
+    motions = stdout[stdout.index("motions:") : stdout.index("key postures:")]
+    assert "agent.pelvis, [0.55, 0, 0.927])" in motions  # was 5.5109105961630896e-17
+    assert "e-" not in motions and "0000" not in motions and "-0," not in motions
+
+
+def test_quiet_silences_library_warnings(tmp_path):
+    # A planner that warns the way numpy and matplotlib do (a RuntimeWarning from a
+    # division by zero, a UserWarning), run in a fresh interpreter so that warnings reach
+    # standard error as they would for a user.
+    code = (
+        "import sys, warnings\n"
+        "import numpy as np\n"
+        "import posplan.task_planning as tp\n"
+        "real = tp.plan_task\n"
+        "def noisy(*a, **k):\n"
+        "    warnings.warn('a matplotlib-like warning', UserWarning)\n"
+        "    np.log(np.zeros(1))\n"
+        "    return real(*a, **k)\n"
+        "tp.plan_task = noisy\n"
+        "from posplan.cli import main\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    argv = [sys.executable, "-c", code, "plan", str(OUT_OF_REACH), "--out", str(tmp_path / "p")]
+    loud = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert loud.returncode == 1
+    assert "a matplotlib-like warning" in loud.stderr and "divide by zero" in loud.stderr
+    quiet = subprocess.run([*argv, "--quiet"], capture_output=True, text=True, timeout=300)
+    assert quiet.returncode == 1 and quiet.stderr == ""
+
+
+def test_a_plan_with_no_motions_writes_an_empty_chart_and_exits_0(tmp_path, capsys, monkeypatch):
+    # A goal that holds already (looking at what is in view): the planner's plan has no
+    # motions. Built here from a real plan with its chart emptied.
+    import posplan.task_planning as tp
+
+    real = tp.plan_task
+
+    def nothing_to_do(*args, **kw):
+        plan = real(*args, **kw)
+        plan.result = dataclasses.replace(plan.result, chart=())
+        plan.keyframes = plan.keyframes[:1]
+        return plan
+
+    monkeypatch.setattr(tp, "plan_task", nothing_to_do)
+    out = tmp_path / "p"
+    assert main(["plan", str(FLOOR), "--out", str(out), "--quiet"]) == 0
+    stdout, _ = capsys.readouterr()
+    assert "motions:\n  none: the goal holds already\n" in stdout
+    assert listing(out) == [MANIFEST, "chart.png", "chart.svg", "keyframe-0.png", "plan.json"]
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["status"] == "success" and doc["motions"] == []
+    assert NO_MOTION in (out / "chart.svg").read_text()
