@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -34,6 +35,7 @@ from posplan.output_folder import OutputFolder
 
 if TYPE_CHECKING:
     from posplan.task_planning import TaskPlan
+    from posplan.world.taskfile import Task
 
 #: Where ``posplan demo`` writes.
 DEMO_DIR = "posplan-demo"
@@ -111,17 +113,23 @@ def seed_number(text: str) -> int:
 
 @contextmanager
 def quiet_libraries(quiet: bool) -> Iterator[None]:
-    """With ``quiet``, Python's warnings (numpy's, matplotlib's, SciPy's) and numpy's
-    floating-point messages are silenced for the block.
+    """With ``quiet``, the libraries say nothing for the block: Python's warnings (numpy's,
+    matplotlib's, SciPy's), numpy's floating-point messages, and the warnings that
+    matplotlib and trimesh log (which logging would print to standard error).
     """
     if not quiet:
         yield
         return
     import numpy as np
 
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        yield
+    was_disabled = logging.root.manager.disable
+    logging.disable(logging.WARNING)
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        logging.disable(was_disabled)
 
 
 def _progress(args: argparse.Namespace) -> Callable[[str], None] | None:
@@ -130,7 +138,7 @@ def _progress(args: argparse.Namespace) -> Callable[[str], None] | None:
     return lambda line: print(f"  {line}", file=sys.stderr, flush=True)
 
 
-def load(task_path: str, args: argparse.Namespace) -> Any:
+def load(task_path: str, args: argparse.Namespace) -> Task:
     """The task of ``task_path``, its files allowed from the ``--path`` folders too."""
     from posplan.world.taskfile import load_task
 

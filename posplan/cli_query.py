@@ -54,6 +54,8 @@ def cmd_query(args: argparse.Namespace) -> int:
     *files, goal = args.items
     if not args.timeout > 0:  # also refuses nan
         raise UsageError("--timeout must be more than 0 seconds")
+    if args.timeout == float("inf"):
+        raise UsageError("--timeout must be a finite number of seconds")
     if Path(goal).suffix in (".rules", ".pl") and Path(goal).exists():
         raise UsageError(f"{goal} is a file: name the goal after the files, in quotes")
     for name in files:

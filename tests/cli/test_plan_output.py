@@ -206,13 +206,14 @@ def test_quiet_silences_library_warnings(tmp_path):
     # division by zero, a UserWarning), run in a fresh interpreter so that warnings reach
     # standard error as they would for a user.
     code = (
-        "import sys, warnings\n"
+        "import logging, sys, warnings\n"
         "import numpy as np\n"
         "import posplan.task_planning as tp\n"
         "real = tp.plan_task\n"
         "def noisy(*a, **k):\n"
         "    warnings.warn('a matplotlib-like warning', UserWarning)\n"
         "    np.log(np.zeros(1))\n"
+        "    logging.getLogger('matplotlib.font_manager').warning('a logged warning')\n"
         "    return real(*a, **k)\n"
         "tp.plan_task = noisy\n"
         "from posplan.cli import main\n"
@@ -222,6 +223,7 @@ def test_quiet_silences_library_warnings(tmp_path):
     loud = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert loud.returncode == 1
     assert "a matplotlib-like warning" in loud.stderr and "divide by zero" in loud.stderr
+    assert "a logged warning" in loud.stderr
     quiet = subprocess.run([*argv, "--quiet"], capture_output=True, text=True, timeout=300)
     assert quiet.returncode == 1 and quiet.stderr == ""
 

@@ -210,3 +210,9 @@ def test_bad_budgets_are_rejected_by_the_argument_parser(write, capsys, option, 
 def test_a_timeout_of_zero_is_rejected(write, capsys):
     code, out, err = run(capsys, write("f.rules", FACTS), "p(X)", "--timeout", "0")
     assert (code, out, err) == (2, "", "error: --timeout must be more than 0 seconds\n")
+
+
+@pytest.mark.parametrize("value", ["inf", "1e400"])
+def test_an_endless_timeout_is_rejected(write, capsys, value):
+    code, out, err = run(capsys, write("f.rules", FACTS), "p(X)", "--timeout", value)
+    assert (code, out, err) == (2, "", "error: --timeout must be a finite number of seconds\n")
