@@ -72,12 +72,19 @@ class Loader:
         self._done: set[Path] = set()
         self._stack: list[Path] = []
 
+    def allow(self, folders: Iterable[Path]) -> None:
+        """Let imports read ``folders`` (and the folders below): a caller that loads several
+        root files names all their folders first, so that the first may import from the last.
+        """
+        for folder in folders:
+            if folder not in self.allowed:
+                self.allowed.append(folder)
+
     def load(self, path: Path, source: Source | None = None) -> None:
         """Load the root file ``path`` (its text is ``source`` if given, else the file's):
         its folder joins the allowed folders.
         """
-        if path.parent not in self.allowed:
-            self.allowed.append(path.parent)
+        self.allow([path.parent])
         self._load(path, source)
 
     def _load(self, path: Path, source: Source | None = None) -> None:

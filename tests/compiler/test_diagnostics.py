@@ -387,3 +387,39 @@ def test_an_unknown_part_in_a_primitive_property_is_an_error():
     (error,) = check_rules(texts=[("t.rules", text)], use_cache=False).errors
     assert error.code == "unknown-part"
     assert (error.line, error.column) == (1, 38)
+
+
+# --- control characters never reach the terminal -------------------------------------------
+
+
+def test_control_characters_in_a_source_line_are_escaped(tmp_path, capsys):
+    # ESC[2J clears the screen, a NUL or a bidi override hides what the line says.
+    path = tmp_path / "hostile.rules"
+    path.write_bytes(b'p(1).\nq(X) :- "\x1b[2J\xe2\x80\xae" = X, unknown\x00(X).\n')
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "\x00" not in err and "\u202e" not in err
+    header, line, caret = err.splitlines()[:3]
+    assert header.startswith(f"{path}:2:29: error: unexpected character `\\x00`")
+    assert line == '    2 | q(X) :- "\\x1b[2J\\u202e" = X, unknown\\x00(X).'
+    # The caret stands under the escaped NUL, past the wider escapes before it.
+    assert caret.index("^") == line.index("\\x00") and caret.endswith("^~~~")
+
+
+def test_escapes_in_messages_hints_and_plain_errors():
+    from posplan.errors import UsageError, escape_controls
+
+    d = Diagnostic("error", "x", "bad \x1b[31mred", "f\x07.rules", 1, 3, 1, "ab\rc", "use \x9b")
+    text = d.render()
+    assert not any(c in text for c in "\x1b\x07\r\x9b")
+    assert "f\\x07.rules:1:3: error: bad \\x1b[31mred" in text
+    assert text.splitlines()[2].endswith("   ^~~~")  # under the escaped carriage return
+    assert UsageError("name\x1b]0;title\x07").render() == "error: name\\x1b]0;title\\x07"
+    assert escape_controls("tab\tand\nnewline") == "tab\\x09and\nnewline"
+
+
+def test_source_lines_break_at_newlines_only():
+    from posplan.dsl.source import Source
+
+    source = Source("f.rules", "a.\x0c b.\r\nc.\u2028d.\n")
+    assert [source.line(n) for n in (1, 2, 3)] == ["a.\x0c b.", "c.\u2028d.", ""]
