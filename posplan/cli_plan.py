@@ -142,7 +142,7 @@ def load(task_path: str, args: argparse.Namespace) -> Task:
     """The task of ``task_path``, its files allowed from the ``--path`` folders too."""
     from posplan.world.taskfile import load_task
 
-    return load_task(task_path)
+    return load_task(task_path, search_path=args.path)
 
 
 def _run(task_path: str, args: argparse.Namespace) -> TaskPlan:

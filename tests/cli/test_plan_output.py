@@ -250,3 +250,21 @@ def test_a_plan_with_no_motions_writes_an_empty_chart_and_exits_0(tmp_path, caps
     doc = json.loads((out / "plan.json").read_text())
     assert doc["status"] == "success" and doc["motions"] == []
     assert NO_MOTION in (out / "chart.svg").read_text()
+
+
+@pytest.mark.parametrize("command", ["plan", "explain", "scene"])
+def test_rules_outside_the_tasks_folder_need_path(tmp_path, capsys, command):
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "extra.rules").write_text("% nothing but a comment\n")
+    (tmp_path / "task").mkdir()
+    task = tmp_path / "task" / "task.toml"
+    text = OUT_OF_REACH.read_text().replace("[task]\n", '[task]\nrules = ["../lib/extra.rules"]\n')
+    task.write_text(text)
+    out = ["--out", str(tmp_path / "out")] if command != "explain" else []
+    argv = [command, str(task), *out]
+    assert main(argv) == 2
+    _, stderr = capsys.readouterr()
+    assert "rules[0] '../lib/extra.rules' is outside the task's folder" in stderr
+    assert f"pass its folder with --path {tmp_path / 'lib'}" in stderr
+    expected = 0 if command == "scene" else 1  # the box is out of reach: no plan
+    assert main([*argv, "--path", str(tmp_path / "lib")]) == expected
