@@ -14,9 +14,10 @@ the hand moves, so both end together).
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -25,14 +26,17 @@ from posplan.body import Pose
 from posplan.compiler.compile import compile_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.program import Program
+from posplan.errors import UsageError
+from posplan.planner.budget import BudgetSpent
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
-from posplan.planner.records import Explanation, PlanResult
+from posplan.planner.records import Explanation, Failure, PlanResult
 from posplan.planner.world import World
 from posplan.planner.writer import pretty
 from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
 from posplan.solvers.discrete.search import target_object
 from posplan.solvers.discrete.viewing import view_posture
+from posplan.task_goal import check_above_floor, check_goal
 from posplan.world.arguments import number_list
 from posplan.world.environment import Environment
 from posplan.world.taskfile import Task
@@ -44,6 +48,17 @@ KEY_POINTS = {"pelvis": "pelvis", "head": "head", "eyes": "eyes", "left_hand": "
               "right_foot": "right_foot"}  # fmt: skip
 #: The positioner used when neither the task file nor the caller names one.
 DEFAULT_SOLVER = "scipy-ik"
+#: The environment variables that set the planning budgets (:class:`PlanBudgets`).
+BUDGET_VARIABLES = {
+    "steps": "POSPLAN_PLAN_STEPS",
+    "depth": "POSPLAN_PLAN_DEPTH",
+    "seconds": "POSPLAN_PLAN_SECONDS",
+}
+_UNIT_WORDS = {
+    "steps": "whole number of steps",
+    "depth": "whole number of levels",
+    "seconds": "number of seconds",
+}
 
 
 @dataclass
@@ -119,11 +134,14 @@ def plan_task(
             known = ", ".join(sorted(program.profiles)) or "none"
             raise TaskError(task.path, f"profiles: unknown profile `{name}`", entry="[agent]",
                             field="profiles", hint=f"the rules define: {known}")  # fmt: skip
+    check_goal(task, program)
+    check_above_floor(task)
     env = Environment.from_task(task)
     profile = "weak-waist" if "weak-waist" in task.agent.profiles else None
     search = PlacementSearch(solver or task.solver or DEFAULT_SOLVER,
                              seed=seed if seed is not None else task.seed,
                              profile=profile, progress=progress)  # fmt: skip
+    budgets = budgets or budgets_from_environment()
     planner = Planner(program, World(environment=env), [search], budgets,
                       profiles=task.agent.profiles)  # fmt: skip
     started = time.perf_counter()
@@ -133,12 +151,43 @@ def plan_task(
         result = planner.plan_task(task.goal)
     except PlanFailed as failed:
         explanation = failed.explanation
+    except BudgetSpent as spent:
+        explanation = _out_of_budget(spent, planner.steps)
     seconds = time.perf_counter() - started
     out = TaskPlan(task, program, result, explanation, seconds=seconds, steps=planner.steps,
                    backtracks=planner.backtracks, solves=search.solves)  # fmt: skip
     if result is not None:
         out.keyframes = key_postures(env, result, search.positioner)
     return out
+
+
+def budgets_from_environment() -> PlanBudgets:
+    """The planning budgets: the defaults of :class:`PlanBudgets`, each raised (or lowered)
+    by its environment variable of :data:`BUDGET_VARIABLES` when set to a positive number.
+    """
+    default = PlanBudgets()
+    values: dict[str, float] = {}
+    for kind, name in BUDGET_VARIABLES.items():
+        text = os.environ.get(name, "").strip()
+        if not text:
+            continue
+        try:
+            value = float(text) if kind == "seconds" else int(text)
+        except ValueError:
+            value = -1
+        if not value > 0 or value != value or value == float("inf"):
+            raise UsageError(f"{name}={text}: must be a positive {_UNIT_WORDS[kind]}")
+        values[kind] = value
+    return replace(default, **values) if values else default
+
+
+def _out_of_budget(spent: BudgetSpent, steps: int) -> Explanation:
+    """A budget used up is no plan within it: the explanation says which and how to raise it."""
+    name = BUDGET_VARIABLES[spent.kind]
+    more = spent.limit * 2 if spent.kind == "seconds" else int(spent.limit) * 2
+    cause = f"none found within {spent.budget}; raise it with {name}={more:g}"
+    reason = f"{spent.budget} ran out while reducing {spent.goal}"
+    return Explanation(Failure(0, spent.goal, reason, cause=cause), steps)
 
 
 def key_postures(env: Environment, result: PlanResult,

@@ -19,6 +19,7 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from posplan.compiler.program import Literal, Program
+from posplan.errors import PosplanError
 from posplan.planner import actions, constraints, reduce
 from posplan.planner.arith import EvalError
 from posplan.planner.asking import builtin, holds
@@ -183,7 +184,25 @@ class Planner(SearchState):
             return
         if not answered:
             by = "by the rules" if fact_key(term) in self.engine.names else "in the world"
-            self.fail(goal, f"?{self.text(term)} has no answer {by}")
+            cause = None if by == "by the rules" else self.why_not(term)
+            reason = f"?{self.text(term)} has no answer {by}"
+            self.fail(goal, f"{reason}: {cause}" if cause else reason, cause=cause)
+
+    def why_not(self, term: Any) -> str | None:
+        """The world's reason, in plain words, why the relation ``term`` does not hold:
+        what the implementation's ``why_not(world, *args)`` says, if it has one (a plug-in
+        may offer it; :mod:`posplan.world.relations` does for the physical limits).
+        """
+        spec = self.world.relations.get(fact_key(term))
+        explain = getattr(getattr(spec, "implementation", None), "why_not", None)
+        if explain is None or type(term) is not tuple:
+            return None
+        names: dict[int, Any] = {}
+        args = tuple(resolve(a, names) for a in term[1:])
+        try:
+            return explain(self.world, *args)
+        except PosplanError:
+            return None  # the query itself has said what is wrong with its arguments
 
     # 2.2 Temporal orderings ----------------------------------------------------------------
 

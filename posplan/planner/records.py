@@ -157,6 +157,9 @@ class Failure:
     group: str | None = None
     context: list[str] = field(default_factory=list)
     progress: tuple[int, int] = (0, 0)
+    #: The physical cause in plain words, when the world could say it ("the block at
+    #: 3.030 m is above the right hand's highest reach, 2.172 m on tiptoe").
+    cause: str | None = None
 
     def render(self, title: str = "the deepest failing goal") -> str:
         where = f" ({self.origin})" if self.origin else ""
@@ -186,10 +189,27 @@ class Explanation:
     steps: int
     leaf: Failure | None = None
 
+    @property
+    def cause(self) -> str | None:
+        """The physical cause in plain words, of the deepest failure below the goal or of
+        the goal itself, when the world said one.
+        """
+        for f in (self.leaf, self.failure):
+            if f is not None and f.cause:
+                return f.cause
+        return None
+
     def render(self) -> str:
+        """The explanation as text; its first line says the cause in plain words when one
+        is known, then the goal that failed, its alternatives, and the failure below it.
+        """
         if self.failure is None:
             return "no plan: nothing was tried"
-        text = "no plan: " + self.failure.render()
+        cause = self.cause
+        if cause:
+            text = f"no plan: {cause}\n" + self.failure.render()
+        else:
+            text = "no plan: " + self.failure.render()
         if self.leaf is not None:
             text += "\n" + self.leaf.render("the deepest failure below it")
         return text

@@ -15,6 +15,7 @@ from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Literal, Program
 from posplan.compiler.terms import Struct, Term, Var, indicator, slots_of
 from posplan.dsl.parser import parse_goal
+from posplan.planner.budget import BudgetSpent, spent
 from posplan.planner.engine import Engine
 from posplan.planner.records import (
     ChartEntry,
@@ -79,6 +80,8 @@ class SearchState:
         self.deepest: Failure | None = None
         self.deepest_leaf: Failure | None = None
         self.last_reason: str | None = None
+        #: The physical cause of the latest failure that had one (see :meth:`fail`).
+        self.last_cause: str | None = None
         self.bindings_of: list[tuple[str, Any]] = []
         self.task_names: tuple[str, ...] = ()
         # id of a rule variable -> (the variable, its name in the rule); the variable is
@@ -133,15 +136,36 @@ class SearchState:
         self._node_log.append(goal.parent)
         return node
 
-    def fail(self, goal: Goal, reason: str, alternatives=None, group: str | None = None) -> None:
+    def fail(
+        self,
+        goal: Goal,
+        reason: str,
+        alternatives=None,
+        group: str | None = None,
+        cause: str | None = None,
+    ) -> None:
         """Record a failure. A goal that had alternatives (rules, the world, a solver's
         candidates) is a decision; a query, ordering or action is a leaf. The deepest
-        failed decision, and the deepest leaf below it, explain a failed plan.
+        failed decision, and the deepest leaf below it, explain a failed plan. ``cause`` is
+        the physical cause in plain words, when the world said one.
         """
+        if cause is None and self.last_cause is not None:
+            # A failure whose reason passes on one that had a physical cause has that cause.
+            said = [reason, *(why for _, why in alternatives or ())]
+            cause = self.last_cause if any(self.last_cause in t for t in said) else None
+        self.last_cause = cause or self.last_cause
         self.last_reason = reason
         self.backtracks += 1
-        failure = Failure(goal.depth, self.goal_text(goal), reason, goal.origin,
-                          list(alternatives or ()), group, self.context(goal))  # fmt: skip
+        failure = Failure(
+            goal.depth,
+            self.goal_text(goal),
+            reason,
+            goal.origin,
+            list(alternatives or ()),
+            group,
+            self.context(goal),
+            cause=cause,
+        )
         # "Deepest" in the search: the branch that got furthest (the most goals met on the
         # way to it), then the deepest in the goal tree; a later failure wins a tie.
         failure.progress = (-self.goals_left(), goal.depth)
@@ -206,9 +230,8 @@ class SearchState:
         if self.steps % 64 == 0 and time.perf_counter() > self.deadline:
             raise self.budget_error("seconds", self.budgets.seconds, goal)
 
-    def budget_error(self, kind: str, limit: float, goal: Goal) -> PlanningError:
-        unit = {"steps": "steps", "depth": "levels of the goal tree", "seconds": "s"}[kind]
-        return self.error(goal, f"the planning {kind} budget ({limit:g} {unit}) ran out")
+    def budget_error(self, kind: str, limit: float, goal: Goal) -> BudgetSpent:
+        return spent(self, kind, limit, goal)
 
     def error(self, goal: Goal, message: str) -> PlanningError:
         """A planning error naming the goal and the rules above it, innermost first."""

@@ -39,6 +39,13 @@ class RelationError(PosplanError):
     """A spatial relation asked with an argument it cannot use."""
 
 
+class NoValue(RelationError):
+    """A function of the prelude has no value for these arguments (``direction-of`` two
+    equal points, ``parallel`` with a zero vector): the relation asked with it has no answer
+    rather than an error (the relations catch it where they are registered).
+    """
+
+
 class Param:
     """Which argument of which relation is being read: for messages."""
 
@@ -51,6 +58,10 @@ class Param:
             f"`{self.relation}`: argument {self.index} ({self.name}) must be {expected}, "
             f"not {got}{hint}"
         )
+
+    def no_value(self, why: str) -> NoValue:
+        """The function has no value: ``why`` says what is degenerate."""
+        return NoValue(f"`{self.relation}` has no value: {why}")
 
 
 def is_unbound(term: Term) -> bool:

@@ -8,6 +8,10 @@ terms, read like a relation's (:mod:`posplan.world.arguments`), and returns a nu
 the relations evaluate them where a position or vector is expected
 (``?within-view-of(ground-of(block), ag.eyes)``), and :mod:`posplan.world.relations`
 registers each as a ``function`` plug-in that a solver can call.
+
+A function is total: where its value is undefined (``direction-of`` two equal points) it
+raises :class:`~posplan.world.arguments.NoValue`, which a relation answers as "no answer"
+(:mod:`posplan.world.relations`), never an internal error.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import numpy as np
 
 from posplan.body import BodyError
 from posplan.compiler.terms import Term
+from posplan.planner.writer import pretty
 from posplan.world.arguments import FUNCTIONS, Param, part_name, position, vector
 
 if TYPE_CHECKING:
@@ -45,13 +50,18 @@ def ground_of(env: Environment, thing: Term) -> np.ndarray:
 
 
 def direction_of(env: Environment, start: Term, end: Term) -> np.ndarray:
-    """The unit direction from ``start`` to ``end`` (3,); two equal points have none."""
+    """The unit direction from ``start`` to ``end`` (3,). Two equal points (within 1e-9 m:
+    a goal straight over the pelvis, both projected to the ground) have none: a
+    :class:`~posplan.world.arguments.NoValue`, so the relation asked with it has no answer.
+    """
     a = position(env, Param("direction-of", "From", 1), start)
     b = position(env, Param("direction-of", "To", 2), end)
     d = b - a
     norm = float(np.linalg.norm(d))
-    if norm < 1e-12:
-        raise Param("direction-of", "To", 2).error("a point other than From", end)
+    if not norm > 1e-9:  # also catches a NaN
+        raise Param("direction-of", "To", 2).no_value(
+            f"{pretty(end)} is where {pretty(start)} is, so there is no direction between them"
+        )
     return d / norm
 
 
@@ -72,10 +82,9 @@ def parallel(env: Environment, a: Term, b: Term) -> float:
     u = vector(env, Param("parallel", "A", 1), a)
     v = vector(env, Param("parallel", "B", 2), b)
     nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
-    if nu < 1e-12 or nv < 1e-12:
-        raise Param("parallel", "A" if nu < 1e-12 else "B", 1 if nu < 1e-12 else 2).error(
-            "a non-zero direction", a if nu < 1e-12 else b
-        )
+    if not (nu > 1e-12 and nv > 1e-12):
+        zero = a if not nu > 1e-12 else b
+        raise Param("parallel", "A", 1).no_value(f"{pretty(zero)} is a zero vector")
     return float(np.clip(np.dot(u, v) / (nu * nv), -1.0, 1.0))
 
 

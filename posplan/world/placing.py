@@ -36,6 +36,7 @@ import numpy as np
 from posplan.compiler.terms import Struct, Term, Var
 from posplan.world import reach
 from posplan.world.arguments import (
+    NoValue,
     Param,
     RelationError,
     agent,
@@ -348,9 +349,11 @@ def _direction(env: Environment, p: Param, term: Term) -> np.ndarray | None:
     """
     try:
         d = vector(env, p, term)
+    except NoValue:
+        return None  # direction-of two equal points: no direction at all
     except RelationError:
         d = position(env, p, term) - env.pose.point("pelvis")
-    if np.hypot(d[0], d[1]) < 1e-9:
+    if not np.hypot(d[0], d[1]) >= 1e-9:
         return None
     return d
 

@@ -108,12 +108,19 @@ def horizontal_reach(
 TIPTOE = 0.08
 
 
-def vertical_shortfall(body: Body, hand: str, goal: np.ndarray) -> float:
-    """How far [m] ``goal`` lies above the highest point ``hand`` reaches, the arm raised
-    straight up from the standing shoulder on tiptoe (negative: that far below it).
+def highest_reach(body: Body, hand: str) -> float:
+    """The height [m] of the highest point ``hand`` reaches: the arm raised straight up
+    from the standing shoulder, on tiptoe (:data:`TIPTOE`).
     """
     shoulder = neutral_point(body, f"{side_of(hand)}_shoulder")
-    return float(goal[2] - (shoulder[2] + arm_length(body, hand) + TIPTOE))
+    return float(shoulder[2] + arm_length(body, hand) + TIPTOE)
+
+
+def vertical_shortfall(body: Body, hand: str, goal: np.ndarray) -> float:
+    """How far [m] ``goal`` lies above the highest point ``hand`` reaches
+    (:func:`highest_reach`; negative: that far below it).
+    """
+    return float(goal[2] - highest_reach(body, hand))
 
 
 def ground_distance(a: np.ndarray, b: np.ndarray) -> float:

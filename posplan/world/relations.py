@@ -18,16 +18,16 @@ from typing import Any
 
 import numpy as np
 
-from posplan.compiler.terms import PART, Struct, Term, Var, make_list
+from posplan.compiler.terms import Term, Var, make_list
 from posplan.plugins import PluginSpec, plugins, register_plugin
 from posplan.world import reach
 from posplan.world.arguments import (
+    NoValue,
     Param,
     agent,
     as_term,
     objects,
     parts,
-    points_of,
     position,
     scene_object,
 )
@@ -35,7 +35,7 @@ from posplan.world.environment import Environment, environment_of
 from posplan.world.functions import FUNCTIONS
 from posplan.world.placing import own_parts, position_of, turn_angle
 from posplan.world.planned import planned_sight
-from posplan.world.vertical import on_top, under_object
+from posplan.world.positional import in_front_of, left_of, on_top_of, right_of, under
 from posplan.world.visibility import in_view_cone
 
 #: Half-angle of the view cone about the view vector [deg]: the horizontal angle up to which
@@ -81,6 +81,35 @@ def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
     return [(goal, bound) for _, bound in views if sees(env, target, ignore, sight)]
 
 
+def why_not_within_view_of(world: Any, goal: Term, viewer: Term) -> str | None:
+    """Why ``within-view-of`` does not hold, in plain words: what hides the position, or how
+    far it lies from the line of sight (and above the eyes' level, for a goal overhead).
+    """
+    env = environment_of(world, "within-view-of")
+    target, _ = _target(env, Param("within-view-of", "Position", 1), goal)
+    eye, view = planned_sight(world, env)
+    thing = describe(env, goal, target)
+    to = target - eye
+    if not float(np.linalg.norm(to)) > 1e-9:
+        return None
+    if in_view_cone(eye, view, target, VIEW_HALF_ANGLE_DEG):
+        hidden = env.sight.blocking(eye, target, own_parts(env, goal, target), first=True)
+        return f"the {hidden[0].replace('.', ' ')} hides {thing} from the eyes" if hidden else None
+    off = _degrees(view, to)
+    up = float(np.degrees(np.arctan2(to[2], np.hypot(to[0], to[1]))))
+    over = f", {up:.1f}° above the eyes' level" if up > VIEW_HALF_ANGLE_DEG else ""
+    return (
+        f"{thing} is {off:.1f}° from the line of sight{over}, outside the view cone "
+        f"({VIEW_HALF_ANGLE_DEG:.1f}° about it)"
+    )
+
+
+def _degrees(u: np.ndarray, v: np.ndarray) -> float:
+    """The angle between two vectors [deg]."""
+    c = float(np.dot(u, v) / (np.linalg.norm(u) * np.linalg.norm(v)))
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
 def within_horizontal_reach(world: Any, goal: Term, part: Term) -> Answers:
     """``within-horizontal-reach(Position, Part)``: the ground distance from the shoulder
     (the head: the pelvis) to the position is at most the arm's length (the upper body's),
@@ -97,14 +126,72 @@ def within_horizontal_reach(world: Any, goal: Term, part: Term) -> Answers:
 def within_vertical_reach(world: Any, goal: Term, part: Term) -> Answers:
     """``within-vertical-reach(Position, Hand)``: the position is no higher than the hand
     reaches, the arm raised straight up from the standing shoulder on tiptoe
-    (:func:`posplan.world.reach.vertical_shortfall`): wherever the body stands, a goal above
-    that is out of reach.
+    (:func:`posplan.world.reach.vertical_shortfall`), and not below the floor: wherever the
+    body stands, a goal above that (or under the floor) is out of reach.
     """
     env = environment_of(world, "within-vertical-reach")
     target = position(env, Param("within-vertical-reach", "Position", 1), goal)
     found = parts(env, Param("within-vertical-reach", "Part", 2), part, reach.HANDS)
-    return [(goal, bound) for name, bound in found
-            if reach.vertical_shortfall(env.body, name, target) <= TOL]  # fmt: skip
+    above_floor = target[2] >= -TOL
+    return [
+        (goal, bound)
+        for name, bound in found
+        if above_floor and reach.vertical_shortfall(env.body, name, target) <= TOL
+    ]
+
+
+def why_not_within_vertical_reach(world: Any, goal: Term, part: Term) -> str | None:
+    """Why ``within-vertical-reach`` does not hold, in plain words, with the shortfall."""
+    env = environment_of(world, "within-vertical-reach")
+    target = position(env, Param("within-vertical-reach", "Position", 1), goal)
+    found = parts(env, Param("within-vertical-reach", "Part", 2), part, reach.HANDS)
+    thing = describe(env, goal, target)
+    if target[2] < -TOL:
+        return f"{thing} at {target[2]:.3f} m is below the floor, where no hand reaches"
+    for name, _ in found:
+        top = reach.highest_reach(env.body, name)
+        if target[2] > top + TOL:
+            return (
+                f"{thing} at {target[2]:.3f} m is above the {_words(name)}'s highest reach, "
+                f"{top:.3f} m on tiptoe ({target[2] - top:.3f} m short)"
+            )
+    return None
+
+
+def movable(world: Any, obj: Term) -> Answers:
+    """``movable(Object)``: the object may be picked up or pushed (a task file's
+    ``movable = true``); every movable object when ``Object`` is unbound.
+    """
+    env = environment_of(world, "movable")
+    found = objects(env, Param("movable", "Object", 1), obj)
+    return [(bound,) for o, bound in found if getattr(o, "movable", True)]
+
+
+def why_not_movable(world: Any, obj: Term) -> str | None:
+    """Why ``movable`` does not hold: the object is fixed."""
+    env = environment_of(world, "movable")
+    found = objects(env, Param("movable", "Object", 1), obj)
+    fixed = [o.name for o, _ in found if not getattr(o, "movable", True)]
+    if len(fixed) != 1 or isinstance(obj, Var):
+        return None
+    return f"the {fixed[0]} is not movable (its task file entry says movable = false)"
+
+
+def describe(env: Environment, term: Term, target: np.ndarray) -> str:
+    """A position as a sentence names it: the object it is the goal position of (the
+    ``term`` itself, or the object whose centre it is), else the point, rounded to the mm.
+    """
+    if isinstance(term, str) and env.object_named(term) is not None:
+        return f"the {term}"
+    for o in env.scene.objects:
+        if np.allclose(o.centre, target, atol=1e-9):
+            return f"the {o.name}"
+    return "the position [" + ", ".join(f"{v:.3f}" for v in np.asarray(target) + 0.0) + "]"
+
+
+def _words(part: str) -> str:
+    """A part's name as words: ``right_hand`` is the right hand."""
+    return part.replace("_", " ")
 
 
 def within_comfortable_reach(world: Any, goal: Term, part: Term) -> Answers:
@@ -160,120 +247,11 @@ def distance_to_walk(world: Any, who: Term, goal: Term, out: Term) -> Answers:
     return [(name, goal, reach.walking_distance(env.body, env.pose, target))]
 
 
-# --- where things are --------------------------------------------------------------------
-
-
-def under(world: Any, thing: Term, above: Term) -> Answers:
-    """``under(Thing, Above)``: the thing lies below a part of ``Above`` over it and not
-    inside it (:func:`posplan.world.vertical.under_object`); an object by the centre of its
-    top face. An unbound ``Thing`` or ``Above`` is answered with every object that fits.
-    """
-    env = environment_of(world, "under")
-    return [
-        (t, bound)
-        for t, point, name in _things(env, Param("under", "Thing", 1), thing, top=True)
-        for obj, bound in objects(env, Param("under", "Above", 2), above)
-        if obj.name != name and under_object(point, obj)
-    ]
-
-
-def on_top_of(world: Any, thing: Term, below: Term) -> Answers:
-    """``on-top-of(Thing, Below)``: the thing rests on an upper face of ``Below``
-    (:func:`posplan.world.vertical.on_top`); an object by the centre of its bottom face. An
-    unbound ``Thing`` or ``Below`` is answered with every object that fits.
-    """
-    env = environment_of(world, "on-top-of")
-    return [
-        (t, bound)
-        for t, point, name in _things(env, Param("on-top-of", "Thing", 1), thing, top=False)
-        for obj, bound in objects(env, Param("on-top-of", "Below", 2), below)
-        if obj.name != name and on_top(point, obj)
-    ]
-
-
-def _side_relation(side: str) -> Callable[[Any, Term, Term], Answers]:
-    relation = {"front": "in-front-of", "left": "left-of", "right": "right-of"}[side]
-
-    def holds(world: Any, thing: Term, reference: Term) -> Answers:
-        env = environment_of(world, relation)
-        normal, offset, ref_name = _side_plane(env, Param(relation, "Reference", 2),
-                                               reference, side)  # fmt: skip
-        p = Param(relation, "Thing", 1)
-        names = [o.name for o in env.scene.objects] if isinstance(thing, Var) else [thing]
-        out = []
-        for t in names:
-            pts, name = points_of(env, p, t)
-            if (name is None or name != ref_name) and float(np.min(pts @ normal)) > offset + TOL:
-                out.append((t, reference))
-        return out
-
-    holds.__name__ = relation.replace("-", "_")
-    holds.__doc__ = (
-        f"``{relation}(Thing, Reference)``: all of the thing lies strictly beyond the "
-        f"reference's {side} plane. For the agent (or one of its parts) the plane passes "
-        "through the pelvis (the part) across the body's forward axis (or along it, for left "
-        "and right); for an object it is seen from the agent: in front means nearer to the "
-        "agent than all of the object, left and right are the agent's as it looks at the "
-        "object's centre. An unbound Thing is answered with every object that is."
-    )
-    return holds
-
-
-def _side_plane(env: Environment, p: Param, reference: Term, side: str):
-    """The plane (unit normal, offset [m], object name) beyond which a thing is on ``side``
-    of ``reference``: ``x · normal > offset``.
-    """
-    is_agent = reference == env.agent
-    is_part = isinstance(reference, Struct) and reference.name == PART
-    if is_agent or is_part:
-        origin = position(env, p, reference)
-        forward = reach.forward_axis(env.pose)
-        ref_name = None
-        ref_points = origin[None, :]
-    else:
-        obj = scene_object(env, p, reference)
-        ref_points = np.vstack([part.world_mesh.vertices for part in obj.parts])
-        forward = obj.centre - env.pose.point("pelvis")
-        forward[2] = 0.0
-        norm = float(np.linalg.norm(forward))
-        forward = forward / norm if norm > 1e-9 else reach.forward_axis(env.pose)
-        forward = -forward  # the object's front faces the agent
-        ref_name = obj.name
-    left = np.cross([0.0, 0.0, 1.0], forward)
-    if not (is_agent or is_part):
-        left = -left  # the agent's left as it faces the object
-    normal = {"front": forward, "left": left, "right": -left}[side]
-    return normal, float(np.max(ref_points @ normal)), ref_name
-
-
-in_front_of = _side_relation("front")
-left_of = _side_relation("left")
-right_of = _side_relation("right")
-
-
 def _target(env: Environment, p: Param, term: Term) -> tuple[np.ndarray, str | None]:
     """A position argument and, when it names an object, that object's name."""
     if isinstance(term, str) and term != env.agent:
         return scene_object(env, p, term).centre, term
     return position(env, p, term), None
-
-
-def _things(env: Environment, p: Param, term: Term, top: bool):
-    """(thing, reference point, object name or None) for a thing argument, or for every
-    object when it is unbound: an object's point is the centre of its top (or bottom) face.
-    """
-    if isinstance(term, Var):
-        return [_thing(env, p, o.name, top) for o in env.scene.objects]
-    return [_thing(env, p, term, top)]
-
-
-def _thing(env: Environment, p: Param, term: Term, top: bool):
-    if isinstance(term, str) and term != env.agent:
-        obj = scene_object(env, p, term)
-        c = obj.centre.copy()
-        c[2] = obj.bounds[1][2] if top else obj.bounds[0][2]
-        return term, c, obj.name
-    return term, position(env, p, term), None
 
 
 # --- registration ------------------------------------------------------------------------
@@ -296,6 +274,7 @@ _RELATIONS: tuple[tuple[str, tuple[tuple[str, str | None], ...], Callable[..., A
     ("within-horizontal-reach", (("Position", _P), ("Part", _PART)), within_horizontal_reach),
     ("within-comfortable-reach", (("Position", _P), ("Part", _PART)), within_comfortable_reach),
     ("within-vertical-reach", (("Position", _P), ("Part", _PART)), within_vertical_reach),
+    ("movable", (("Object", _O),), movable),
     ("position-of", (("-Position", _P), ("Part", _PART), ("Condition", _T)), position_of),
     ("goal-position-of", (("Object", _O), ("-Position", _P)), goal_position_of),
     ("preferred-hand", (("Agent", _A), ("Position", _P), ("-Hand", _PART)), preferred_hand),
@@ -320,9 +299,49 @@ _FUNCTION_PARAMS: dict[str, tuple[tuple[str, str | None], ...]] = {
     "distance": (("A", _P), ("B", _P)),
 }
 
+#: The relations that can say why they do not hold (for explanations, paper §3.1: "the
+#: failure is reported").
+_WHY_NOT: dict[str, Callable[..., str | None]] = {
+    "within-view-of": why_not_within_view_of,
+    "within-vertical-reach": why_not_within_vertical_reach,
+    "movable": why_not_movable,
+}
+
+
+class WorldRelation:
+    """A relation's implementation as the planner calls it: total (a function of the
+    prelude without a value, :class:`~posplan.world.arguments.NoValue`, is no answer), with
+    ``why_not(world, *args)``, the reason in plain words it does not hold, or None.
+    """
+
+    def __init__(self, fn: Callable[..., Answers], why_not: Callable[..., str | None] | None):
+        self.fn, self._why_not = fn, why_not
+        self.__name__, self.__doc__ = fn.__name__, fn.__doc__
+
+    def __call__(self, world: Any, *args: Term) -> Answers:
+        try:
+            return self.fn(world, *args)
+        except NoValue:
+            return []
+
+    def why_not(self, world: Any, *args: Term) -> str | None:
+        if self._why_not is None:
+            return None
+        try:
+            return self._why_not(world, *args)
+        except NoValue:
+            return None
+
+
 #: Every plug-in of this module: the relations, then the functions.
 SPECS: tuple[PluginSpec, ...] = tuple(
-    PluginSpec("relation", name, params, fn, (fn.__doc__ or "").strip().split("\n")[0])
+    PluginSpec(
+        "relation",
+        name,
+        params,
+        WorldRelation(fn, _WHY_NOT.get(name)),
+        (fn.__doc__ or "").strip().split("\n")[0],
+    )
     for name, params, fn in _RELATIONS
 ) + tuple(
     PluginSpec("function", name, params, _function_plugin(name, FUNCTIONS[name]),

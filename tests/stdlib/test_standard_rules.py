@@ -126,6 +126,7 @@ def make_world(occluded=(), angle=0.2, comfortable=False, extra="") -> World:
         "distance-to-walk/3": relation("distance-to-walk", 3, lambda w, a, p, _d: [(a, p, 0.4)]),
         "turn-angle/3": relation("turn-angle", 3, lambda w, a, d, _x: [(a, d, angle)]),
         "within-vertical-reach/2": relation("within-vertical-reach", 2, lambda w, p, h: True),
+        "movable/1": relation("movable", 1, lambda w, o: o != "table"),
     }
     if comfortable:  # the goal is within comfortable reach as the agent stands
         relations["within-comfortable-reach/2"] = relation(

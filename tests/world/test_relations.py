@@ -20,7 +20,7 @@ from posplan.planner.plan import PlanFailed, Planner
 from posplan.planner.world import World
 from posplan.plugins import plugins
 from posplan.world import reach
-from posplan.world.arguments import RelationError
+from posplan.world.arguments import NoValue, RelationError
 from posplan.world.environment import Environment, NoSceneError
 from posplan.world.scene import Scene, SceneObject, box, paper_table_scene
 from posplan.world.taskfile import load_task
@@ -250,8 +250,74 @@ def test_the_functions_of_rule_1(rel):
     assert "RightForeArm.flexion" in chain and not any(c.startswith("torso") for c in chain)
     # A function term where a position is expected is evaluated.
     assert holds(rel.under(w, Struct("ground-of", ("block",)), "table"))
-    with pytest.raises(RelationError, match=r"`direction-of`: argument 2 \(To\) must be a point"):
+    with pytest.raises(NoValue, match=r"`direction-of` has no value: \[1, 1, 0\] is where"):
         specs["direction-of"](w, pos(1, 1, 0), pos(1, 1, 0))
+
+
+# --- degenerate geometry and the reasons a relation gives --------------------------------
+
+
+def implementation(rel, name: str):
+    return next(s.implementation for s in rel.SPECS if s.name == name and s.kind == "relation")
+
+
+def test_a_direction_between_equal_points_is_no_answer_not_an_error(rel):
+    # A goal straight over the pelvis: its ground point is the pelvis's, so there is no
+    # direction to turn to (the rules' facing and turning both ask turn-angle with it).
+    w = world(at=(0.0, 0.0))
+    overhead = Struct("direction-of", (Struct("ground-of", (part("pelvis"),)),
+                                       Struct("ground-of", (pos(0.0, 0.0, 2.0),))))  # fmt: skip
+    assert implementation(rel, "turn-angle")(w, "ag", overhead, Var(0)) == []
+    facing = Struct("facing", ("ag", overhead))
+    assert implementation(rel, "position-of")(w, Var(0), part("left_foot"), facing) == []
+    zero = Struct("parallel", (pos(0.0, 0.0, 0.0), pos(1.0, 0.0, 0.0)))
+    with pytest.raises(NoValue, match="zero vector"):
+        rel.FUNCTIONS["parallel"](w.environment, *zero.args)
+
+
+def test_vertical_reach_says_how_far_above_the_highest_reach_a_goal_is(rel):
+    w = world()
+    vertical = implementation(rel, "within-vertical-reach")
+    top = reach.highest_reach(BODY, "right_hand")
+    assert 2.0 < top < 2.3  # a median man, the arm straight up, on tiptoe
+    assert holds(vertical(w, pos(0.5, 0.0, top - 0.01), part("right_hand")))
+    assert vertical(w, pos(0.5, 0.0, 3.0), part("right_hand")) == []
+    why = vertical.why_not(w, pos(0.5, 0.0, 3.0), part("right_hand"))
+    assert why == (f"the position [0.500, 0.000, 3.000] at 3.000 m is above the right hand's "
+                   f"highest reach, {top:.3f} m on tiptoe ({3.0 - top:.3f} m short)")  # fmt: skip
+    # Below the floor no hand reaches either; an object is named by its goal position.
+    assert vertical(w, pos(0.5, 0.0, -0.2), part("right_hand")) == []
+    assert "is below the floor" in vertical.why_not(w, pos(0.5, 0.0, -0.2), part("right_hand"))
+    block = w.environment.object_named("block").centre
+    assert vertical.why_not(w, "block", part("right_hand")) is None  # it is within reach
+    assert vertical.why_not(w, pos(*block), part("right_hand")) is None
+
+
+def test_movable_answers_the_objects_that_may_be_picked_up(rel):
+    table = paper_table_scene().objects[0]
+    block = SceneObject("block", paper_table_scene().objects[1].parts, movable=True)
+    w = world(Scene((table, block)))
+    movable = implementation(rel, "movable")
+    assert movable(w, "block") == [("block",)] and movable(w, "table") == []
+    assert movable(w, Var(0)) == [("block",)]
+    assert movable.why_not(w, "table") == (
+        "the table is not movable (its task file entry says movable = false)"
+    )
+    assert movable.why_not(w, "block") is None
+
+
+def test_view_says_what_hides_a_position_or_how_far_off_the_line_of_sight_it_is(rel):
+    w = world()  # the paper's table: its top hides what is under it from standing eyes
+    view = implementation(rel, "within-view-of")
+    under_top = pos(1.0, 0.1, 0.5)
+    assert view(w, under_top, part("eyes")) == []
+    assert view.why_not(w, under_top, part("eyes")) == (
+        "the table top hides the position [1.000, 0.100, 0.500] from the eyes"
+    )
+    # The block on the floor lies just below the standing view cone.
+    assert view.why_not(w, "block", part("eyes")).startswith("the block is 60.3° from the line")
+    behind = view.why_not(w, pos(-2.0, 0.0, 1.6), part("eyes"))
+    assert behind.startswith("the position [-2.000, 0.000, 1.600] is 178.8° from the line of")
 
 
 # --- the planner asks -----------------------------------------------------------------------
