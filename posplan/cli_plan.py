@@ -269,6 +269,6 @@ def summary(plan: TaskPlan, out: Path) -> str:
     lines.append("key postures:")
     for i, k in enumerate(plan.keyframes):
         lines.append(f"  keyframe-{i}.png  t = {k.time:.1f} s  {k.label}")
-    lines.append(f"wrote {out}/: plan.json, chart.png, chart.svg, "
-                 f"{len(plan.keyframes)} key postures")  # fmt: skip
+    n = len(plan.keyframes)
+    lines.append(f"wrote {out}/: plan.json, chart.png, chart.svg, {n} key posture{'s' * (n != 1)}")
     return "\n".join(lines)

@@ -268,3 +268,20 @@ def test_rules_outside_the_tasks_folder_need_path(tmp_path, capsys, command):
     assert f"pass its folder with --path {tmp_path / 'lib'}" in stderr
     expected = 0 if command == "scene" else 1  # the box is out of reach: no plan
     assert main([*argv, "--path", str(tmp_path / "lib")]) == expected
+
+
+def test_looking_at_what_is_in_view_is_a_plan_with_no_motions(tmp_path, capsys):
+    # The parcel is 1 m ahead on the floor, in the view cone from standing: nothing to do.
+    task = tmp_path / "look.toml"
+    task.write_text(
+        FLOOR.read_text().replace('"pick-up(agent, parcel)"', '"look-at(agent, parcel)"')
+    )
+    out = tmp_path / "p"
+    assert main(["plan", str(task), "--out", str(out), "--quiet"]) == 0
+    stdout, _ = capsys.readouterr()
+    assert stdout.startswith("plan for look-at(agent, parcel) (")
+    assert "motions:\n  none: the goal holds already\n" in stdout
+    assert stdout.rstrip().endswith("1 key posture")
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["status"] == "success" and doc["motions"] == []
+    assert NO_MOTION in (out / "chart.svg").read_text()
