@@ -165,10 +165,20 @@ def _parts(t: Struct, top: bool, pretty: bool) -> list[object]:
 
 
 def _pretty_float(x: float) -> str:
-    """A float for reports: whole seconds as ``2``, others as Python writes them."""
-    if x - x == 0 and x == int(x) and abs(x) < 1e15:
-        return f"{x:g}"
-    return repr(x) if x - x == 0 else float_text(x)
+    """A float for a person to read: rounded to the thousandth (a millimetre of a length in
+    metres, a milliradian of an angle, finer than the tenth of a degree), trailing zeros
+    dropped (``2``, ``0.702``, ``-0.05``), never ``-0``. Float noise (below 1e-6) is 0; a
+    smaller constant that rounds to 0 keeps two significant digits (``0.0002``) so a
+    tolerance stays visible; beyond a million, six significant digits.
+    """
+    if x - x != 0:  # inf or NaN: as Prolog writes them
+        return float_text(x)
+    if abs(x) >= 1e6:
+        return f"{x:.6g}"
+    rounded = round(x, 3)
+    if rounded == 0:
+        return "0" if abs(x) < 1e-6 else f"{x:.2g}"
+    return f"{rounded:.3f}".rstrip("0").rstrip(".")
 
 
 def int_text(n: int) -> str:
@@ -217,7 +227,9 @@ def _rules_atom(name: str) -> str:
 
 def pretty(t: Term, max_chars: int | None = None) -> str:
     """``t`` as posplan's own notation writes it, for reports: operators infix, part
-    paths dotted (``ag.right_hand``), time points ``t3``, hyphenated atoms bare.
+    paths dotted (``ag.right_hand``), time points ``t3``, hyphenated atoms bare, floats
+    rounded to the thousandth (:func:`_pretty_float`). Exact answers (``posplan query``)
+    are written by :func:`term_text` instead.
     """
     out: list[str] = []
     _write(t, out, pretty=True)
