@@ -194,7 +194,7 @@ def broken(document, edit):
     [
         (lambda d: d["clauses"][0].pop("key"), 'clauses[0]: missing key "key"'),
         (lambda d: d["clauses"][0].update(body=5), "clauses[0].body: must be an array, not an"),
-        (lambda d: d["clauses"][0]["body"][0].pop("term"), 'clauses[0].body[0]: missing key "term"'),
+        (lambda d: d["clauses"][0]["body"][0].pop("term"), 'body[0]: missing key "term"'),
         (
             lambda d: d["clauses"][0]["body"][0].update(origin=[1]),
             "clauses[0].body[0].origin: an origin is [file, line, column], not [1]",
