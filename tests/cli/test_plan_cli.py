@@ -109,8 +109,9 @@ def test_explain_prints_the_goal_tree_or_the_failure(capsys):
     assert "bend_at_pelvis" in stdout and "within-comfortable-reach" in stdout
     assert main(["explain", str(OUT_OF_REACH), "--quiet"]) == 1
     stdout, _ = capsys.readouterr()
-    assert stdout.startswith("no plan: the deepest failing goal:")
-    assert "reach_hand: failed: ?within-vertical-reach(" in stdout
+    assert stdout.startswith("no plan: ")
+    assert "the deepest failing goal: " in stdout
+    assert "failed: ?within-vertical-reach([1.5, 0, 2.45], agent.right_hand)" in stdout
 
 
 @pytest.mark.slow
