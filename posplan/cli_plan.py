@@ -225,8 +225,10 @@ def write_plan(
 
     tell = progress or (lambda _line: None)
     record = plan.result if plan.ok else plan.explanation
-    doc = plan_document(record, plan.task, [k.to_json() for k in plan.keyframes],
-                        program=plan.program, stats=plan.stats(), run=run)  # fmt: skip
+    postures = [k.to_json() for k in plan.keyframes]
+    doc = plan_document(
+        record, plan.task, postures, program=plan.program, stats=plan.stats(), run=run
+    )
     names = output_names(plan)
     folder = OutputFolder(out)
     folder.check(names)  # everything checked before anything changes
@@ -236,8 +238,10 @@ def write_plan(
             (staging / "plan.json").write_text(text, encoding="utf-8")
             if plan.ok:
                 tell(f"writing the chart and {len(plan.keyframes)} key postures into {out}")
-                draw_chart(plan.result.chart, staging / "chart.png", staging / "chart.svg",
-                           title=plan.task.goal, part_of=part_of_program(plan.program))  # fmt: skip
+                part_of = part_of_program(plan.program)
+                chart = plan.result.chart
+                png, svg = staging / "chart.png", staging / "chart.svg"
+                draw_chart(chart, png, svg, title=plan.task.goal, part_of=part_of)
                 for i, frame in enumerate(plan.keyframes):
                     tell(f"writing keyframe-{i}.png")
                     draw_scene(plan.task, frame.pose, staging / f"keyframe-{i}.png")

@@ -133,8 +133,8 @@ def scene_text(summary: dict[str, Any]) -> str:
         label = o["name"] + (" (movable)" if o["movable"] else "")
         for k, p in enumerate(o["parts"]):
             lo, hi = p["bounds"]
-            rows.append((label if k == 0 else "", p["name"], p["shape"],
-                         *(f"{_mm(lo[i]):>6} .. {_mm(hi[i]):>6}" for i in range(3))))  # fmt: skip
+            spans = (f"{_mm(lo[i]):>6} .. {_mm(hi[i]):>6}" for i in range(3))
+            rows.append((label if k == 0 else "", p["name"], p["shape"], *spans))
     widths = [max(len(row[c]) for row in rows) for c in range(6)]
     for row in rows:
         cells = (f"{cell:<{widths[c]}}" for c, cell in enumerate(row))

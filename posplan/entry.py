@@ -76,5 +76,6 @@ def _ignore_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
+
 if __name__ == "__main__":
     sys.exit(main())

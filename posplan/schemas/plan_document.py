@@ -123,8 +123,8 @@ def _run(run: Mapping[str, Any] | None) -> dict[str, Any]:
     run = dict(run or {})
     solver, seed = run.pop("solver", None), run.pop("seed", None)
     if run:
-        raise PlanDocumentError(f"plan.json: run.{next(iter(run))}: not a field of `run` "
-                                "(solver, seed)")  # fmt: skip
+        extra = next(iter(run))
+        raise PlanDocumentError(f"plan.json: run.{extra}: not a field of `run` (solver, seed)")
     if solver is not None and not isinstance(solver, str):
         raise PlanDocumentError(f"plan.json: run.solver: expected a name, got {solver!r}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
