@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from posplan.errors import Diagnostic, PosplanError
+from posplan.errors import Diagnostic, PosplanError, escape_controls
 
 if TYPE_CHECKING:
     import trimesh
@@ -69,7 +69,8 @@ class TaskError(PosplanError):
             d = Diagnostic("error", "toml-syntax", self.message, self.path, self.line,
                            self.column or 1, 1, self.source_line, self.hint)  # fmt: skip
             return d.render()
-        return f"error: {self}" + (f"\n      = help: {self.hint}" if self.hint else "")
+        text = f"error: {self}" + (f"\n      = help: {self.hint}" if self.hint else "")
+        return escape_controls(text)  # the file's own text may hold terminal escapes
 
 
 # -- the agent's footprint ----------------------------------------------------------------
