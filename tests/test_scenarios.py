@@ -167,8 +167,15 @@ def test_an_object_out_of_reach_fails_naming_the_reach_constraint():
     plan = planned("shelf/out_of_reach.toml")
     assert not plan.ok
     text = plan.explanation.render()
-    assert "?within-vertical-reach([1.5, 0, 2.4499999999999997], agent.right_hand) has no" in text
-    assert "no alternative achieves positioned-at(agent.right_hand" in text
+    # The first line says the physical cause; the goals below it what failed, rounded.
+    assert text.splitlines()[0] == (
+        "no plan: the box at 2.450 m is above the right hand's highest reach, 2.133 m on "
+        "tiptoe (0.317 m short)"
+    )
+    assert "?within-vertical-reach([1.5, 0, 2.45], agent.right_hand) has no answer" in text
+    assert "no alternative achieves picked-up(box, agent.right_hand)" in text
+    # Nothing moved: the reach is checked before the agent looks or steps.
+    assert plan.steps < 20
 
 
 def test_the_same_seed_gives_the_same_plan():
