@@ -63,7 +63,12 @@ def test_ctrl_c_at_any_moment_prints_one_line_and_exits_130(tmp_path, delay):
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     if proc.returncode == 0:
-        pytest.skip(f"the plan finished within {delay} s")
+        # On a fast machine the demo may be done before the signal: then it is whole.
+        assert {"plan.json", "chart.svg", "keyframe-0.png"} <= {
+            p.name for p in (tmp_path / "out").iterdir()
+        }
+        assert "Traceback" not in stderr
+        return
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
     assert stderr.splitlines()[-1] == "interrupted"
