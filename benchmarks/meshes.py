@@ -6,11 +6,14 @@ lower faces are k × k grids of quads with a 1 mm ripple on top (so that no two 
 coplanar and a simplifier has real work), written as an OBJ file beside a task file that
 places it 1 m in front of the agent, its top at 0.75 m. ``posplan scene`` runs on each as a
 subprocess; the benchmark records its wall time [s], its peak resident memory [MB] (the
-child's own ``ru_maxrss``), its exit code and the first line of its standard error (the
+child's ``VmHWM``, written as it exits; a child stopped at the timeout reports the kernel's
+``ru_maxrss`` instead), its exit code and the first line of its standard error (the
 message, when it refuses the file), and prints one JSON object. A run longer than
 ``--timeout`` seconds is stopped and recorded as such.
 
-Run it with ``python benchmarks/meshes.py`` (``--faces 20000`` for one size). It measures
+Run it with ``python benchmarks/meshes.py`` (``--faces 20000`` for one size; ``--raise-caps``
+to lift the caps on a mesh file's size and triangles, and so measure what reading and
+simplifying the largest mesh costs). It measures
 only: it is never part of the test run's pass or fail.
 """
 
@@ -79,15 +82,32 @@ def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
         f.write("".join(f"f {a} {b} {c}\n" for a, b, c in faces + 1))
 
 
-def run_scene(task: Path, out: Path, timeout: float) -> dict[str, object]:
+#: The child: posplan's command line, writing its peak resident memory (VmHWM [kB], its own
+#: address space only) to the file named first when it exits.
+_CHILD = """\
+import atexit, re, sys
+peak = sys.argv.pop(1)
+def record():
+    with open("/proc/self/status") as f:
+        kb = re.search(r"VmHWM:\\s+(\\d+)", f.read())[1]
+    with open(peak, "w") as f:
+        f.write(kb)
+atexit.register(record)
+from posplan.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def run_scene(task: Path, out: Path, timeout: float, env: dict[str, str]) -> dict[str, object]:
     """``posplan scene`` on ``task`` as a child process: time, peak memory, exit, message."""
     import subprocess
 
-    code = "import sys\nfrom posplan.cli import main\nsys.exit(main())"
-    cmd = [sys.executable, "-c", code, "scene", str(task), "--out", str(out)]
+    peak_file = out.parent / "peak.txt"
+    peak_file.unlink(missing_ok=True)
+    cmd = [sys.executable, "-c", _CHILD, str(peak_file), "scene", str(task), "--out", str(out)]
     start = time.perf_counter()
     with tempfile.TemporaryFile() as err:
-        child = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+        child = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=env)
         status, usage, timed_out = 0, None, False
         while True:
             pid, status, usage = os.wait4(child.pid, os.WNOHANG)
@@ -102,9 +122,12 @@ def run_scene(task: Path, out: Path, timeout: float) -> dict[str, object]:
         child.returncode = os.waitstatus_to_exitcode(status)  # so Popen does not wait again
         err.seek(0)
         lines = err.read().decode("utf-8", "replace").splitlines()
+    # The child's own high-water mark when it wrote one; else the kernel's, which also counts
+    # this process's memory at the fork (so it overstates a child smaller than its parent).
+    peak_kb = int(peak_file.read_text()) if peak_file.exists() else usage.ru_maxrss
     return {
         "seconds": round(time.perf_counter() - start, 2),
-        "peak_rss_mb": round(usage.ru_maxrss / 1024, 1),  # Linux reports kilobytes
+        "peak_rss_mb": round(peak_kb / 1024, 1),  # Linux reports kilobytes
         "exit": None if timed_out else child.returncode,
         "timed_out": timed_out,
         "message": lines[0][:300] if lines and child.returncode else None,
@@ -115,7 +138,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--faces", type=int, action="append", help="mesh sizes (repeatable)")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per run")
+    parser.add_argument(
+        "--raise-caps",
+        action="store_true",
+        help="lift the mesh file's size and triangle caps (to 1 GB, 10 million)",
+    )
     args = parser.parse_args(argv)
+    env = dict(os.environ)
+    if args.raise_caps:
+        env.update(POSPLAN_MAX_MESH_MB="1000", POSPLAN_MAX_MESH_FACES="10000000")
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -126,13 +157,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             size_mb = (folder / "top.obj").stat().st_size / 1e6
             print(f"scene on {len(tri)} faces ({size_mb:.1f} MB) ...", file=sys.stderr)
             row = {"faces": int(len(tri)), "file_mb": round(size_mb, 1)}
-            row.update(run_scene(folder / "task.toml", folder / "out", args.timeout))
+            row.update(run_scene(folder / "task.toml", folder / "out", args.timeout, env))
             results.append(row)
     doc = {
         "benchmark": "posplan scene on one mesh part",
         "python": platform.python_version(),
         "machine": platform.machine(),
         "cpus": os.cpu_count(),
+        "caps_raised": args.raise_caps,
         "runs": results,
     }
     print(json.dumps(doc, indent=1))

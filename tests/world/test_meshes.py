@@ -199,3 +199,26 @@ def test_cluster_vertices_leaves_a_small_mesh_alone():
 def test_cluster_vertices_reaches_tiny_targets(faces):
     simple, _ = cluster_vertices(trimesh.creation.icosphere(subdivisions=4), faces)
     assert len(simple.faces) <= faces
+
+
+# -- the picture ----------------------------------------------------------------------------
+
+
+def test_picture_draws_a_mesh_part_as_one_collection(tmp_path, monkeypatch):
+    from matplotlib.axes import Axes
+
+    from posplan.world.picture import draw_scene
+
+    # A rippled slab is not convex: each of its thousands of triangles is a polygon of its
+    # shadow, which the picture once added as a patch of its own.
+    mesh = grid_slab(20)
+    assert not mesh.is_convex and 2000 < len(mesh.faces) <= SIMPLIFIED_FACES
+    mesh.export(tmp_path / "crate.stl")
+    task = load_task(mesh_task(tmp_path, "crate.stl"))
+    added: list[object] = []
+    original = Axes.add_patch
+    monkeypatch.setattr(Axes, "add_patch", lambda ax, p: added.append(p) or original(ax, p))
+    draw_scene(task, task.agent.standing_pose(), tmp_path / "scene.png", dpi=40)
+    assert (tmp_path / "scene.png").stat().st_size > 0
+    # The figure's capsules and marks are patches; the mesh's triangles are not.
+    assert len(added) < 200
