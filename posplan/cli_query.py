@@ -15,6 +15,8 @@ import sys
 from pathlib import Path
 
 from posplan.compiler import check_rules
+from posplan.compiler.json_io import read_program_file
+from posplan.compiler.program import Program
 from posplan.errors import SourceError, UsageError
 from posplan.planner.deep import run_deep
 from posplan.planner.engine import Budgets, Engine
@@ -25,18 +27,42 @@ from posplan.planner.writer import answer_texts
 def add_query_command(sub: argparse._SubParsersAction) -> None:
     help_text = "enumerate the solutions of a pure Horn goal over rule files"
     p = sub.add_parser("query", help=help_text, description=help_text)
-    p.add_argument("items", nargs="+", metavar="FILE... GOAL",
-                   help=".rules (or Prolog) files, then a goal: 'app(X, Y, [1,2])'")  # fmt: skip
+    p.add_argument(
+        "items",
+        nargs="+",
+        metavar="FILE... GOAL",
+        help=".rules or Prolog files, or one compiled program (.json), then a goal: 'app(X, Y)'",
+    )
     p.add_argument("--max", type=_positive, metavar="N", help="stop after N solutions")
     p.add_argument("--json", action="store_true", help="one JSON object per solution")
-    p.add_argument("--path", action="append", default=[], metavar="DIR",
-                   help="another folder to search for imports (repeatable)")  # fmt: skip
-    p.add_argument("--max-steps", type=_positive, default=Budgets.steps, metavar="N",
-                   help=f"inference budget (default {Budgets.steps:,})")  # fmt: skip
-    p.add_argument("--max-depth", type=_positive, default=Budgets.depth, metavar="N",
-                   help=f"nesting budget (default {Budgets.depth:,})")  # fmt: skip
-    p.add_argument("--timeout", type=float, default=Budgets.seconds, metavar="S",
-                   help=f"wall-time budget in seconds (default {Budgets.seconds:g})")  # fmt: skip
+    p.add_argument(
+        "--path",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="another folder to search for imports (repeatable)",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=_positive,
+        default=Budgets.steps,
+        metavar="N",
+        help=f"inference budget (default {Budgets.steps:,})",
+    )
+    p.add_argument(
+        "--max-depth",
+        type=_positive,
+        default=Budgets.depth,
+        metavar="N",
+        help=f"nesting budget (default {Budgets.depth:,})",
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=Budgets.seconds,
+        metavar="S",
+        help=f"wall-time budget in seconds (default {Budgets.seconds:g})",
+    )
     p.set_defaults(run=cmd_query)
 
 
@@ -62,17 +88,30 @@ def cmd_query(args: argparse.Namespace) -> int:
         if not Path(name).exists():  # a folder or an unreadable file: read_source says so
             hint = " (the goal comes last)" if "(" in name or " " in name else ""
             raise UsageError(f"{name}: no such file{hint}")
-    result = check_rules(files, search_path=args.path)
+    program = _load_program(files, args.path)
+    compiled = compile_goal(program, goal)
+    budgets = Budgets(args.max_steps, args.max_depth, args.timeout)
+    return run_deep(lambda: _enumerate(Engine(program, budgets), compiled, args))
+
+
+def _load_program(files: list[str], search_path: list[str]) -> Program:
+    """The program of rule files, or of one compiled program (``posplan compile -o``),
+    which is untrusted input read field by field (DESIGN.md §5).
+    """
+    if any(Path(name).suffix == ".json" for name in files):
+        if len(files) != 1:
+            raise UsageError("a compiled program (.json) is queried alone, without rule files")
+        return read_program_file(files[0])
+    result = check_rules(files, search_path=search_path)
     if result.program is None:
         raise SourceError(result.diagnostics)
     warnings = [d for d in result.diagnostics if d.severity != "error"]
     if warnings:
-        print(f"{len(warnings)} warning(s) in the rules; `posplan check` shows them",
-              file=sys.stderr)  # fmt: skip
-    program = result.program
-    compiled = compile_goal(program, goal)
-    budgets = Budgets(args.max_steps, args.max_depth, args.timeout)
-    return run_deep(lambda: _enumerate(Engine(program, budgets), compiled, args))
+        print(
+            f"{len(warnings)} warning(s) in the rules; `posplan check` shows them",
+            file=sys.stderr,
+        )
+    return result.program
 
 
 def _enumerate(engine: Engine, compiled, args: argparse.Namespace) -> int:

@@ -216,3 +216,42 @@ def test_a_timeout_of_zero_is_rejected(write, capsys):
 def test_an_endless_timeout_is_rejected(write, capsys, value):
     code, out, err = run(capsys, write("f.rules", FACTS), "p(X)", "--timeout", value)
     assert (code, out, err) == (2, "", "error: --timeout must be a finite number of seconds\n")
+
+
+# --- a compiled program, as another planner hands it over (DESIGN.md §5) -------------------
+
+
+def test_a_compiled_program_answers_as_its_rules_do(tmp_path, capsys):
+    rules = tmp_path / "app.rules"
+    rules.write_text(APP)
+    program = tmp_path / "app.json"
+    assert main(["compile", str(rules), "-o", str(program)]) == 0
+    capsys.readouterr()
+    assert run(capsys, program, "app(X, Y, [1, 2])") == run(capsys, rules, "app(X, Y, [1, 2])")
+    code, out, _ = run(capsys, program, "app(X, Y, [1, 2])")
+    assert (code, out.splitlines()[0]) == (0, "X = [], Y = [1,2]")
+
+
+def test_a_crafted_program_is_refused_by_field_and_runs_nothing(tmp_path, capsys):
+    rules = tmp_path / "app.rules"
+    rules.write_text(APP)
+    program = tmp_path / "app.json"
+    assert main(["compile", str(rules), "-o", str(program)]) == 0
+    capsys.readouterr()
+    data = json.loads(program.read_text())
+    sentinel = tmp_path / "SENTINEL"
+    data["clauses"][1]["head"]["args"][2] = {"var": f"__import__('os').mkdir({str(sentinel)!r})"}
+    program.write_text(json.dumps(data))
+    code, out, err = run(capsys, program, "app(X, Y, [1])")
+    assert (code, out) == (2, "")
+    assert err.startswith(f"error: {program}: clauses[1].head.args[2]")
+    assert "variable slot" in err
+    assert not sentinel.exists()
+
+
+def test_a_compiled_program_is_queried_alone(tmp_path, capsys):
+    (tmp_path / "a.json").write_text("{}")
+    (tmp_path / "b.rules").write_text(APP)
+    code, _, err = run(capsys, tmp_path / "a.json", tmp_path / "b.rules", "true")
+    assert code == 2
+    assert "queried alone" in err
