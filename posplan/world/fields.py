@@ -142,11 +142,21 @@ class FieldReader:
         )
 
     def inside(self, target: Path, roots: list[Path], entry: str, field: str, name: str) -> None:
-        """``target`` (written ``name`` in ``field``) lies in one of ``roots``; else the
-        message says which folder to pass with ``--path``.
+        """``target`` (written ``name`` in ``field``) is a name the system takes and lies in
+        one of ``roots``; else the message says which folder to pass with ``--path``.
         """
+        import os
+
         from posplan.input_files import is_inside
 
+        if "\x00" in name:
+            raise self.fail(entry, field, f"{field} {show(name)} holds a NUL character")
+        try:
+            os.stat(target)
+        except FileNotFoundError:
+            pass  # the caller says so, with where it looked
+        except OSError as exc:  # a name too long, a loop of links
+            raise self.fail(entry, field, f"{field} {show(name)}: {exc.strerror}") from None
         if not is_inside(target, roots):
             folder = target.resolve().parent
             raise self.fail(

@@ -121,3 +121,30 @@ def test_dev_zero_fails_at_once_with_one_message(command, capsys, tmp_path):
     err = capsys.readouterr().err
     assert code == 2
     assert err.strip() == "error: /dev/zero: not a regular file; give the path of a task file"
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("a\\u0000b", "rules[0] 'a\\x00b' holds a NUL character"),
+        (
+            "x" * 5000,
+            "rules[0] 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx'... "
+            "(5000 characters): File name too long",
+        ),
+    ],
+    ids=["nul", "too-long"],
+)
+def test_file_names_the_system_refuses(tmp_path, name, message):
+    path = write_task(tmp_path, paper_with('rules = ["paper_table.rules"]', f'rules = ["{name}"]'))
+    assert str(error_of(path)) == f"{path}: [task]: {message}"
+
+
+def test_mesh_name_that_loops(tmp_path):
+    (tmp_path / "a.obj").symlink_to(tmp_path / "b.obj")
+    (tmp_path / "b.obj").symlink_to(tmp_path / "a.obj")
+    text = PAPER.replace("box = [0.06, 0.06, 0.06]", 'mesh = "a.obj"', 1)
+    path = write_task(tmp_path, text)
+    assert str(error_of(path)) == (
+        f"{path}: object 'block', part 'body': mesh 'a.obj': Too many levels of symbolic links"
+    )
