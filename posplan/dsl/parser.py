@@ -21,7 +21,7 @@ from pathlib import Path
 from lark import Lark
 from lark.exceptions import UnexpectedEOF, UnexpectedInput
 
-from posplan.dsl import ast
+from posplan.dsl import ast, fact_lines
 from posplan.dsl.source import Source
 from posplan.dsl.syntax_errors import describe_syntax_error
 from posplan.dsl.transform import ShapeError, ToAst
@@ -114,7 +114,8 @@ def parse_source(source: Source) -> ast.RuleFile:
     The skipped text is blanked, not cut, so every later position stays exact.
     """
     try:
-        return ast.RuleFile(source.path, _parse_items(source.text))
+        with gc_paused():
+            return ast.RuleFile(source.path, fact_lines.parse_items(source.text, _parse_items))
     except _SYNTAX_ERRORS as exc:
         diagnostics = [_diagnose(source, exc)]
     text = source.text
