@@ -33,7 +33,7 @@ from posplan.planner.engine_errors import (
     NotHornError,
     goal_text,
 )
-from posplan.planner.fact_table import FactTable, fact_row
+from posplan.planner.fact_table import FactTable
 from posplan.planner.query import CompiledGoal, compile_goal
 from posplan.planner.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
 from posplan.planner.segments import split_long_bodies
@@ -155,17 +155,9 @@ class Engine:
         return ns
 
     def _table(self, fname: str, clauses: list[Clause]) -> FactTable:
-        """The rows of a table predicate: facts as data, rules as their clause functions."""
-        rows, heads = [], []
-        for c in clauses:
-            if c.body:
-                rows.append(self.ns[f"{fname}_c{c.id}"])
-                heads.append(None)
-            else:
-                rows.append(fact_row(c))
-                heads.append(c.head.args if isinstance(c.head, Struct) else ())
-        arity = len(heads[0]) if heads and heads[0] is not None else _arity(clauses)
-        return FactTable(arity, rows, heads, self.ns["unify"], self.trail.append)
+        """The table of a table predicate: facts as data, rules as their clause functions."""
+        rules = {c.id: self.ns[f"{fname}_c{c.id}"] for c in clauses if c.body}
+        return FactTable(_arity(clauses), clauses, rules, self.ns["unify"], self.trail.append)
 
     def _check_time(self) -> None:
         """Called by a long unification: the time budget holds inside one step too."""

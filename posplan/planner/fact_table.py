@@ -28,7 +28,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from posplan.compiler.program import Clause
-from posplan.compiler.terms import Struct, Term, Var
+from posplan.compiler.terms import Str, Struct, Term, Var
 from posplan.planner.runtime import Ref, build
 
 #: A table of fewer rows than this is scanned whole rather than indexed on a later argument.
@@ -83,6 +83,8 @@ class FactTable:
         "var_first",
         "unify",
         "push",
+        "_clauses",
+        "_rules",
         "_by_arg",
         "_big",
         "_heads",
@@ -91,37 +93,58 @@ class FactTable:
     def __init__(
         self,
         arity: int,
-        rows: Sequence[Row],
-        heads: Sequence[tuple[Term, ...] | None],
+        clauses: Sequence[Clause],
+        rules: dict[int, Callable[..., Any]],
         unify: Callable[[Any, Any], bool],
         push: Callable[[Any], None],
     ) -> None:
-        """``heads[i]`` is row ``i``'s compiled head arguments (None for a rule row, whose
-        own code matches its head): they give the index keys.
+        """``clauses`` in comfort order; ``rules`` the generated function of each clause
+        with a body, by clause id. The rows and the first-argument index are made at the
+        first call: a program of many tables pays only for those its goals use.
         """
         self.arity = arity
-        self.rows = tuple(rows)
         self.unify = unify
         self.push = push
+        self.rows: tuple[Row, ...] | None = None
+        self.by_first: dict = {}
+        self.var_first: tuple[Row, ...] = ()
+        self._clauses = clauses
+        self._rules = rules
         self._big: dict[int, bool] = {}  # by id of a compiled structure: built as a whole?
         self._by_arg: dict[int, tuple[dict, tuple]] = {}
-        if arity:
-            self.by_first, self.var_first = _index(self.rows, heads, 0)
-            self._by_arg[0] = (self.by_first, self.var_first)
+        self._heads: list[tuple[Term, ...] | None] | None = None
+
+    def _build(self) -> tuple[Row, ...]:
+        rows: list[Row] = []
+        heads: list[tuple[Term, ...] | None] = []
+        rules = self._rules
+        for c in self._clauses:
+            if c.body:
+                rows.append(rules[c.id])
+                heads.append(None)
+            else:
+                head = c.head.args if type(c.head) is Struct else ()  # type: ignore[union-attr]
+                rows.append(fact_row(head, len(c.var_names)))
+                heads.append(head)
+        self.rows = tuple(rows)
+        if self.arity:
+            self.by_first, self.var_first = self._by_arg[0] = _index(self.rows, heads, 0)
         else:
-            self.by_first, self.var_first = {}, self.rows
-        self._heads = None if len(self.rows) < INDEX_FROM else heads
+            self.var_first = self.rows
+        self._heads = heads if len(rows) >= INDEX_FROM else None
+        return self.rows
 
     # --- choosing the rows a call can match ----------------------------------------
 
     def candidates(self, args: tuple) -> tuple[Row, ...]:
         """The rows that may match a call with arguments ``args``, in order."""
+        rows = self.rows
+        if rows is None:
+            rows = self._build()
         if not self.arity:
-            return self.rows
+            return rows
         key = index_key(args[0])
-        if key is None:
-            rows = self.rows
-        else:
+        if key is not None:
             rows = self.by_first.get(key, self.var_first)
         if len(rows) < INDEX_FROM or self._heads is None:
             return rows
@@ -199,12 +222,18 @@ def same_constant(x: Any, c: Any) -> bool:
     return type(c) is not float or c != 0 or str(x) == str(c)
 
 
-def fact_row(clause: Clause) -> tuple[int, tuple]:
-    """The row of a fact: its ground head arguments built once, or its patterns."""
-    args = clause.head.args if isinstance(clause.head, Struct) else ()
-    if not clause.nvars:
-        return (0, tuple(build(a, []) for a in args))
-    return (clause.nvars, args)
+#: Run-time terms that are their compiled selves: built by taking them as they are.
+_ATOMIC = frozenset({str, int, float, Str})
+
+
+def fact_row(args: tuple[Term, ...], nvars: int) -> tuple[int, tuple]:
+    """The row of a fact with head arguments ``args`` and ``nvars`` variables: its ground
+    arguments built once, or its patterns.
+    """
+    if nvars:
+        return (nvars, args)
+    atomic = _ATOMIC
+    return (0, tuple([a if type(a) in atomic else build(a, []) for a in args]))
 
 
 def _index(
@@ -216,13 +245,25 @@ def _index(
     positions: dict[object, list[int]] = {}
     open_rows: list[int] = []
     for pos, head in enumerate(heads):
-        key = None if head is None else index_key(head[i])
-        if key is None:
+        if head is None:
             open_rows.append(pos)
+            continue
+        t = head[i]
+        tt = type(t)
+        if tt is Struct:
+            key: object = (t.name, len(t.args) + 1)  # type: ignore[union-attr]
+        elif tt is Var:
+            open_rows.append(pos)
+            continue
         else:
-            positions.setdefault(key, []).append(pos)
+            key = (tt, t)
+        own = positions.get(key)
+        if own is None:
+            positions[key] = [pos]
+        else:
+            own.append(pos)
     by: dict[object, tuple] = {}
     for key, own in positions.items():
         merged = sorted(own + open_rows) if open_rows else own
         by[key] = tuple([rows[p] for p in merged])
-    return by, tuple(rows[p] for p in open_rows)
+    return by, tuple([rows[p] for p in open_rows])
