@@ -225,6 +225,8 @@ def compile_clause(
         return None
     # One walk over the clause's terms serves every check below.
     head_nodes = walk(clause.head)
+    if not clause.body and not clause.meta and _plain_fact(head_nodes, table):
+        return _fact(clause, clause_id, head_nodes, body, style)
     per_literal = [(lit, [n for t in literal_terms(lit) for n in walk(t)]) for lit in clause.body]
     all_nodes = head_nodes + [n for _, nodes in per_literal for n in nodes]
     scope = ClauseScope()
@@ -268,4 +270,55 @@ def compile_clause(
         meta=meta_pairs(clause.meta, scope),
         origin=rep.origin(clause.span),
         pure=pure,
+    )
+
+
+#: Compounds that make a time variable (and so a check that a fact may need).
+_TIMED = frozenset({"achieve", "happen", "holdat"})
+
+
+def _plain_fact(nodes: list[ast.Term], table: SymbolTable) -> bool:
+    """Whether a fact whose head has subterms ``nodes`` needs no check but singletons: no
+    part path, no compound that a declaration types or that makes time variables. Most
+    facts are such (a table of 200,000 parts), and skip the general checks, which would find
+    nothing to say.
+    """
+    signatures = table.signatures
+    for t in nodes:
+        cls = t.__class__
+        if cls is ast.Compound:
+            if t.functor in _TIMED or f"{t.functor}/{len(t.args)}" in signatures:
+                return False
+        elif cls is ast.PartPath or cls not in _PLAIN_NODES:
+            return False
+    return True
+
+
+_PLAIN_NODES = frozenset({ast.Var, ast.Atom, ast.Number, ast.String, ast.Compound, ast.ListTerm})
+
+
+def _fact(
+    clause: ast.Clause,
+    clause_id: int,
+    head_nodes: list[ast.Term],
+    body: BodyCompiler,
+    style: str | None,
+) -> Clause:
+    """What the general path of :func:`compile_clause` makes of a plain fact."""
+    scope = ClauseScope()
+    head = scope.term(clause.head)
+    warn_singletons([n for n in head_nodes if n.__class__ is ast.Var], body)
+    return Clause(
+        id=clause_id,
+        key=goal_key(head),
+        head=head,
+        body=(),
+        var_names=tuple(scope.names),
+        style=style or clause.style,
+        name=clause.name,
+        comfort=0.0,
+        tags=(),
+        meta=(),
+        origin=body.rep.origin(clause.span),
+        pure=True,
     )

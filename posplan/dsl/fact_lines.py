@@ -136,15 +136,21 @@ def _fact(line: str, number: int) -> ast.Clause:
     return _Clause(head, (), "fact", None, (), "=>", span)
 
 
-def _compound(line: str, number: int, m: re.Match[str]) -> tuple[ast.Compound, int]:
+#: Deeper terms go to the full parser, which reports a term nested too deeply for Python.
+_DEEPEST = 64
+
+
+def _compound(line: str, number: int, m: re.Match[str], depth: int = 0) -> tuple[ast.Compound, int]:
     """The compound term whose functor token is ``m``, and where it ends."""
+    if depth > _DEEPEST:
+        raise _NotFast
     functor_text = m.group(_T_FUNCTOR)[:-1]
     start = m.start(_T_FUNCTOR)
     functor = _text(functor_text, number, start) if functor_text[0] == "'" else functor_text
     args: list[ast.Term] = []
     pos = m.end()
     while True:
-        arg, pos = _term(line, number, pos)
+        arg, pos = _term(line, number, pos, depth + 1)
         args.append(arg)
         sep = _TOKEN.match(line, pos)
         if sep is None or sep.lastindex != _T_PUNCT:
@@ -156,7 +162,7 @@ def _compound(line: str, number: int, m: re.Match[str]) -> tuple[ast.Compound, i
             raise _NotFast
 
 
-def _term(line: str, number: int, pos: int) -> tuple[ast.Term, int]:
+def _term(line: str, number: int, pos: int, depth: int) -> tuple[ast.Term, int]:
     """The argument starting at ``pos`` (after layout), and where it ends."""
     m = _TOKEN.match(line, pos)
     if m is None:
@@ -165,7 +171,7 @@ def _term(line: str, number: int, pos: int) -> tuple[ast.Term, int]:
     start, end = m.start(kind), m.end(kind)  # type: ignore[arg-type]
     text = m.group(kind)  # type: ignore[arg-type]
     if kind == _T_FUNCTOR:
-        return _compound(line, number, m)
+        return _compound(line, number, m, depth)
     span = _Span(number, start + 1, number, end + 1)
     if kind == _T_ATOM:
         return _Atom(text, span), end
@@ -185,19 +191,21 @@ def _term(line: str, number: int, pos: int) -> tuple[ast.Term, int]:
     if kind == _T_STRING:
         return _String(_text(text, number, start), span), end
     if text == "[":
-        return _list(line, number, start, end)
+        return _list(line, number, start, end, depth)
     raise _NotFast
 
 
-def _list(line: str, number: int, start: int, pos: int) -> tuple[ast.Term, int]:
+def _list(line: str, number: int, start: int, pos: int, depth: int) -> tuple[ast.Term, int]:
     """The list whose ``[`` is at ``start``; ``pos`` is just after it."""
+    if depth > _DEEPEST:
+        raise _NotFast
     m = _TOKEN.match(line, pos)
     if m is not None and m.lastindex == _T_PUNCT and m.group(_T_PUNCT) == "]":
         return _Atom("[]", _Span(number, start + 1, number, m.end() + 1)), m.end()
     items: list[ast.Term] = []
     tail = None
     while True:
-        item, pos = _term(line, number, pos)
+        item, pos = _term(line, number, pos, depth + 1)
         items.append(item)
         sep = _TOKEN.match(line, pos)
         if sep is None or sep.lastindex != _T_PUNCT:
@@ -205,7 +213,7 @@ def _list(line: str, number: int, start: int, pos: int) -> tuple[ast.Term, int]:
         pos = sep.end()
         mark = sep.group(_T_PUNCT)
         if mark == "|":
-            tail, pos = _term(line, number, pos)
+            tail, pos = _term(line, number, pos, depth + 1)
             close = _TOKEN.match(line, pos)
             if close is None or close.lastindex != _T_PUNCT or close.group(_T_PUNCT) != "]":
                 raise _NotFast

@@ -111,3 +111,13 @@ def test_a_file_of_facts_is_parsed_by_the_fast_path(monkeypatch):
     monkeypatch.undo()
     fast, full = both(text)
     assert fast == full
+
+
+@pytest.mark.parametrize(
+    "line",
+    ["p(" + "f(" * 150 + "a" + ")" * 150 + ").", "p([" + ", ".join(["1"] * 3000) + "]).",
+     "p(" + "[" * 100 + "]" * 100 + ")."],
+)  # fmt: skip
+def test_deep_and_long_terms_give_what_the_full_grammar_gives(line):
+    fast, full = both(f"a(1).\n{line}\nb(2).\n")
+    assert fast == full
