@@ -106,9 +106,10 @@ def test_example_task_loads_and_draws(path, tmp_path, capsys):
 
     task = load_task(path)
     assert task.description
-    # What is picked up is the one movable object.
-    movable = [o.name for o in task.scene.objects if o.movable]
-    assert task.goal.rstrip(".") == f"pick-up(agent, {movable[0]})" and len(movable) == 1
+    # What is picked up is an object the task file does not mark fixed.
+    picked = task.goal.rstrip(".").removeprefix("pick-up(agent, ").removesuffix(")")
+    assert task.goal.rstrip(".") == f"pick-up(agent, {picked})"
+    assert task.scene.object(picked).movable
     assert main(["scene", str(path), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "scene.png").stat().st_size > 0
     assert task.goal in capsys.readouterr().out

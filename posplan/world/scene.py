@@ -103,15 +103,15 @@ class SceneObject:
     """A named thing made of parts, with its frame's world transform.
 
     ``kind`` is a free label from the task file ("furniture", "tool"; ``None`` when not
-    given); ``movable`` says the object may be picked up or pushed (a block), as opposed to
-    fixed furniture (the default).
+    given); ``movable`` says the object may be picked up or pushed (the default), as
+    opposed to fixed furniture (``movable = false`` in the task file).
     """
 
     name: str
     parts: tuple[Part, ...]
     pose: np.ndarray = field(default_factory=lambda: np.eye(4))
     kind: str | None = None
-    movable: bool = False
+    movable: bool = True
 
     @cached_property
     def bounds(self) -> np.ndarray:
@@ -228,8 +228,8 @@ def paper_table_scene(as_mesh: bool = False) -> Scene:
             for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)), 1)]  # fmt: skip
     if as_mesh:
         fused = trimesh.util.concatenate([p.world_mesh for p in (top, *legs)])
-        table = SceneObject("table", (mesh_part("table", "body", fused),))
+        table = SceneObject("table", (mesh_part("table", "body", fused),), movable=False)
     else:
-        table = SceneObject("table", (top, *legs))
+        table = SceneObject("table", (top, *legs), movable=False)
     block = SceneObject("block", (box("block", "body", (0.06, 0.06, 0.06), (1.0, 0.1, 0.03)),))
     return Scene((table, block))

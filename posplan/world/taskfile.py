@@ -268,7 +268,7 @@ class _Reader(FieldReader):
             raise self.fail(entry, "name", "name is missing; every object needs a name")
         name = self.name(raw["name"], entry)
         kind = self.string(raw["kind"], entry, "kind") if "kind" in raw else None
-        movable = raw.get("movable", False)
+        movable = raw.get("movable", True)
         if not isinstance(movable, bool):
             raise self.fail(entry, "movable", f"movable must be true or false, got {show(movable)}")
         at = raw.get("position", [0.0, 0.0, 0.0])

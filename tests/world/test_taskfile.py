@@ -155,7 +155,7 @@ position = [2.0, 0.0, 0.0]
     assert a.stature == pytest.approx(1.628 - 1.6449 * 0.0642, abs=1e-3)  # ANSUR II P5
     assert a.facing_rad == pytest.approx(math.pi / 2) and a.profiles == ("weak-waist",)
     lamp = task.scene.object("lamp")
-    assert (lamp.kind, lamp.movable) == (None, False)
+    assert (lamp.kind, lamp.movable) == (None, True)  # movable unless marked fixed
     assert np.allclose(lamp.parts[0].pose[:3, 3], [2.0, 0.0, 0.0])
 
 
