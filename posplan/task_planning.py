@@ -108,9 +108,11 @@ class TaskPlan:
 
 
 def task_program(task: Task) -> Program:
-    """The standard rules (``posplan/stdlib_rules``) and the task's own rule files."""
+    """The standard rules (``posplan/stdlib_rules``) and the task's own rule files, whose
+    imports may also come from the folders passed with ``--path`` (``task.search_path``).
+    """
     standard = sorted(p for p in stdlib_dir().glob("*.rules") if p.name != "prelude.rules")
-    return compile_rules([*standard, *task.rules])
+    return compile_rules([*standard, *task.rules], search_path=task.search_path)
 
 
 def plan_task(

@@ -285,3 +285,18 @@ def test_looking_at_what_is_in_view_is_a_plan_with_no_motions(tmp_path, capsys):
     doc = json.loads((out / "plan.json").read_text())
     assert doc["status"] == "success" and doc["motions"] == []
     assert NO_MOTION in (out / "chart.svg").read_text()
+
+
+def test_imports_of_the_tasks_rules_from_outside_need_path_too(tmp_path, capsys):
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "extra.rules").write_text("% nothing but a comment\n")
+    (tmp_path / "task").mkdir()
+    (tmp_path / "task" / "mine.rules").write_text('import "../lib/extra.rules".\n')
+    task = tmp_path / "task" / "task.toml"
+    text = OUT_OF_REACH.read_text().replace("[task]\n", '[task]\nrules = ["mine.rules"]\n')
+    task.write_text(text)
+    argv = ["explain", str(task)]
+    assert main(argv) == 2
+    _, stderr = capsys.readouterr()
+    assert "mine.rules:1:" in stderr and "--path" in stderr
+    assert main([*argv, "--path", str(tmp_path / "lib")]) == 1  # out of reach: no plan
