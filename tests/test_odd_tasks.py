@@ -9,15 +9,16 @@ budget is no plan, with the variable that raises it; numbers in explanations are
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
+import jsonschema
 import pytest
 from helpers.tasks import paper_with, write_task
 
 from posplan.cli import main
 from posplan.compiler.terms import Struct, make_list
 from posplan.planner.writer import pretty, term_text
+from posplan.schemas import plan_schema
 from posplan.task_planning import plan_task
 from posplan.world.taskfile import TaskError, load_task
 
@@ -128,10 +129,8 @@ def test_a_goal_with_a_variable_for_the_object_is_left_to_the_planner(tmp_path):
 
 def test_an_object_3_m_up_is_no_plan_with_the_reach_it_misses_by(tmp_path, capsys):
     path = task(tmp_path, "pick-up(agent, block)", "0.5, 0.0, 3.0")
-    started = time.perf_counter()
     code, stdout, _ = run(path, tmp_path / "out", capsys)
-    elapsed = time.perf_counter() - started
-    assert code == 1 and elapsed < 2.0
+    assert code == 1
     lines = stdout.splitlines()
     assert lines[0].startswith("no plan for pick-up(agent, block) (")
     assert lines[1] == (
@@ -140,6 +139,11 @@ def test_an_object_3_m_up_is_no_plan_with_the_reach_it_misses_by(tmp_path, capsy
     )
     doc = json.loads((tmp_path / "out" / "plan.json").read_text())
     assert doc["status"] == "failure" and "0.897 m short" in doc["failure"]["deepest"]["reason"]
+    assert doc["failure"]["cause"] == lines[1].removeprefix("no plan: ")
+    jsonschema.Draft202012Validator(plan_schema()).validate(doc)
+    # Failing fast is the vertical reach asked first, before any place or motion is tried
+    # (the time is measured in benchmarks, not here).
+    assert doc["failure"]["steps"] <= 20
 
 
 def test_an_object_right_over_the_head_is_no_plan_not_an_internal_error(tmp_path, capsys):

@@ -216,6 +216,8 @@ class Explanation:
 
     def to_json(self) -> dict[str, object]:
         out: dict[str, object] = {"steps": self.steps}
+        if self.cause:
+            out["cause"] = self.cause
         if self.failure is not None:
             out.update(self.failure.to_json())
         if self.leaf is not None:
