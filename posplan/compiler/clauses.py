@@ -18,10 +18,11 @@ from posplan.compiler.literals import (
     time_variables_in,
 )
 from posplan.compiler.lower import ClauseScope, literal_terms, walk
-from posplan.compiler.program import Clause, Literal, goal_key
+from posplan.compiler.program import Clause, Literal, Origin, goal_key
 from posplan.compiler.symbols import BUILTINS, SymbolTable
 from posplan.dsl import ast
 from posplan.dsl.source import did_you_mean
+from posplan.dsl.transform import fast_constructor
 
 RULE_META_KEYS = ("comfort", "tags", "doc")
 
@@ -273,6 +274,9 @@ def compile_clause(
     )
 
 
+_Clause = fast_constructor(Clause)
+_Origin = fast_constructor(Origin)
+
 #: Compounds that make a time variable (and so a check that a fact may need).
 _TIMED = frozenset({"achieve", "happen", "holdat"})
 
@@ -307,18 +311,14 @@ def _fact(
     """What the general path of :func:`compile_clause` makes of a plain fact."""
     scope = ClauseScope()
     head = scope.term(clause.head)
-    warn_singletons([n for n in head_nodes if n.__class__ is ast.Var], body)
-    return Clause(
-        id=clause_id,
-        key=goal_key(head),
-        head=head,
-        body=(),
-        var_names=tuple(scope.names),
-        style=style or clause.style,
-        name=clause.name,
-        comfort=0.0,
-        tags=(),
-        meta=(),
-        origin=body.rep.origin(clause.span),
-        pure=True,
+    if scope.names:
+        warn_singletons([n for n in head_nodes if n.__class__ is ast.Var], body)
+    span = clause.span
+    origin = _Origin(body.rep.source.path, span.line, span.column)
+    # Positional, in the order of Clause's fields: id, key, head, body, var_names, style,
+    # name, comfort, tags, meta, origin, pure.
+    names = tuple(scope.names)
+    kind = style or clause.style
+    return _Clause(
+        clause_id, goal_key(head), head, (), names, kind, clause.name, 0.0, (), (), origin, True
     )

@@ -6,8 +6,7 @@ table), compile (pass 2: clauses, primitives, deductions, profiles, tasks), inde
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -124,18 +123,18 @@ class _Linker:
             self.profiles[prof.name] = prof
 
 
-@contextmanager
-def _depth_guard(item: ast.Item, rep: Reporter, failed: set[int]) -> Iterator[None]:
-    """Turn Python's recursion limit, hit by a term nested hundreds of levels deep, into a
+def _too_deep(item: ast.Item, rep: Reporter, failed: set[int]) -> None:
+    """Python's recursion limit, hit by a term nested hundreds of levels deep, as a
     diagnostic at the item instead of a traceback; ``failed`` remembers the item (by id) so
     that it is reported once.
     """
-    try:
-        yield
-    except RecursionError:
-        failed.add(id(item))
-        rep.error("too-deep", "this item nests terms too deeply for posplan to compile",
-                  item.span, hint="build a long term with a rule, or split it")  # fmt: skip
+    failed.add(id(item))
+    rep.error(
+        "too-deep",
+        "this item nests terms too deeply for posplan to compile",
+        item.span,
+        hint="build a long term with a rule, or split it",
+    )
 
 
 def link(files: Sequence[LoadedFile], rep: Reporter) -> Program | None:
@@ -143,18 +142,23 @@ def link(files: Sequence[LoadedFile], rep: Reporter) -> Program | None:
     table = SymbolTable()
     _plugin_signatures(table)
     too_deep: set[int] = set()
+    # try/except, not a context manager per item: a file of 200,000 facts has as many items.
     for f in files:
         rep.source = f.source
         for item in f.tree.items:
-            with _depth_guard(item, rep, too_deep):
+            try:
                 declare(item, table, rep)
+            except RecursionError:
+                _too_deep(item, rep, too_deep)
     linker = _Linker(table, rep)
     for f in files:
         rep.source = f.source
         for item in f.tree.items:
             if id(item) not in too_deep:
-                with _depth_guard(item, rep, too_deep):
+                try:
                     linker.item(item, f.source)
+                except RecursionError:
+                    _too_deep(item, rep, too_deep)
     linker.finish_profiles()
     if rep.failed:
         return None
