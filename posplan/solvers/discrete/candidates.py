@@ -81,7 +81,7 @@ def ground_candidates(
             why = ""
             if under > UNDER_SHARE * arm_length(body, hand):
                 why = (
-                    f"out of horizontal reach from {angle:.0f}°: the goal is {under:.2f} m "
+                    f"out of horizontal reach from {round(angle)}°: the goal is {under:.2f} m "
                     f"under {part}, the arm passes {UNDER_SHARE * arm_length(body, hand):.2f} m"
                 )
             a = radians(angle)

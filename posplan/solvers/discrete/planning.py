@@ -30,7 +30,7 @@ from posplan.body import Pose
 from posplan.body.balance import balance_of, sole_corners
 from posplan.compiler.terms import PART, Struct, Term, indicator
 from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
-from posplan.planner.writer import pretty
+from posplan.planner.writer import pretty, term_text
 from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.search import (
     SEARCH_OPTIONS,
@@ -181,7 +181,8 @@ class PlacementSearch:
         )
         at = tuple(float(v) for v in env.ground_position)
         text = pretty(term)
-        key = (text, mode, round(at[0], 3), round(at[1], 3))
+        # The key is the exact goal: the rounded text would merge goals a millimetre apart.
+        key = (term_text(term), mode, round(at[0], 3), round(at[1], 3))
         out_of_reach = (tuple(np.round(goal, 6)), hand)  # wherever the body stands
         for k in (key, out_of_reach):
             if k in self._failed:
@@ -257,7 +258,7 @@ def _check(world: Any, env: Environment, term: Struct) -> None:
 def _describe(p: PlannedPlacement) -> str:
     b = p.placement
     return (f"{p.hand} {p.mode} at ({b.position[0]:.2f}, {b.position[1]:.2f}) facing "
-            f"{b.facing_deg:.0f}°, pelvis {b.pelvis_height:.2f} m")  # fmt: skip
+            f"{round(b.facing_deg)}°, pelvis {b.pelvis_height:.2f} m")  # fmt: skip
 
 
 def _part(term: Term) -> str:

@@ -220,7 +220,7 @@ def place_for_reach(
                 extra = clearance if guarded else []
                 problem = _problem(body, g, hand, seed, regions, extra, held, pivot)
                 answer = solver.solve(problem)
-                where = f"at {_at(cand)} facing {facing:.0f}° from a {seed_name} seed"
+                where = f"at {_at(cand)} facing {round(facing)}° from a {seed_name} seed"
                 if not answer.ok:
                     rejected.append(f"{where}: {answer.message}")
                     # A hand that cannot reach turns the body only when the head held it back
