@@ -43,11 +43,16 @@ DEMO_DIR = "posplan-demo"
 PLAN_FILES = ("plan.json", "chart.png", "chart.svg")
 #: The positioner's seeds: numpy's generators take 0 <= seed < 2**32.
 SEED_LIMIT = 2**32
+#: Where ``--help`` says how to change the planning budgets (a spent one is exit 1).
+BUDGETS_HELP = (
+    "The planning budgets are set by POSPLAN_PLAN_STEPS, POSPLAN_PLAN_DEPTH and "
+    "POSPLAN_PLAN_SECONDS; a plan not found within them is exit 1, with the budget named."
+)
 
 
 def add_plan_commands(sub: argparse._SubParsersAction) -> None:
     help_text = "plan a task file's goal and write the plan, its chart and key postures"
-    p = sub.add_parser("plan", help=help_text, description=help_text)
+    p = sub.add_parser("plan", help=help_text, description=help_text, epilog=BUDGETS_HELP)
     p.add_argument("task", metavar="TASK.toml", help="the task file")
     _planning_options(p)
     p.add_argument("--out", metavar="DIR", required=True, help="the folder to write into")
@@ -55,14 +60,14 @@ def add_plan_commands(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=cmd_plan)
 
     help_text = "plan the paper's scenario (pick up the block under the table) into ./posplan-demo"
-    p = sub.add_parser("demo", help=help_text, description=help_text)
+    p = sub.add_parser("demo", help=help_text, description=help_text, epilog=BUDGETS_HELP)
     _planning_options(p)
     p.add_argument("--out", metavar="DIR", default=DEMO_DIR, help=f"default: ./{DEMO_DIR}")
     p.add_argument("--json", action="store_true", help="print plan.json to standard output")
     p.set_defaults(run=cmd_demo)
 
     help_text = "print the goal tree of a task's plan, or why there is none"
-    p = sub.add_parser("explain", help=help_text, description=help_text)
+    p = sub.add_parser("explain", help=help_text, description=help_text, epilog=BUDGETS_HELP)
     p.add_argument("task", metavar="TASK.toml", help="the task file")
     _planning_options(p)
     p.set_defaults(run=cmd_explain)
