@@ -110,7 +110,9 @@ class CompileBudget:
         self.budgets = budgets
         self.deadline = started + budgets.seconds
         self.steps = 0
-        self._next_check = 0
+        # The first look after CHECK_EVERY steps: a small program is compiled before the
+        # clock could tell, and its goals meet the budgets as they always did.
+        self._next_check = self.CHECK_EVERY
 
     def spend(self, steps: int, stage: str) -> None:
         """Count ``steps`` of ``stage``; raise :class:`BudgetExceeded` past a budget."""

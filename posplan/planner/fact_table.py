@@ -24,6 +24,7 @@ error frames are the same whichever way a predicate is stored.
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -115,6 +116,17 @@ class FactTable:
         self._heads: list[tuple[Term, ...] | None] | None = None
 
     def _build(self) -> tuple[Row, ...]:
+        # Many small acyclic tuples: the cyclic collector, triggered again and again by
+        # the allocations, would scan the whole program each time for nothing.
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return self._make_rows()
+        finally:
+            if enabled:
+                gc.enable()
+
+    def _make_rows(self) -> tuple[Row, ...]:
         rows: list[Row] = []
         heads: list[tuple[Term, ...] | None] = []
         rules = self._rules
