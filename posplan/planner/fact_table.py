@@ -1,13 +1,13 @@
 """Predicates made of facts, kept as data (paper §3.1: goal reduction is resolution; a table
 of 200,000 facts must not become 200,000 functions of generated Python).
 
-A :class:`FactTable` holds a predicate's clauses in comfort order as *rows*. A fact (a
-clause without a body) is a tuple ``(nvars, args)``: when ``nvars`` is 0 the fact is ground
-and ``args`` are its head arguments as run-time terms, built once and shared by every call
-(run-time terms are never changed, only :class:`~posplan.planner.runtime.Ref` cells are);
-otherwise ``args`` are the compiled head arguments, matched against a call by
-:meth:`FactTable.match` with a frame of ``nvars`` slots. A rule among the facts is the
-generator function that the engine generated for that clause alone.
+A :class:`FactTable` holds a predicate's clauses in comfort order as *rows*. A ground fact (a
+clause without a body or variables) is a tuple ``(0, arg1, ..., argN)`` of its head
+arguments as run-time terms, built once and shared by every call (run-time terms are never
+changed, only :class:`~posplan.planner.runtime.Ref` cells are), which the generated code
+unifies with the call; a fact with variables is ``(nvars, patterns)``, its compiled head
+arguments, matched by :meth:`FactTable.match` with a frame of ``nvars`` slots. A rule among
+the facts is the generator function that the engine generated for that clause alone.
 
 Calls are indexed the way SWI-Prolog's clause indexing would: by the first argument (a
 dict built with the table), and, when the first argument is unbound or its rows are many, by
@@ -35,7 +35,7 @@ from posplan.planner.runtime import Ref, build
 #: A table of fewer rows than this is scanned whole rather than indexed on a later argument.
 INDEX_FROM = 16
 
-#: A row: a fact ``(nvars, args)``, or a rule clause's generator function.
+#: A row: a fact ``(0, *values)`` or ``(nvars, patterns)``, or a rule's generator function.
 Row = Any
 
 
@@ -179,13 +179,14 @@ class FactTable:
 
     def match(self, row: tuple, args: tuple) -> bool:
         """Unify the call's arguments with fact ``row`` (bindings on the trail)."""
-        nvars, values = row
+        nvars = row[0]
         unify = self.unify
-        if not nvars:
-            for a, v in zip(args, values):
+        if not nvars:  # the generated code matches these itself (predicates.table_source)
+            for a, v in zip(args, row[1:]):
                 if not unify(a, v):
                     return False
             return True
+        values = row[1]
         frame: list = [None] * nvars
         for a, pat in zip(args, values):
             if not self._match(a, pat, frame):
@@ -238,14 +239,14 @@ def same_constant(x: Any, c: Any) -> bool:
 _ATOMIC = frozenset({str, int, float, Str})
 
 
-def fact_row(args: tuple[Term, ...], nvars: int) -> tuple[int, tuple]:
-    """The row of a fact with head arguments ``args`` and ``nvars`` variables: its ground
-    arguments built once, or its patterns.
+def fact_row(args: tuple[Term, ...], nvars: int) -> tuple:
+    """The row of a fact with head arguments ``args`` and ``nvars`` variables: ``(0, v1,
+    ..., vn)`` with its ground arguments built once, or ``(nvars, patterns)``.
     """
     if nvars:
         return (nvars, args)
     atomic = _ATOMIC
-    return (0, tuple([a if type(a) in atomic else build(a, []) for a in args]))
+    return (0, *[a if type(a) in atomic else build(a, []) for a in args])
 
 
 def _index(

@@ -158,17 +158,19 @@ def table_source(em: Emitter, fname: str, arity: int, clauses: list[Clause]) -> 
     """
     args = _header(em, fname, arity)
     table = "t" + fname[1:]
-    rules = any(c.body for c in clauses)
     em.add(1, "mark = len(TR)")
     em.add(1, f"args = ({''.join(f'{a}, ' for a in args)})")
-    em.add(1, f"match = {table}.match")
     em.add(1, f"for row in {table}.candidates(args):")
-    if rules:
+    if any(c.body for c in clauses):
         em.add(2, "if type(row) is not tuple:")
         em.add(3, f"yield from row({', '.join([*args, 'd'])})")
-        em.add(2, "elif match(row, args):")
+        em.add(2, "elif row[0]:")
     else:
-        em.add(2, "if match(row, args):")
+        em.add(2, "if row[0]:")
+    em.add(3, f"if {table}.match(row, args): yield")
+    # A ground fact: its values unified with the arguments here, no call per row.
+    ground = " and ".join(f"unify({a}, row[{i}])" for i, a in enumerate(args, 1)) or "True"
+    em.add(2, f"elif {ground}:")
     em.add(3, "yield")
     em.add(2, "while len(TR) > mark: TR.pop().val = None")
     _footer(em)
