@@ -2,9 +2,12 @@
 against the rules, and the resolution that goal reduction is built on).
 
 :class:`Engine` compiles the program's pure predicates once into Python generators
-(:mod:`posplan.planner.codegen`) and then answers goals in the order Prolog would, with step,
-depth and wall-time budgets whose exhaustion is a :class:`BudgetExceeded` naming the goal
-and the chain of predicates that led to it.
+(:mod:`posplan.planner.codegen`; a predicate of facts becomes a table of data,
+:mod:`posplan.planner.fact_table`) and then answers goals in the order Prolog would, with
+step, depth and wall-time budgets whose exhaustion is a :class:`BudgetExceeded` naming the
+goal and the chain of predicates that led to it. The same step and time budgets bound the
+compiling itself (:class:`~posplan.planner.engine_errors.CompileBudget`). Every name in the
+generated code is made from an integer: ``p17`` is predicate number 17 of ``_keys``.
 """
 
 from __future__ import annotations
@@ -131,7 +134,6 @@ class Engine:
         self._exec(em, "<posplan engine>", self.names)
         for fname, clauses in tables:
             self.ns[fname.replace("p", "t", 1)] = self._table(fname, clauses)
-            budget.spend(len(clauses), "indexing fact tables")
 
     def _namespace(self, em: codegen.Emitter) -> dict[str, Any]:
         trail = self.trail
