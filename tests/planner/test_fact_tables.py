@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from posplan.compiler.compile import compile_text
 from posplan.errors import PosplanError
 from posplan.planner.codegen import INLINE_KEYS
-from posplan.planner.engine import BudgetExceeded, Budgets, Engine
+from posplan.planner.engine import BudgetExceeded, Budgets, Engine, EvaluationError
 from posplan.planner.fact_table import INDEX_FROM, FactTable
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
@@ -145,3 +145,16 @@ def test_the_step_budget_covers_compiling_the_program():
     assert caught.value.kind == "steps" and "--max-steps" in caught.value.hint
     assert "compiling the rules for the engine" in caught.value.render()
     engine(text, Budgets(steps=100_000))  # enough for it
+
+
+def test_an_error_in_a_rule_of_a_table_names_the_rule_and_its_callers():
+    text = "".join(f"m(k{i}, {i}).\n" for i in range(12))
+    text += "m(bad, N) :- N is foo + 1.\nuse(K, N) :- m(K, N).\n"
+    e = engine(text)
+    assert tables(e)
+    with pytest.raises(EvaluationError) as caught:
+        list(e.solve_text("use(bad, N)"))
+    frames = caught.value.frames
+    assert [f.key for f in frames][:2] == ["m/2", "m/2"]  # the rule, then the table's call
+    assert frames[0].clause is not None and frames[0].clause.origin.line == 14
+    assert "use/2" in [f.key for f in frames]
