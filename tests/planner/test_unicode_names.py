@@ -4,8 +4,8 @@ program chooses can break it: not ``'½'`` (not an identifier character), not ``
 Python's NFKC normalisation turns into ``fi``), not ``'<>'`` or ``'é'``.
 
 Goals are compiled here as a clause of the program itself (``ask(X) :- 'é'(X).``) and run
-through :meth:`Engine.solve`, so that what is tested is the engine, whatever the goal
-parser accepts.
+through :meth:`Engine.solve`, so that what is tested is the engine itself; the property test
+also types the goal through :meth:`Engine.solve_text`.
 """
 
 from __future__ import annotations
@@ -83,6 +83,10 @@ def test_any_unicode_predicate_name_and_atoms_answer_through_the_engine(name, ke
         assert ask(engine, k) == [(k, i)]
     missing = "".join(keys) + "?"  # longer than every key: none of them
     assert ask(engine, missing) == []
+    # And as a goal typed by a user, the name and a key quoted in it.
+    last = len(keys) - 1
+    goal = f"{quoted(name)}({quoted(keys[last])}, N)"
+    assert [s["N"] for s in engine.solve_text(goal)] == [str(last)]
 
 
 @pytest.mark.parametrize("rules", [False, True])
