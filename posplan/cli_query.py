@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 from posplan.compiler import check_rules
@@ -77,6 +78,7 @@ def _positive(text: str) -> int:
 
 
 def cmd_query(args: argparse.Namespace) -> int:
+    started = time.perf_counter()  # --timeout covers reading and compiling the rules too
     *files, goal = args.items
     if not args.timeout > 0:  # also refuses nan
         raise UsageError("--timeout must be more than 0 seconds")
@@ -91,7 +93,7 @@ def cmd_query(args: argparse.Namespace) -> int:
     program = _load_program(files, args.path)
     compiled = compile_goal(program, goal)
     budgets = Budgets(args.max_steps, args.max_depth, args.timeout)
-    return run_deep(lambda: _enumerate(Engine(program, budgets), compiled, args))
+    return run_deep(lambda: _enumerate(Engine(program, budgets, started), compiled, args))
 
 
 def _load_program(files: list[str], search_path: list[str]) -> Program:

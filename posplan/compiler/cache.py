@@ -15,6 +15,9 @@ Two kinds of entry, both written atomically (a temporary file, then a rename):
   the program goes through the same checks as a program file from anyone
   (:mod:`posplan.compiler.program_schema`).
 
+Files and programs of more than :data:`CACHED_TEXT_LIMIT` characters are not cached: for
+them the cache would be slower than compiling.
+
 The cache lives in ``$POSPLAN_CACHE_DIR``, else ``$XDG_CACHE_HOME/posplan``, else
 ``~/.cache/posplan``; ``POSPLAN_NO_CACHE=1`` turns it off. posplan creates the folder with
 mode 0o700. A folder that is not the user's own, or that others may write to, is not used at
@@ -170,13 +173,23 @@ def _write(folder: Path, entry: Path, make: Callable[[], dict[str, Any]]) -> Non
                 os.unlink(tmp)
 
 
+#: The most text [characters] a cache entry is kept for. Past it, reading and checking the
+#: entry's JSON costs more than parsing and compiling afresh (a 10 MB file of facts: 13 s
+#: warm against 7 s cold, benchmarks/facts.py), and the entry would double the disk used.
+CACHED_TEXT_LIMIT = 1_000_000
+
+
+def _worth_caching(sources: Sequence[Source]) -> bool:
+    return sum(len(s.text) for s in sources) <= CACHED_TEXT_LIMIT
+
+
 def cached_parse(source: Source) -> ast.RuleFile:
     """:func:`~posplan.dsl.parser.parse_source`, through the on-disk cache when there is one.
 
     Only files that parse are cached; a syntax error is reported afresh each time.
     """
     folder = usable_dir()
-    if folder is None:
+    if folder is None or len(source.text) > CACHED_TEXT_LIMIT:
         return parse_source(source)
     entry = folder / f"{content_key(source)}.ast.json"
 
@@ -197,7 +210,7 @@ def load_program(sources: Sequence[Source]) -> tuple[Program, tuple[Diagnostic, 
     from posplan.compiler.program import Program
 
     folder = usable_dir()
-    if folder is None:
+    if folder is None or not _worth_caching(sources):
         return None
     entry = folder / f"{program_key(sources)}.program.json"
 
@@ -216,7 +229,7 @@ def store_program(
 ) -> None:
     """Cache the program linked from ``sources`` with the warnings linking gave."""
     folder = usable_dir()
-    if folder is None or program is None:
+    if folder is None or program is None or not _worth_caching(sources):
         return
     entry = folder / f"{program_key(sources)}.program.json"
     _write(

@@ -213,7 +213,11 @@ def check_rules(
 
 
 def _check_rules(paths, texts, search_path, use_cache) -> Compilation:
+    paths, texts = list(paths), list(texts)  # read twice: iterators would be spent
     loader = Loader(cached_parse if use_cache else parse_source, search_path)
+    # Every root file's folder is allowed from the start, so the first may import from the
+    # last's folder as well as the last from the first's.
+    loader.allow([Path(p).parent for p in paths] + [Path(name).parent for name, _ in texts])
     try:
         for path in paths:
             loader.load(Path(path))

@@ -16,6 +16,7 @@ import pytest
 import posplan.compiler.cache as cache
 import posplan.compiler.compile as compile_module
 from posplan.compiler.compile import check_rules
+from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.program import Program
 from posplan.dsl.parser import parse_source
 
@@ -391,3 +392,20 @@ def test_fast_driver_hands_syntax_errors_to_lark():
     for text in ["p(a", "p(a) q.", "p :- ~.", "p(a).q"]:
         with pytest.raises(lalr_driver.Fallback):
             lalr_driver.parse(_tables(), text)
+
+
+def test_a_large_file_is_compiled_afresh_not_cached(cache_dir, tmp_path, monkeypatch):
+    # Past the limit, reading the entry back would cost more than compiling (benchmarks/facts.py).
+    prelude = (stdlib_dir() / "prelude.rules").read_text(encoding="utf-8")
+    monkeypatch.setattr(cache, "CACHED_TEXT_LIMIT", len(prelude) + 100)
+    big = tmp_path / "facts.rules"
+    big.write_text("".join(f"edge(n{i}, n{i + 1}).\n" for i in range(600)), encoding="utf-8")
+    assert len(big.read_text()) > cache.CACHED_TEXT_LIMIT
+    assert check_rules([big]).program is not None
+    # The prelude it imports is cached alone; the big file and the program are not.
+    assert len(entries(cache_dir, "ast")) == 1 and entries(cache_dir, "program") == []
+    small = tmp_path / "small.rules"
+    small.write_text("edge(a, b).\n", encoding="utf-8")
+    assert check_rules([small]).program is not None
+    # The small file and the prelude it imports, and their program (just under the limit).
+    assert len(entries(cache_dir, "ast")) == 2 and len(entries(cache_dir, "program")) == 1

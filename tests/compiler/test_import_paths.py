@@ -98,3 +98,17 @@ def test_posplan_check_reports_it_and_path_fixes_it(tmp_path, capsys):
     assert f"{main_file}:2:8: error: `../shared/lib.rules` is outside the folders" in err
     assert f"= help: pass its folder with --path {shared} to allow it" in err
     assert main(["check", str(main_file), "--path", str(shared)]) == 0
+
+
+def test_the_first_root_file_may_import_from_the_last_ones_folder(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    (tmp_path / "a" / "main.rules").write_text('import "../b/lib.rules".\nuse :- lib.\n')
+    (tmp_path / "b" / "lib.rules").write_text("lib.\n")
+    (tmp_path / "b" / "other.rules").write_text("other.\n")
+    roots = [tmp_path / "a" / "main.rules", tmp_path / "b" / "other.rules"]
+    result = check_rules(roots, use_cache=False)
+    assert result.program is not None, [d.message for d in result.diagnostics]
+    alone = check_rules(roots[:1], use_cache=False)
+    assert alone.program is None
+    assert any("--path" in (d.hint or "") + d.message for d in alone.diagnostics)
