@@ -100,7 +100,8 @@ def _value(value: Any, kind: str) -> Any:
     if kind == "str?":
         return None
     if kind == "number":
-        if type(value) not in (int, float) or not math.isfinite(value):
+        # An integer of any size is a number the parser reads; only floats can be infinite.
+        if type(value) not in (int, float) or (type(value) is float and not math.isfinite(value)):
             raise BadEntry("expected a finite number")
         return value
     if kind == "bool":

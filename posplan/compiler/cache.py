@@ -135,7 +135,9 @@ def _read(entry: Path, load: Callable[[Any], Any]) -> Any | None:
     followed), or when it cannot be read or ``load`` refuses it.
     """
     try:
-        fd = os.open(entry, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+        # O_NONBLOCK: a FIFO planted under an entry's name must not hang the command.
+        flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+        fd = os.open(entry, flags)
     except OSError:
         return None
     try:
@@ -149,7 +151,7 @@ def _read(entry: Path, load: Callable[[Any], Any]) -> Any | None:
         if not isinstance(document, dict) or document.get("format") != _FORMAT:
             return None
         return load(document)
-    except (OSError, ValueError, RecursionError, PosplanError):
+    except (OSError, ValueError, OverflowError, RecursionError, PosplanError):
         # Unreadable, not JSON, nested too deep, or failing its checks: a miss, rewritten.
         return None
 

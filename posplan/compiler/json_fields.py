@@ -122,7 +122,12 @@ class FieldReader:
         return value
 
     def number(self, value: Any, at: str, what: str) -> float:
-        if type(value) not in (int, float) or not math.isfinite(value):
+        try:
+            # float() of an integer past 1.8e308 overflows: that is no finite number either.
+            finite = type(value) in (int, float) and math.isfinite(float(value))
+        except OverflowError:
+            finite = False
+        if not finite:
             self.fail(at, f"{what} must be a finite number, not {shown(value)}")
         return value
 

@@ -409,3 +409,22 @@ def test_a_large_file_is_compiled_afresh_not_cached(cache_dir, tmp_path, monkeyp
     assert check_rules([small]).program is not None
     # The small file and the prelude it imports, and their program (just under the limit).
     assert len(entries(cache_dir, "ast")) == 2 and len(entries(cache_dir, "program")) == 1
+
+
+def test_an_integer_of_400_digits_reads_back_from_the_cache(cache_dir, tmp_path):
+    rules = tmp_path / "big.rules"
+    rules.write_text(f"big({'9' * 400}).\n", encoding="utf-8")
+    first = check_rules([rules])
+    assert first.program is not None and len(entries(cache_dir, "ast")) == 2
+    again = check_rules([rules])  # from the cache: the same program, no OverflowError
+    assert again.program is not None
+    assert again.program.to_json()["clauses"] == first.program.to_json()["clauses"]
+
+
+def test_a_fifo_in_place_of_an_entry_is_skipped_not_waited_on(cache_dir, rules_file):
+    assert check_rules([rules_file]).program is not None
+    for entry in entries(cache_dir, "ast") + entries(cache_dir, "program"):
+        entry.unlink()
+        os.mkfifo(entry)
+    # Opening a FIFO for reading would block until a writer came: the entry is a miss.
+    assert check_rules([rules_file]).program is not None

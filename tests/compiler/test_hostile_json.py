@@ -158,6 +158,10 @@ def test_a_code_payload_for_a_clause_id_is_refused(document, sentinel):
             "a comfort cost must be a finite",
         ),
         (
+            lambda d: clause_of(d, "app/3").update(comfort=10**400),
+            "a comfort cost must be a finite",
+        ),
+        (
             lambda d: clause_of(d, "app/3").update(head={"f": "app", "args": []}),
             "a compound term has at least one argument",
         ),
@@ -184,6 +188,7 @@ def test_a_code_payload_for_a_clause_id_is_refused(document, sentinel):
         "unknown-builtin",
         "extra-key",
         "nan-comfort",
+        "huge-comfort",
         "empty-compound",
         "variable-head",
         "surrogate",
