@@ -30,7 +30,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from posplan.errors import UsageError
+from posplan.errors import UsageError, escape_controls
 from posplan.output_folder import OutputFolder
 
 if TYPE_CHECKING:
@@ -140,7 +140,7 @@ def quiet_libraries(quiet: bool) -> Iterator[None]:
 def _progress(args: argparse.Namespace) -> Callable[[str], None] | None:
     if args.quiet:
         return None
-    return lambda line: print(f"  {line}", file=sys.stderr, flush=True)
+    return lambda line: print(f"  {escape_controls(line)}", file=sys.stderr, flush=True)
 
 
 def load(task_path: str, args: argparse.Namespace) -> Task:
@@ -156,7 +156,8 @@ def _run(task_path: str, args: argparse.Namespace) -> TaskPlan:
 
     task = load(task_path, args)
     if not args.quiet:
-        print(f"planning {task.goal} ({task.path})", file=sys.stderr, flush=True)
+        line = escape_controls(f"planning {task.goal} ({task.path})")
+        print(line, file=sys.stderr, flush=True)
     return plan_task(task, solver=args.solver, seed=args.seed, progress=_progress(args))
 
 
@@ -182,7 +183,7 @@ def _plan_into(task_path: str, out: OutputFolder, args: argparse.Namespace) -> i
     if args.json:
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
     else:
-        sys.stdout.write(summary(plan, out.path) + "\n")
+        sys.stdout.write(escape_controls(summary(plan, out.path)) + "\n")
     return 0 if plan.ok else 1
 
 
@@ -190,9 +191,10 @@ def cmd_explain(args: argparse.Namespace) -> int:
     with quiet_libraries(args.quiet):
         plan = _run(args.task, args)
     if plan.ok:
-        sys.stdout.write(f"plan for {plan.task.goal}:\n{plan.result.tree.render()}\n")
+        text = f"plan for {plan.task.goal}:\n{plan.result.tree.render()}"
+        sys.stdout.write(escape_controls(text) + "\n")
         return 0
-    sys.stdout.write(plan.explanation.render() + "\n")
+    sys.stdout.write(escape_controls(plan.explanation.render()) + "\n")
     return 1
 
 

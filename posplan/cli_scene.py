@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from posplan.cli_plan import add_path_option, load
+from posplan.errors import escape_controls
 
 if TYPE_CHECKING:
     from posplan.body.kinematics import Pose
@@ -60,8 +61,10 @@ def cmd_scene(args: argparse.Namespace) -> int:
     if args.json:
         sys.stdout.write(json.dumps(summary, indent=1) + "\n")
     else:
-        sys.stdout.write(scene_text(summary) + "\n")
-        print(f"wrote {picture}", file=sys.stderr)
+        # Names and descriptions come from the task file: what a terminal would act on is
+        # shown escaped, as in the diagnostics.
+        sys.stdout.write(escape_controls(scene_text(summary)) + "\n")
+        print(escape_controls(f"wrote {picture}"), file=sys.stderr)
     return 0
 
 

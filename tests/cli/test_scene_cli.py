@@ -183,3 +183,20 @@ def test_numbers_a_person_reads_are_rounded(tmp_path, capsys):
     assert main(["scene", str(task), "--json", "--out", str(tmp_path)]) == 0
     agent = json.loads(capsys.readouterr().out)["agent"]
     assert agent["position"] == [0.3, 0.0] and agent["facing"] == -0.04  # as the file says
+
+
+def test_text_from_the_task_file_reaches_the_terminal_escaped(tmp_path, capsys):
+    floor = Path(__file__).resolve().parents[2] / "examples" / "floor_object" / "task.toml"
+    text = floor.read_text(encoding="utf-8")
+    assert "description" in text
+    hostile = 'description = "\\u001b[2J\\u001b]0;title\\u0007"'
+    lines = [hostile if line.startswith("description") else line for line in text.splitlines()]
+    task = tmp_path / "task.toml"
+    task.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    assert main(["scene", str(task), "--out", str(tmp_path / "out")]) == 0
+    out, err = capsys.readouterr()
+    assert "\x1b" not in out + err and "\x07" not in out + err
+    assert "about   \\x1b[2J\\x1b]0;title\\x07" in out.splitlines()
+    assert main(["plan", str(task), "--out", str(tmp_path / "plan")]) == 0
+    out, err = capsys.readouterr()
+    assert "\x1b" not in out + err and "planning pick-up(agent, parcel)" in err
