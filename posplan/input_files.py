@@ -52,12 +52,14 @@ class SizeLimit:
 
 
 #: The caps, by kind of file. Rule files of 10 MB hold about 170,000 facts; a 50 MB mesh
-#: about a million faces in binary STL (meshes are simplified for collision anyway).
+#: about a million faces in binary STL (meshes are simplified for collision anyway). A
+#: program's JSON is about 14 times its rule text, so the program cap lets the compiled
+#: form of a rule file near its own cap be read back.
 LIMITS = {
     "rules": SizeLimit(".rules file", 16_000_000, "POSPLAN_MAX_RULES_MB"),
     "task": SizeLimit("task file", 1_000_000, "POSPLAN_MAX_TASK_MB"),
     "mesh": SizeLimit("mesh file", 64_000_000, "POSPLAN_MAX_MESH_MB"),
-    "program": SizeLimit("program JSON file", 64_000_000, "POSPLAN_MAX_PROGRAM_MB"),
+    "program": SizeLimit("program JSON file", 256_000_000, "POSPLAN_MAX_PROGRAM_MB"),
 }
 
 

@@ -66,6 +66,15 @@ def test_a_good_obj_loads_whole(tmp_path):
     assert part.mesh.is_watertight
 
 
+def test_an_obj_that_is_not_utf8_loads(tmp_path):
+    # Exporters write comments in Latin-1; trimesh then guesses the encoding with
+    # charset-normalizer, a declared dependency for that reason.
+    text = "# Mod\u00e8le export\u00e9\n" + tetrahedron_obj()
+    (tmp_path / "crate.obj").write_bytes(text.encode("latin-1"))
+    part = load_task(mesh_task(tmp_path, "crate.obj")).scene.part("crate.body")
+    assert len(part.mesh.faces) == 4
+
+
 def test_mesh_that_is_not_a_regular_file(tmp_path):
     os.mkfifo(tmp_path / "crate.obj")  # a reader of a FIFO would wait for ever
     path = mesh_task(tmp_path, "crate.obj")
