@@ -263,3 +263,18 @@ def test_an_explanation_shows_rounded_numbers(tmp_path):
     plan = plan_task(load_task(task(tmp_path, "reach(agent, block)", "0.3, 0.1, 2.9")))
     text = plan.explanation.render()
     assert "[0.3, 0.1, 2.93]" in text and "2.9299999" not in text and "e-1" not in text
+
+
+def test_progress_of_a_task_behind_the_agent_shows_no_negative_zero(tmp_path):
+    # Behind the agent the search's places lie on y = -0.0: printed as 0.000, not -0.00.
+    lines: list[str] = []
+    floor = Path(__file__).resolve().parents[1] / "examples" / "floor_object" / "task.toml"
+    text = floor.read_text(encoding="utf-8")
+    assert "position = [1.0, 0.0, 0.0]" in text
+    behind = tmp_path / "behind.toml"
+    behind.write_text(text.replace("position = [1.0, 0.0, 0.0]", "position = [-1.0, 0.0, 0.0]"))
+    plan = plan_task(load_task(behind), progress=lines.append)
+    assert plan.ok and lines
+    text = "\n".join(lines + [plan.result.tree.render()])
+    assert "-0.00" not in text and "-0°" not in text and "(-0," not in text
+    assert "placing the body for" in text

@@ -10,6 +10,7 @@ so that variables shared between the values of several goal variables keep one n
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from typing import Any
 
 from posplan.compiler.program import Clause
@@ -179,6 +180,16 @@ def _pretty_float(x: float) -> str:
     if rounded == 0:
         return "0" if abs(x) < 1e-6 else f"{x:.2g}"
     return f"{rounded:.3f}".rstrip("0").rstrip(".")
+
+
+def length_text(x: float) -> str:
+    """A length [m] for a person to read: to the millimetre, three decimals, never ``-0``."""
+    return f"{round(float(x), 3) + 0.0:.3f}"
+
+
+def point_text(p: Sequence[float]) -> str:
+    """A point or vector [m] for a person to read: ``(1.000, -0.550, 0.075)``."""
+    return "(" + ", ".join(length_text(v) for v in p) + ")"
 
 
 def int_text(n: int) -> str:

@@ -75,7 +75,7 @@ def test_the_body_stands_on_a_side_the_hand_fits_in_from(first) -> None:
 def test_the_body_was_turned_because_the_upper_body_hit_the_table(first) -> None:
     # Figures 4–5: facing the block at this ground position the upper body collided with
     # the table, and the search turned the body about the vertical there.
-    here = f"({first.position[0]:.2f}, {first.position[1]:.2f})"
+    here = f"({first.position[0]:.3f}, {first.position[1]:.3f})"
     hit = [r for r in first.rejected if here in r and "head/upper-body collision" in r]
     assert hit and any("table.top" in r for r in hit)
     headings = {r.split("facing ")[1].split("°")[0] for r in hit}
@@ -166,7 +166,7 @@ def test_a_mode_and_a_ground_position_chosen_by_the_plan_are_kept() -> None:
     assert placed.pelvis_height < 0.6  # squatting: the pelvis well below its 0.93 m
     assert env.geometry.collision_free(placed.pose(), margin=0.0, ignore=("block",))
     # Stretching the arm alone, about the shoulder, cannot get there from standing.
-    with pytest.raises(NoPlacementError, match="left_hand: reach: at \\(0.70, 0.62\\)"):
+    with pytest.raises(NoPlacementError, match="left_hand: reach: at \\(0.700, 0.620\\)"):
         next(place_for_reach(env, block, "left_hand", mode="stretch", at=at))
     with pytest.raises(NoPlacementError, match="unknown mode 'crawl'; known: stretch, bend"):
         next(place_for_reach(env, block, "left_hand", mode="crawl"))

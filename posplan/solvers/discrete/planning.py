@@ -30,7 +30,7 @@ from posplan.body import Pose
 from posplan.body.balance import balance_of, sole_corners
 from posplan.compiler.terms import PART, Struct, Term, indicator
 from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
-from posplan.planner.writer import pretty, term_text
+from posplan.planner.writer import length_text, point_text, pretty, term_text
 from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.search import (
     SEARCH_OPTIONS,
@@ -188,7 +188,7 @@ class PlacementSearch:
             if k in self._failed:
                 raise Unsatisfiable(self._failed[k])
         self.searches += 1
-        self.progress(f"placing the body for {text} ({mode} at ({at[0]:.2f}, {at[1]:.2f}))")
+        self.progress(f"placing the body for {text} ({mode} at {point_text(at)})")
         search = place_for_reach(env, goal, hand, positioner=self.positioner, mode=mode, at=at,
                                  max_candidates=self.max_candidates,
                                  profile=self.profile)  # fmt: skip
@@ -257,8 +257,10 @@ def _check(world: Any, env: Environment, term: Struct) -> None:
 
 def _describe(p: PlannedPlacement) -> str:
     b = p.placement
-    return (f"{p.hand} {p.mode} at ({b.position[0]:.2f}, {b.position[1]:.2f}) facing "
-            f"{round(b.facing_deg)}°, pelvis {b.pelvis_height:.2f} m")  # fmt: skip
+    return (
+        f"{p.hand} {p.mode} at {point_text(b.position[:2])} facing "
+        f"{round(b.facing_deg)}°, pelvis {length_text(b.pelvis_height)} m"
+    )
 
 
 def _part(term: Term) -> str:

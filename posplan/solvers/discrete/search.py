@@ -36,6 +36,7 @@ from posplan.body import Body, Pose
 from posplan.body.control import head_radius_of
 from posplan.body.geometry import capsules
 from posplan.errors import PosplanError
+from posplan.planner.writer import length_text, point_text
 from posplan.solvers.backend import Positioner
 from posplan.solvers.placement import Placement
 from posplan.solvers.problem import (
@@ -179,8 +180,8 @@ def place_for_reach(
     short = vertical_shortfall(body, hand, g)
     if short > 0:
         raise NoPlacementError(
-            f"no body placement reaches ({g[0]:.2f}, {g[1]:.2f}, {g[2]:.2f}) with the {hand}: "
-            f"vertical reach: the goal is {short:.2f} m above the highest the hand reaches"
+            f"no body placement reaches {point_text(g)} with the {hand}: "
+            f"vertical reach: the goal is {length_text(short)} m above the highest the hand reaches"
         )
     if at is None:
         candidates = ground_candidates(body, env.pose, scene, g, hand, discovery)
@@ -258,13 +259,12 @@ def place_for_reach(
         what = "horizontal reach" if reach_only else "reach"
         detail = "; ".join(dict.fromkeys(rejected)) or "no candidate"
         raise NoPlacementError(
-            f"no body placement reaches ({g[0]:.2f}, {g[1]:.2f}, {g[2]:.2f}) with the {hand}: "
-            f"{what}: {detail}"
+            f"no body placement reaches {point_text(g)} with the {hand}: {what}: {detail}"
         )
 
 
 def _at(c: GroundCandidate) -> str:
-    return f"({c.position[0]:.2f}, {c.position[1]:.2f})"
+    return point_text(c.position[:2])
 
 
 def target_object(env: Environment, goal: np.ndarray) -> str | None:
