@@ -144,10 +144,15 @@ def _progress(args: argparse.Namespace) -> Callable[[str], None] | None:
 
 
 def load(task_path: str, args: argparse.Namespace) -> Task:
-    """The task of ``task_path``, its files allowed from the ``--path`` folders too."""
+    """The task of ``task_path``, its files allowed from the ``--path`` folders too, and
+    no object inside the floor (so that ``scene`` refuses what ``plan`` would).
+    """
+    from posplan.task_goal import check_above_floor
     from posplan.world.taskfile import load_task
 
-    return load_task(task_path, search_path=args.path)
+    task = load_task(task_path, search_path=args.path)
+    check_above_floor(task)
+    return task
 
 
 def _run(task_path: str, args: argparse.Namespace) -> TaskPlan:

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from posplan.cli_plan import add_path_option, load
+from posplan.cli_plan import add_path_option, load, quiet_libraries
 from posplan.errors import escape_controls
 
 if TYPE_CHECKING:
@@ -39,6 +39,7 @@ def add_scene_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="DIR", default=".",
                    help=f"write {PICTURE} into this folder (default: the current one)")  # fmt: skip
     add_path_option(p)
+    p.add_argument("--quiet", action="store_true", help="no library warnings on standard error")
     p.set_defaults(run=cmd_scene)
 
 
@@ -56,7 +57,8 @@ def cmd_scene(args: argparse.Namespace) -> int:
         raise UsageError(f"{out}: is not a folder; --out names the folder to write into") from None
     except OSError as exc:
         raise UsageError(f"{out}: cannot be created: {exc.strerror}") from None
-    picture = draw_scene(task, pose, out / PICTURE)  # first, so a failure prints only the error
+    with quiet_libraries(args.quiet):  # first, so a failure prints only the error
+        picture = draw_scene(task, pose, out / PICTURE)
     summary = scene_json(task, pose, picture)
     if args.json:
         sys.stdout.write(json.dumps(summary, indent=1) + "\n")

@@ -45,7 +45,8 @@ class SizeLimit:
                 ) from None
             if not (megabytes > 0 and megabytes < 1e6):
                 raise UsageError(
-                    f"{self.variable}={raw!r}: give a limit between 0 and 1000000 megabytes"
+                    f"{self.variable}={raw!r}: give a limit of more than 0 and at most "
+                    "1000000 megabytes"
                 )
             return int(megabytes * 1_000_000)
         return self.default_bytes

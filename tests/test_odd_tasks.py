@@ -178,6 +178,10 @@ def test_an_object_inside_the_floor_is_bad_input_naming_it(tmp_path, capsys):
     )
     code, _, stderr = run(path, tmp_path / "out", capsys)
     assert code == 2 and "Traceback" not in stderr
+    # `scene` checks the task as `plan` does, so the two never disagree on it.
+    assert main(["scene", str(path), "--out", str(tmp_path / "scene"), "--quiet"]) == 2
+    assert "reaches 500 mm into the floor" in capsys.readouterr().err
+    assert not (tmp_path / "scene" / "scene.png").exists()
 
 
 def test_an_unmovable_object_is_not_picked_up_but_is_reached(tmp_path):
