@@ -35,6 +35,24 @@ def escape_controls(text: str) -> str:
     return _CONTROLS.sub(_escape_one, text)
 
 
+#: The most characters of a source line a diagnostic shows [characters]: a longer line is
+#: cut to a window round the column, marked with "...", so one line cannot flood a terminal.
+SHOWN_LINE = 120
+
+
+def _window(text: str, start: int) -> tuple[str, int]:
+    """``text`` cut to at most about :data:`SHOWN_LINE` characters round ``start``, and
+    where ``start`` falls in the cut text.
+    """
+    if len(text) <= SHOWN_LINE:
+        return text, start
+    first = max(0, min(start - SHOWN_LINE // 3, len(text) - SHOWN_LINE))
+    cut = text[first : first + SHOWN_LINE]
+    head = "..." if first > 0 else ""
+    tail = "..." if first + SHOWN_LINE < len(text) else ""
+    return head + cut + tail, start - first + len(head)
+
+
 @dataclass(frozen=True, slots=True)
 class Diagnostic:
     """One message about a place in a source file.
@@ -64,10 +82,11 @@ class Diagnostic:
         out = [escape_controls(f"{self.location}: {self.severity}: {self.message}")]
         if self.source_line:
             text = self.source_line.expandtabs(1)
+            start = max(self.column - 1, 0)
+            text, start = _window(text, start)
             gutter = f"{self.line:>5} | "
             out.append(gutter + escape_controls(text))
             pad = " " * (len(gutter) - 2) + "| "
-            start = max(self.column - 1, 0)
             width = max(1, min(self.width, max(len(text) - start, 1)))
             # The caret sits under the escaped text: each escape is several characters wide.
             shift = len(escape_controls(text[:start]))

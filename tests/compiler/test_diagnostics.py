@@ -423,3 +423,16 @@ def test_source_lines_break_at_newlines_only():
 
     source = Source("f.rules", "a.\x0c b.\r\nc.\u2028d.\n")
     assert [source.line(n) for n in (1, 2, 3)] == ["a.\x0c b.", "c.\u2028d.", ""]
+
+
+def test_a_long_source_line_is_shown_as_a_window_round_the_column():
+    line = "p(" + ", ".join(["a"] * 3000) + " ! b)."
+    column = line.index("!") + 1
+    d = Diagnostic("error", "cut", "the cut", "long.rules", 1, column, 1, line)
+    shown, caret = d.render().splitlines()[1:3]
+    assert len(shown) < 140 and shown.startswith("    1 | ...") and shown.endswith("! b).")
+    assert shown[caret.index("^")] == "!"
+    middle = Diagnostic("error", "x", "x", "long.rules", 1, 5000, 1, line)
+    shown, caret = middle.render().splitlines()[1:3]
+    assert shown.endswith("...") and "..." in shown[:12]
+    assert shown[caret.index("^")] == line[4999]
