@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from posplan.compiler import check_rules
@@ -21,6 +25,7 @@ from posplan.compiler.program import Program
 from posplan.errors import SourceError, UsageError
 from posplan.planner.deep import run_deep
 from posplan.planner.engine import Budgets, Engine
+from posplan.planner.engine_errors import BudgetExceeded
 from posplan.planner.query import compile_goal
 from posplan.planner.writer import answer_texts
 
@@ -90,10 +95,35 @@ def cmd_query(args: argparse.Namespace) -> int:
         if not Path(name).exists():  # a folder or an unreadable file: read_source says so
             hint = " (the goal comes last)" if "(" in name or " " in name else ""
             raise UsageError(f"{name}: no such file{hint}")
-    program = _load_program(files, args.path)
+    with _compile_clock(args.timeout):
+        program = _load_program(files, args.path)
     compiled = compile_goal(program, goal)
     budgets = Budgets(args.max_steps, args.max_depth, args.timeout)
     return run_deep(lambda: _enumerate(Engine(program, budgets, started), compiled, args))
+
+
+@contextmanager
+def _compile_clock(seconds: float) -> Iterator[None]:
+    """``--timeout`` bounds reading and compiling the rules too: an interval timer raises
+    :class:`BudgetExceeded` in whichever stage is running when it fires (the parser, the
+    linker, the cache: all Python code, whose ``finally`` blocks then clean up). The
+    engine's own clock, started with the command, takes over from there.
+    """
+    in_main = threading.current_thread() is threading.main_thread()
+    if not hasattr(signal, "setitimer") or not in_main:  # signals reach the main thread only
+        yield
+        return
+
+    def expired(signum: int, frame: object) -> None:
+        raise BudgetExceeded("seconds", seconds, "", "reading and compiling the rules")
+
+    previous = signal.signal(signal.SIGALRM, expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _load_program(files: list[str], search_path: list[str]) -> Program:

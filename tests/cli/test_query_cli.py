@@ -255,3 +255,16 @@ def test_a_compiled_program_is_queried_alone(tmp_path, capsys):
     code, _, err = run(capsys, tmp_path / "a.json", tmp_path / "b.rules", "true")
     assert code == 2
     assert "queried alone" in err
+
+
+def test_the_timeout_covers_reading_and_compiling_the_rules(tmp_path, capsys, monkeypatch):
+    # 60,000 facts take about a second to read: a 0.05 s budget runs out before any goal.
+    monkeypatch.setenv("POSPLAN_NO_CACHE", "1")
+    facts = tmp_path / "facts.pl"
+    facts.write_text("".join(f"edge(n{i}, n{i * 7 % 60000}).\n" for i in range(60000)))
+    code, out, err = run(capsys, facts, "edge(n1, X)", "--timeout", "0.05")
+    assert (code, out) == (2, "")
+    assert err.startswith(
+        "error: the seconds budget (0.05 s) ran out while reading and compiling the rules"
+    )
+    assert run(capsys, facts, "edge(n1, X)") == (0, "X = n7\n", "")
