@@ -274,12 +274,11 @@ def summary(plan: TaskPlan, out: Path) -> str:
     if not plan.ok:
         return f"no plan for {plan.task.goal} ({stats})\n{plan.explanation.render()}\n" \
                f"wrote {out / 'plan.json'}"  # fmt: skip
-    from posplan.motion.chart import rounded
-    from posplan.planner.writer import pretty
+    from posplan.planner.writer import pretty  # floats to the millimetre, never -0
 
     lines = [f"plan for {plan.task.goal} ({stats})", "motions:"]
     for e in plan.result.chart:
-        lines.append(f"  {e.start:5.1f}–{e.end:5.1f} s  {pretty(rounded(e.action), max_chars=90)}")
+        lines.append(f"  {e.start:5.1f}–{e.end:5.1f} s  {pretty(e.action, max_chars=90)}")
     if not plan.result.chart:
         lines.append("  none: the goal holds already")
     lines.append("key postures:")

@@ -109,9 +109,9 @@ def _compile_clock(seconds: float) -> Iterator[None]:
     linker, the cache: all Python code, whose ``finally`` blocks then clean up). The
     engine's own clock, started with the command, takes over from there.
     """
-    in_main = threading.current_thread() is threading.main_thread()
-    if not hasattr(signal, "setitimer") or not in_main:  # signals reach the main thread only
-        yield
+    in_main = threading.current_thread() is threading.main_thread()  # signals go there only
+    if not hasattr(signal, "setitimer") or not in_main or signal.getitimer(signal.ITIMER_REAL)[0]:
+        yield  # no timer, or the caller's own alarm is running: it is theirs to keep
         return
 
     def expired(signum: int, frame: object) -> None:

@@ -10,9 +10,9 @@ the name and SHA-256 of each file posplan wrote there. The rules:
 - A name posplan is about to write must be free, or hold a file of posplan's that is
   unchanged: a folder, a link or a user's file in the way stops the run before anything is
   changed, with a message naming it. So nothing of the user's is ever overwritten.
-- Files are written into a hidden staging folder *inside* the output folder
-  (``.posplan-staging-XXXXXXXX``) and renamed into place: renames within one filesystem,
-  even when the output folder is a mount point. The staging folder is removed on every
+- Files are written into a hidden staging folder *inside* the output folder (named
+  ``.posplan-staging-`` and a random suffix) and renamed into place: renames within one
+  filesystem, even when the output folder is a mount point. The staging folder is removed on every
   exit, including Ctrl-C and SIGTERM (:mod:`posplan.entry` turns both into exceptions);
   an output folder this run created is removed again when nothing was put in it.
 - The commit (the renames, the manifest, the removals) runs with SIGINT and SIGTERM held

@@ -121,7 +121,15 @@ def test_a_goal_with_a_variable_for_the_object_is_left_to_the_planner(tmp_path):
     loaded = load_task(
         write_task(tmp_path, paper_with("pick-up(agent, block)", "look-at(agent, X)"))
     )
-    check_goal(loaded, task_program(loaded))  # no error: any object may be looked at
+    program = task_program(loaded)
+    assert check_goal(loaded, program) is None  # no error: any object may be looked at
+    # The same check refuses a named object the scene lacks: the variable is what passes.
+    (tmp_path / "named").mkdir()
+    named = load_task(
+        write_task(tmp_path / "named", paper_with("pick-up(agent, block)", "look-at(agent, bloc)"))
+    )
+    with pytest.raises(TaskError, match="did you mean `block`"):
+        check_goal(named, program)
 
 
 # --- out of reach overhead, fixed in place, inside the floor ------------------------------
