@@ -22,12 +22,12 @@ from pathlib import Path
 from posplan.compiler import check_rules
 from posplan.compiler.json_io import read_program_file
 from posplan.compiler.program import Program
+from posplan.engine.deep import run_deep
+from posplan.engine.engine import Budgets, Engine
+from posplan.engine.errors import BudgetExceeded
+from posplan.engine.query import compile_goal
+from posplan.engine.writer import answer_texts
 from posplan.errors import SourceError, UsageError
-from posplan.planner.deep import run_deep
-from posplan.planner.engine import Budgets, Engine
-from posplan.planner.engine_errors import BudgetExceeded
-from posplan.planner.query import compile_goal
-from posplan.planner.writer import answer_texts
 
 
 def add_query_command(sub: argparse._SubParsersAction) -> None:

@@ -23,8 +23,8 @@ from posplan.compiler.program import Program
 from posplan.compiler.terms import PART, Struct, Term, Var
 from posplan.dsl.parser import parse_goal
 from posplan.dsl.source import did_you_mean
+from posplan.engine.writer import pretty
 from posplan.errors import SourceError
-from posplan.planner.writer import pretty
 from posplan.world.taskfile import Task
 from posplan.world.validation import TOUCH, TaskError
 

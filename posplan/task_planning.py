@@ -26,12 +26,12 @@ from posplan.body import Pose
 from posplan.compiler.compile import compile_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.program import Program
+from posplan.engine.writer import pretty
 from posplan.errors import UsageError
 from posplan.planner.budget import BudgetSpent
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
 from posplan.planner.records import Explanation, Failure, PlanResult
 from posplan.planner.world import World
-from posplan.planner.writer import pretty
 from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
 from posplan.solvers.discrete.search import target_object

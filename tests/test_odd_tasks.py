@@ -17,7 +17,7 @@ from helpers.tasks import paper_with, write_task
 
 from posplan.cli import main
 from posplan.compiler.terms import Struct, make_list
-from posplan.planner.writer import pretty, term_text
+from posplan.engine.writer import pretty, term_text
 from posplan.schemas import plan_schema
 from posplan.task_planning import plan_task
 from posplan.world.taskfile import TaskError, load_task

@@ -16,13 +16,13 @@ from collections.abc import Iterator
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
-from posplan.planner.arith import EvalError, evaluate
+from posplan.engine.arith import EvalError, evaluate
+from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.writer import pretty
 from posplan.planner.asking import ask, holds
-from posplan.planner.runtime import Ref, build, deref, resolve
 from posplan.planner.solver import variables_of
 from posplan.planner.temporal import Difference
 from posplan.planner.world import fact_key
-from posplan.planner.writer import pretty
 
 if TYPE_CHECKING:
     from posplan.planner.search import Goal, SearchState

@@ -12,9 +12,9 @@ from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
 from posplan.compiler.terms import Var
-from posplan.planner.arith import compare_numbers, evaluate
-from posplan.planner.engine import EngineError
-from posplan.planner.runtime import Ref, build, compare, deref, resolve
+from posplan.engine.arith import compare_numbers, evaluate
+from posplan.engine.engine import EngineError
+from posplan.engine.runtime import Ref, build, compare, deref, resolve
 from posplan.planner.world import fact_key
 
 if TYPE_CHECKING:

@@ -17,10 +17,10 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from posplan.planner.runtime import Ref, build, deref, resolve
+from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.writer import pretty
 from posplan.planner.solver import Constraint, ConstraintGroup, Unsatisfiable
 from posplan.planner.world import fact_key
-from posplan.planner.writer import pretty
 
 if TYPE_CHECKING:
     from posplan.planner.search import Goal, SearchState

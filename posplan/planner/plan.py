@@ -19,21 +19,21 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from posplan.compiler.program import Literal, Program
+from posplan.engine.arith import EvalError
+from posplan.engine.deep import depth_allowed
+from posplan.engine.engine import Engine
+from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.writer import pretty
 from posplan.errors import PosplanError
 from posplan.planner import actions, constraints, reduce
-from posplan.planner.arith import EvalError
 from posplan.planner.asking import builtin, holds
-from posplan.planner.deep import depth_allowed
-from posplan.planner.engine import Engine
 from posplan.planner.records import PlanResult
-from posplan.planner.runtime import Ref, build, deref, resolve
 from posplan.planner.search import SearchState
 from posplan.planner.solver import ConstraintSolver
 from posplan.planner.state import Goal, PlanBudgets, PlanFailed, PlanningError
 from posplan.planner.temporal import Difference
 from posplan.planner.timing import OrderingError, ordering
 from posplan.planner.world import World, fact_key
-from posplan.planner.writer import pretty
 
 __all__ = ["Goal", "PlanBudgets", "PlanFailed", "Planner", "PlanningError"]
 
@@ -124,7 +124,7 @@ class Planner(SearchState):
         except RecursionError:
             message = (
                 f"the plan nests deeper than this thread allows ({frames} frames, "
-                f"{self.steps} steps); run it inside posplan.planner.deep.run_deep"
+                f"{self.steps} steps); run it inside posplan.engine.deep.run_deep"
             )
             if self.current is None:
                 raise PlanningError(message) from None

@@ -15,7 +15,7 @@ from typing import Any
 
 from posplan.compiler.program import Clause, Origin
 from posplan.compiler.terms import Term
-from posplan.planner.writer import pretty
+from posplan.engine.writer import pretty
 
 
 @dataclass(eq=False)

@@ -14,9 +14,9 @@ from __future__ import annotations
 from collections.abc import Generator, Iterator
 from typing import TYPE_CHECKING, Any
 
+from posplan.engine.runtime import Ref, build, deref
 from posplan.planner import constraints
 from posplan.planner.asking import ask, holds
-from posplan.planner.runtime import Ref, build, deref
 from posplan.planner.world import fact_key
 
 if TYPE_CHECKING:

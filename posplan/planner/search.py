@@ -15,8 +15,10 @@ from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Literal, Program
 from posplan.compiler.terms import Struct, Term, Var, indicator, slots_of
 from posplan.dsl.parser import parse_goal
+from posplan.engine.engine import Engine
+from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.writer import pretty
 from posplan.planner.budget import BudgetSpent, spent
-from posplan.planner.engine import Engine
 from posplan.planner.records import (
     ChartEntry,
     Explanation,
@@ -25,7 +27,6 @@ from posplan.planner.records import (
     PlanResult,
     ProtectionRecord,
 )
-from posplan.planner.runtime import Ref, build, deref, resolve
 from posplan.planner.solver import variables_of
 from posplan.planner.state import (
     Action,
@@ -37,7 +38,6 @@ from posplan.planner.state import (
 from posplan.planner.temporal import ORIGIN, Difference, SimpleTemporalNetwork
 from posplan.planner.timing import TIME, Clock, OrderingError, is_time
 from posplan.planner.world import World
-from posplan.planner.writer import pretty
 
 
 class SearchState:

@@ -37,7 +37,7 @@ class Constraint:
     origin: Origin
 
     def __str__(self) -> str:
-        from posplan.planner.writer import pretty
+        from posplan.engine.writer import pretty
 
         return pretty(self.term)
 

@@ -10,10 +10,10 @@ from typing import Any
 
 from posplan.compiler.program import Origin
 from posplan.compiler.terms import Str
+from posplan.engine.errors import Budgets
+from posplan.engine.runtime import Ref, deref
 from posplan.errors import PosplanError
-from posplan.planner.engine_errors import Budgets
 from posplan.planner.records import Explanation, GoalNode
-from posplan.planner.runtime import Ref, deref
 
 
 @dataclass(frozen=True)

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from posplan.planner.arith import EvalError, evaluate
-from posplan.planner.runtime import Ref, deref
+from posplan.engine.arith import EvalError, evaluate
+from posplan.engine.runtime import Ref, deref
 from posplan.planner.temporal import ORIGIN, Difference, SimpleTemporalNetwork
 
 TIME = "$t"

@@ -17,8 +17,8 @@ from posplan.compiler.lower import ClauseScope
 from posplan.compiler.terms import Term
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_text
+from posplan.engine.runtime import Ref, build, resolve
 from posplan.errors import UsageError
-from posplan.planner.runtime import Ref, build, resolve
 from posplan.plugins import PluginSpec, plugins
 
 

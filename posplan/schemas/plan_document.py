@@ -14,9 +14,9 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING, Any
 
+from posplan.engine.writer import pretty
 from posplan.errors import PosplanError
 from posplan.planner.records import ChartEntry, Explanation, PlanResult
-from posplan.planner.writer import pretty
 from posplan.schemas import PLAN_SCHEMA_ID
 
 if TYPE_CHECKING:

@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from posplan.compiler.terms import CONS, PART, Struct, Term, Var, list_items, make_list
+from posplan.engine.writer import pretty
 from posplan.errors import PosplanError
-from posplan.planner.writer import pretty
 
 if TYPE_CHECKING:
     from posplan.world.environment import Environment

@@ -31,7 +31,7 @@ from posplan.world.environment import Environment
 
 def _facts(world: Any, key: str) -> list[Term]:
     """The world's ground facts ``key`` (``name/arity``) as compiled terms."""
-    from posplan.planner.runtime import resolve
+    from posplan.engine.runtime import resolve
 
     facts = getattr(world, "facts", None)
     return [resolve(f) for f in facts(key)] if facts is not None else []

@@ -27,11 +27,11 @@ from helpers.query_runner import (
 )
 from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
-from planner.test_differential import DRIVER
+from engine.test_differential import DRIVER
 
 from posplan.compiler.compile import compile_rules
-from posplan.planner.query import compile_goal
-from posplan.planner.writer import answer_names
+from posplan.engine.query import compile_goal
+from posplan.engine.writer import answer_names
 
 # --- (a) random goal texts against a fixed program -----------------------------------------
 

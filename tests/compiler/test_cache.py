@@ -206,7 +206,7 @@ def test_a_planted_program_is_checked_like_any_program_file(cache_dir, rules_fil
     entry.write_text(json.dumps(document), "utf-8")
     second = check_rules([rules_file])
     assert second.program == first.program
-    from posplan.planner.engine import Engine
+    from posplan.engine.engine import Engine
 
     answers = list(Engine(second.program).solve_text("grandparent(tom, Z)"))
     assert answers == [] and not sentinel.exists()

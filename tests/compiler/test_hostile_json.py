@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 from posplan.compiler.compile import compile_text
 from posplan.compiler.json_io import ProgramFormatError, read_program_file
 from posplan.compiler.program import Program
+from posplan.engine.engine import Budgets, Engine
 from posplan.errors import PosplanError, UsageError
-from posplan.planner.engine import Budgets, Engine
 
 RULES = """no prelude.
 app([], L, L).

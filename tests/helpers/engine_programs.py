@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from posplan.compiler.compile import compile_text
-from posplan.planner.engine import Budgets, Engine
+from posplan.engine.engine import Budgets, Engine
 
 APP = "app([], L, L).\napp([H|T], L, [H|R]) :- app(T, L, R).\n"
 NUMS = "p(1).\np(2).\np(3).\nq(2).\n"

@@ -10,10 +10,10 @@ import pytest
 
 import posplan.planner.finite_domain as fd
 from posplan.compiler.compile import compile_rules, compile_text
+from posplan.engine.writer import pretty
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
 from posplan.planner.state import PlanningError
 from posplan.planner.world import World
-from posplan.planner.writer import pretty
 from posplan.plugins import plugins
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "planning"

@@ -29,8 +29,8 @@ import numpy as np
 from posplan.body import Pose
 from posplan.body.balance import balance_of, sole_corners
 from posplan.compiler.terms import PART, Struct, Term, indicator
+from posplan.engine.writer import length_text, point_text, pretty, term_text
 from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
-from posplan.planner.writer import length_text, point_text, pretty, term_text
 from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.search import (
     SEARCH_OPTIONS,

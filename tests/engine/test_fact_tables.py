@@ -1,4 +1,4 @@
-"""Predicates of facts stored as data (posplan.planner.fact_table): the same answers, in the
+"""Predicates of facts stored as data (posplan.engine.fact_table): the same answers, in the
 same order, with the same fresh variables as the generated code gives the same clauses;
 indexes on the first and on later arguments; no code per fact; and compiling a program
 bounded by the engine's budgets.
@@ -14,10 +14,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from posplan.compiler.compile import compile_text
+from posplan.engine.codegen import INLINE_KEYS
+from posplan.engine.engine import BudgetExceeded, Budgets, Engine, EvaluationError
+from posplan.engine.fact_table import INDEX_FROM, FactTable
 from posplan.errors import PosplanError
-from posplan.planner.codegen import INLINE_KEYS
-from posplan.planner.engine import BudgetExceeded, Budgets, Engine, EvaluationError
-from posplan.planner.fact_table import INDEX_FROM, FactTable
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 

@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 from posplan.compiler.program import Clause, Origin
 from posplan.compiler.terms import Struct, Term
+from posplan.engine.runtime import resolve
 from posplan.errors import PosplanError
-from posplan.planner.runtime import resolve
 
 #: How many frames of the predicate chain an error shows (innermost first).
 KEPT_FRAMES = 12
@@ -154,7 +154,7 @@ class NotHornError(EngineError):
 
 def goal_text(key: str, args: tuple) -> str:
     """A call as text, shortened for messages."""
-    from posplan.planner.writer import term_text
+    from posplan.engine.writer import term_text
 
     name = key.rsplit("/", 1)[0]
     if not args:

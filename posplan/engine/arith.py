@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from posplan.planner.runtime import Ref, deref
+from posplan.engine.runtime import Ref, deref
 
 
 class EvalError(Exception):

@@ -1,10 +1,10 @@
 """The generated code of whole predicates (paper §3.1: goal reduction is resolution):
 each a generator function that counts its step, checks the budgets, dispatches on its first
-argument and runs its clauses in comfort order (see :mod:`posplan.planner.codegen` for
+argument and runs its clauses in comfort order (see :mod:`posplan.engine.codegen` for
 the code of one clause).
 
 A predicate made of facts, or with many clauses, is a *table* instead
-(:mod:`posplan.planner.fact_table`): its generator chooses rows through the table's indexes
+(:mod:`posplan.engine.fact_table`): its generator chooses rows through the table's indexes
 and matches facts as data; only its rules, if it has any, are code, one function each.
 Every name in the generated code is made here: ``p17`` for predicate number 17,
 ``p17_c3`` for its clause of id 3, ``t17`` for its table.
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from posplan.compiler.program import Clause
 from posplan.compiler.terms import Str, Struct, Term, term_key
-from posplan.planner.codegen import (
+from posplan.engine.codegen import (
     INLINE_KEYS,
     ClauseCompiler,
     Emitter,

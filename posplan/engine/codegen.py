@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 from posplan.compiler.program import Clause, Literal
 from posplan.compiler.terms import Str, Struct, Term, Var, slots_of
-from posplan.planner.runtime import build as build_runtime
+from posplan.engine.runtime import build as build_runtime
 
 #: More first-argument keys than this and a predicate dispatches through a dict of
 #: per-clause functions instead of an ``if`` chain.

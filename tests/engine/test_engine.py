@@ -9,14 +9,14 @@ import pytest
 from helpers.engine_programs import APP, NUMS, answers, engine, succeeds
 
 from posplan.compiler.compile import compile_text
-from posplan.planner.engine import (
+from posplan.engine.engine import (
     Engine,
     EvaluationError,
     values_of,
 )
-from posplan.planner.fact_table import FactTable
-from posplan.planner.query import compile_goal
-from posplan.planner.writer import term_text
+from posplan.engine.fact_table import FactTable
+from posplan.engine.query import compile_goal
+from posplan.engine.writer import term_text
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 

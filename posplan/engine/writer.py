@@ -15,7 +15,7 @@ from typing import Any
 
 from posplan.compiler.program import Clause
 from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var, list_items
-from posplan.planner.runtime import resolve
+from posplan.engine.runtime import resolve
 
 SYMBOL_CHARS = frozenset("#$&*+-./:<=>?@^~\\")
 SOLO_ATOMS = frozenset({"[]", "!", ";", "{}"})

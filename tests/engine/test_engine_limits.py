@@ -11,8 +11,8 @@ import pytest
 from helpers.engine_programs import COUNT, DIGITS, engine
 
 from posplan.compiler.compile import compile_text
-from posplan.planner.deep import SHALLOW_LIMIT, run_deep
-from posplan.planner.engine import (
+from posplan.engine.deep import SHALLOW_LIMIT, run_deep
+from posplan.engine.engine import (
     KEPT_FRAMES,
     BudgetExceeded,
     Budgets,

@@ -2,11 +2,11 @@
 against the rules, and the resolution that goal reduction is built on).
 
 :class:`Engine` compiles the program's pure predicates once into Python generators
-(:mod:`posplan.planner.codegen`; a predicate of facts becomes a table of data,
-:mod:`posplan.planner.fact_table`) and then answers goals in the order Prolog would, with
+(:mod:`posplan.engine.codegen`; a predicate of facts becomes a table of data,
+:mod:`posplan.engine.fact_table`) and then answers goals in the order Prolog would, with
 step, depth and wall-time budgets whose exhaustion is a :class:`BudgetExceeded` naming the
 goal and the chain of predicates that led to it. The same step and time budgets bound the
-compiling itself (:class:`~posplan.planner.engine_errors.CompileBudget`). Every name in the
+compiling itself (:class:`~posplan.engine.errors.CompileBudget`). Every name in the
 generated code is made from an integer: ``p17`` is predicate number 17 of ``_keys``.
 """
 
@@ -22,10 +22,10 @@ from typing import Any
 from posplan.compiler.program import Clause, Program
 from posplan.compiler.prolog import pure_predicates
 from posplan.compiler.terms import Str, Struct, Term, Var, indicator
-from posplan.planner import codegen, predicates
-from posplan.planner.arith import EvalError, check_float, evaluate
-from posplan.planner.deep import depth_allowed
-from posplan.planner.engine_errors import (
+from posplan.engine import codegen, predicates
+from posplan.engine.arith import EvalError, check_float, evaluate
+from posplan.engine.deep import depth_allowed
+from posplan.engine.errors import (
     KEPT_FRAMES,
     BudgetExceeded,
     Budgets,
@@ -36,10 +36,10 @@ from posplan.planner.engine_errors import (
     NotHornError,
     goal_text,
 )
-from posplan.planner.fact_table import FactTable
-from posplan.planner.query import CompiledGoal, compile_goal
-from posplan.planner.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
-from posplan.planner.segments import split_long_bodies
+from posplan.engine.fact_table import FactTable
+from posplan.engine.query import CompiledGoal, compile_goal
+from posplan.engine.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
+from posplan.engine.segments import split_long_bodies
 
 __all__ = [
     "KEPT_FRAMES",
@@ -52,7 +52,7 @@ __all__ = [
     "NotHornError",
     "values_of",
 ]
-from posplan.planner.writer import answer_texts
+from posplan.engine.writer import answer_texts
 
 
 class Engine:

@@ -4,7 +4,7 @@ of 200,000 facts must not become 200,000 functions of generated Python).
 A :class:`FactTable` holds a predicate's clauses in comfort order as *rows*. A ground fact (a
 clause without a body or variables) is a tuple ``(0, arg1, ..., argN)`` of its head
 arguments as run-time terms, built once and shared by every call (run-time terms are never
-changed, only :class:`~posplan.planner.runtime.Ref` cells are), which the generated code
+changed, only :class:`~posplan.engine.runtime.Ref` cells are), which the generated code
 unifies with the call; a fact with variables is ``(nvars, patterns)``, its compiled head
 arguments, matched by :meth:`FactTable.match` with a frame of ``nvars`` slots. A rule among
 the facts is the generator function that the engine generated for that clause alone.
@@ -15,7 +15,7 @@ another bound argument (an index built on the first call that wants it). An inde
 leaves out rows that cannot match, and keeps the rest in order: solutions, their order and
 every binding are those of trying each clause in turn.
 
-:meth:`FactTable.match` does exactly what the code :mod:`posplan.planner.codegen` generates
+:meth:`FactTable.match` does exactly what the code :mod:`posplan.engine.codegen` generates
 for a head does: a variable's first occurrence is the call's term itself, a structure against
 an unbound variable is built with fresh variables in the same order, large structures are
 built then unified. So answers, the ages of new variables (the standard order of terms) and
@@ -30,7 +30,7 @@ from typing import Any
 
 from posplan.compiler.program import Clause
 from posplan.compiler.terms import Str, Struct, Term, Var
-from posplan.planner.runtime import Ref, build
+from posplan.engine.runtime import Ref, build
 
 #: A table of fewer rows than this is scanned whole rather than indexed on a later argument.
 INDEX_FROM = 16
@@ -64,9 +64,9 @@ def index_key(t: Any) -> tuple[object, object] | None:
 
 def _is_big(t: Term, limit: int = 40, deepest: int = 10) -> bool:
     """The generated code's test for a head structure unified as a whole (see
-    :func:`posplan.planner.codegen._is_big`, which this must agree with).
+    :func:`posplan.engine.codegen._is_big`, which this must agree with).
     """
-    from posplan.planner.codegen import _is_big as generated_is_big
+    from posplan.engine.codegen import _is_big as generated_is_big
 
     return generated_is_big(t, limit, deepest)
 

@@ -22,10 +22,10 @@ from posplan.cli import main
 from posplan.compiler.compile import compile_text
 from posplan.compiler.prolog import quote_atom
 from posplan.compiler.terms import Struct, Var
+from posplan.engine.codegen import INLINE_KEYS
+from posplan.engine.engine import Engine, values_of
+from posplan.engine.query import CompiledGoal
 from posplan.errors import SourceError
-from posplan.planner.codegen import INLINE_KEYS
-from posplan.planner.engine import Engine, values_of
-from posplan.planner.query import CompiledGoal
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 

@@ -10,9 +10,9 @@ import pytest
 import posplan.compiler.imports as imports
 from posplan.cli import main
 from posplan.compiler.compile import compile_text
+from posplan.engine.engine import Engine
+from posplan.engine.query import compile_goal
 from posplan.errors import SourceError
-from posplan.planner.engine import Engine
-from posplan.planner.query import compile_goal
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 
