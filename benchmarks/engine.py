@@ -120,7 +120,7 @@ bench(Target, Samples) :-
 
 def _engine(rules: str):
     from posplan.compiler.compile import compile_text
-    from posplan.planner.engine import Budgets, Engine
+    from posplan.engine.engine import Budgets, Engine
 
     # No prelude: the benchmark is pure Horn and needs none of the motion vocabulary.
     program = compile_text("no prelude.\n" + rules)
@@ -147,8 +147,8 @@ def _samples(loop: Callable[[int], float], n: int, samples: int) -> list[float]:
 
 def posplan_nrev(target: float, samples: int) -> dict[str, object]:
     """Seconds for ``samples`` samples of repeated nrev30 runs, and the steps of one run."""
-    from posplan.planner.query import compile_goal
-    from posplan.planner.runtime import Ref
+    from posplan.engine.query import compile_goal
+    from posplan.engine.runtime import Ref
 
     program, engine = _engine(NREV_RULES)
     answer = next(engine.solve_text(f"nrev({NREV_LIST}, R)"))["R"]
@@ -175,8 +175,8 @@ def posplan_nrev(target: float, samples: int) -> dict[str, object]:
 
 def posplan_queens(target: float, samples: int) -> dict[str, object]:
     """Seconds for ``samples`` samples of repeated 8-queens enumerations."""
-    from posplan.planner.query import compile_goal
-    from posplan.planner.runtime import Ref
+    from posplan.engine.query import compile_goal
+    from posplan.engine.runtime import Ref
 
     program, engine = _engine(QUEENS_RULES)
     goal = compile_goal(program, "queens(8, Qs)")

@@ -15,7 +15,7 @@ from posplan.compiler import compile_rules
 from posplan.errors import PosplanError
 from posplan.planner.plan import Planner
 from posplan.planner.world import World
-from posplan.planner.writer import pretty
+from posplan.engine.writer import pretty
 
 HERE = Path(__file__).resolve().parent
 
