@@ -126,7 +126,7 @@ def _posplan() -> list[str]:
     script = shutil.which("posplan")
     if script is not None:
         return [script]
-    return [sys.executable, "-c", "import sys; from posplan.cli import main; sys.exit(main())"]
+    return [sys.executable, "-c", "import sys; from posplan.cli.main import main; sys.exit(main())"]
 
 
 def bench_size(folder: Path, megabytes: float, runs: int) -> dict[str, object]:

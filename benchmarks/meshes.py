@@ -93,7 +93,7 @@ def record():
     with open(peak, "w") as f:
         f.write(kb)
 atexit.register(record)
-from posplan.cli import main
+from posplan.cli.main import main
 sys.exit(main(sys.argv[1:]))
 """
 

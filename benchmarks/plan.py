@@ -6,10 +6,10 @@ Prints one JSON object (progress goes to stderr)::
                           "backtracks": ..., "solves": ..., "planned": true/false}, ...},
      "repeats": N, "machine": {...}}
 
-``median_s`` is the median planning time [s] (:attr:`posplan.task_planning.TaskPlan.seconds`:
+``median_s`` is the median planning time [s] (:attr:`posplan.pipeline.plan_task.TaskPlan.seconds`:
 the planner's search with its positioner solves) over ``--repeats`` runs, and
 ``with_key_postures_s`` the median wall time of the whole
-:func:`~posplan.task_planning.plan_task`, which also builds the body and the scene's
+:func:`~posplan.pipeline.plan_task.plan_task`, which also builds the body and the scene's
 collision geometry and computes the key postures (the rules are compiled once beforehand,
 so Python start-up and compiling are not counted);
 ``steps`` the planner's reduction steps, ``backtracks`` its recorded failures, ``solves`` the
@@ -32,7 +32,7 @@ import sys
 import time
 from pathlib import Path
 
-from posplan.task_planning import plan_task, task_program
+from posplan.pipeline.plan_task import plan_task, task_program
 from posplan.world.taskfile import load_task
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

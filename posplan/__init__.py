@@ -6,10 +6,10 @@ The public API. Stages of the pipeline (DESIGN.md §2), each one function:
 - :func:`compile_rules` — rule files to a :class:`Program` (goal-reduction program);
 - :func:`load_task` — a task file to a :class:`~posplan.world.taskfile.Task` (DESIGN.md §9);
 - :func:`plan_task` — a task planned end to end, with the discrete search as the constraint
-  solver (paper §3.1–3.2), to a :class:`~posplan.task_planning.TaskPlan`.
+  solver (paper §3.1–3.2), to a :class:`~posplan.pipeline.plan_task.TaskPlan`.
 
 Every name is imported on first use: importing posplan runs no other module, so that the
-console script (:mod:`posplan.entry`) installs its Ctrl-C handling before the compiler and
+console script (:mod:`posplan.cli.entry`) installs its Ctrl-C handling before the compiler and
 Lark load, and the command line's start does not load numpy, scipy and trimesh.
 """
 
@@ -33,7 +33,7 @@ _LAZY = {
     "SourceError": ("posplan.errors", "SourceError"),
     "UsageError": ("posplan.errors", "UsageError"),
     "load_task": ("posplan.world.taskfile", "load_task"),
-    "plan_task": ("posplan.task_planning", "plan_task"),
+    "plan_task": ("posplan.pipeline.plan_task", "plan_task"),
 }
 
 

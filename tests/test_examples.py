@@ -101,7 +101,7 @@ def _top_centre(obj):
 
 @pytest.mark.parametrize("path", TASKS, ids=lambda p: str(p.relative_to(EXAMPLES)))
 def test_example_task_loads_and_draws(path, tmp_path, capsys):
-    from posplan.cli import main
+    from posplan.cli.main import main
     from posplan.world.taskfile import load_task
 
     task = load_task(path)

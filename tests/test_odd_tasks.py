@@ -15,11 +15,11 @@ import jsonschema
 import pytest
 from helpers.tasks import paper_with, write_task
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.terms import Struct, make_list
 from posplan.engine.writer import pretty, term_text
+from posplan.pipeline.plan_task import plan_task
 from posplan.schemas import plan_schema
-from posplan.task_planning import plan_task
 from posplan.world.taskfile import TaskError, load_task
 
 #: One agent, one box of 6 cm; ``{goal}``, ``{movable}`` and ``{at}`` filled in by ``task``.
@@ -115,8 +115,8 @@ def test_a_goal_naming_what_is_missing_is_bad_input_at_task_goal(
 
 
 def test_a_goal_with_a_variable_for_the_object_is_left_to_the_planner(tmp_path):
-    from posplan.task_goal import check_goal
-    from posplan.task_planning import task_program
+    from posplan.pipeline.plan_task import task_program
+    from posplan.pipeline.task_goal import check_goal
 
     loaded = load_task(
         write_task(tmp_path, paper_with("pick-up(agent, block)", "look-at(agent, X)"))
@@ -208,7 +208,7 @@ def test_an_unmovable_object_is_not_picked_up_but_is_reached(tmp_path):
 
 
 def test_looking_at_what_is_in_view_already_is_a_plan_without_motions(tmp_path):
-    from posplan.schemas.plan_document import plan_document
+    from posplan.pipeline.plan_document import plan_document
 
     plan = plan_task(load_task(task(tmp_path, "look-at(agent, block)", "1.5, 0.0, 1.2")))
     assert plan.ok and plan.result.chart == ()

@@ -12,10 +12,10 @@ import sys
 from pathlib import Path
 
 from posplan.compiler import compile_rules
+from posplan.engine.writer import pretty
 from posplan.errors import PosplanError
 from posplan.planner.plan import Planner
 from posplan.planner.world import World
-from posplan.engine.writer import pretty
 
 HERE = Path(__file__).resolve().parent
 

@@ -3,7 +3,7 @@
 ``plan.schema.json`` describes ``plan.json``, schema ``posplan.plan/1``: the task, the
 status, the chart of primitive motions and the goal tree of a plan (paper §3.1), its key
 postures, or for a failure the explanation. :func:`plan_schema` loads it;
-:mod:`posplan.schemas.plan_document` builds and checks documents of it.
+:mod:`posplan.pipeline.plan_document` builds and checks documents of it.
 """
 
 from __future__ import annotations

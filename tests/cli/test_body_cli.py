@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 
 MAIN_POINTS = (
     "pelvis",

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from posplan import __version__
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.program import Program
@@ -301,7 +301,7 @@ def test_python_dash_m(write, tmp_path):
     env = dict(os.environ, POSPLAN_NO_CACHE="1")
 
     def posplan(*args):
-        return subprocess.run([sys.executable, "-m", "posplan.cli", *map(str, args)],
+        return subprocess.run([sys.executable, "-m", "posplan.cli.main", *map(str, args)],
                               capture_output=True, text=True, env=env, timeout=60)  # fmt: skip
 
     done = posplan("check", good)

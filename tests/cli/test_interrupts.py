@@ -42,21 +42,21 @@ def start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
 def test_the_console_script_is_the_small_entry_module():
     # The entry point must not import the command line before its handling is in place.
     run = subprocess.run(
-        [sys.executable, "-X", "importtime", "-c", "import posplan.entry"],
+        [sys.executable, "-X", "importtime", "-c", "import posplan.cli.entry"],
         capture_output=True,
         text=True,
         check=True,
     )
     imported = {line.split("|")[-1].strip() for line in run.stderr.splitlines()}
-    assert "posplan.entry" in imported
-    assert {"posplan.cli", "posplan.compiler", "lark", "numpy"}.isdisjoint(imported)
-    assert console_script()[-1].startswith("import sys; from posplan.entry import main")
+    assert "posplan.cli.entry" in imported
+    assert {"posplan.cli.main", "posplan.compiler", "lark", "numpy"}.isdisjoint(imported)
+    assert console_script()[-1].startswith("import sys; from posplan.cli.entry import main")
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.4, 0.8, 1.5, 3.0, 5.0])
 def test_ctrl_c_at_any_moment_prints_one_line_and_exits_130(tmp_path, delay):
-    # The delays fall in the imports of posplan.cli, of the planner's libraries, and in
+    # The delays fall in the imports of posplan.cli.main, of the planner's libraries, and in
     # planning itself (the demo's plan takes some seconds).
     proc = start(["demo", "--out", str(tmp_path / "out")], tmp_path)
     time.sleep(delay)

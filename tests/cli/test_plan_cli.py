@@ -11,8 +11,8 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from posplan.cli import main
-from posplan.output_folder import MANIFEST
+from posplan.cli.main import main
+from posplan.cli.output_folder import MANIFEST
 from posplan.schemas import plan_schema
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -116,7 +116,7 @@ def test_explain_prints_the_goal_tree_or_the_failure(capsys):
 
 @pytest.mark.slow
 def test_demo_plans_the_papers_scenario_from_the_installed_package(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "posplan.cli", "demo", "--quiet"],
+    run = subprocess.run([sys.executable, "-m", "posplan.cli.main", "demo", "--quiet"],
                          cwd=tmp_path, capture_output=True, text=True, timeout=600)  # fmt: skip
     assert run.returncode == 0, run.stderr
     out = tmp_path / "posplan-demo"

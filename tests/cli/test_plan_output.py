@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 from posplan import __version__
-from posplan.cli import main
+from posplan.cli.main import main
+from posplan.cli.output_folder import MANIFEST, STAGING_PREFIX
 from posplan.motion.chart import NO_MOTION
-from posplan.output_folder import MANIFEST, STAGING_PREFIX
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 FLOOR = EXAMPLES / "floor_object" / "task.toml"
@@ -208,7 +208,7 @@ def test_quiet_silences_library_warnings(tmp_path):
     code = (
         "import logging, sys, warnings\n"
         "import numpy as np\n"
-        "import posplan.task_planning as tp\n"
+        "import posplan.pipeline.plan_task as tp\n"
         "real = tp.plan_task\n"
         "def noisy(*a, **k):\n"
         "    warnings.warn('a matplotlib-like warning', UserWarning)\n"
@@ -216,7 +216,7 @@ def test_quiet_silences_library_warnings(tmp_path):
         "    logging.getLogger('matplotlib.font_manager').warning('a logged warning')\n"
         "    return real(*a, **k)\n"
         "tp.plan_task = noisy\n"
-        "from posplan.cli import main\n"
+        "from posplan.cli.main import main\n"
         "sys.exit(main(sys.argv[1:]))\n"
     )
     argv = [sys.executable, "-c", code, "plan", str(OUT_OF_REACH), "--out", str(tmp_path / "p")]
@@ -231,7 +231,7 @@ def test_quiet_silences_library_warnings(tmp_path):
 def test_a_plan_with_no_motions_writes_an_empty_chart_and_exits_0(tmp_path, capsys, monkeypatch):
     # A goal that holds already (looking at what is in view): the planner's plan has no
     # motions. Built here from a real plan with its chart emptied.
-    import posplan.task_planning as tp
+    import posplan.pipeline.plan_task as tp
 
     real = tp.plan_task
 

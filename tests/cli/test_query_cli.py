@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 
 APP = "no prelude.\napp([], L, L).\napp([H|T], L, [H|R]) :- app(T, L, R).\nloop :- loop.\n"
 FACTS = "no prelude.\np(1).\np(2).\nname('hello world').\nname(\"str\").\n"

@@ -15,6 +15,7 @@ import math
 import subprocess
 from pathlib import Path
 
+from engine.test_differential import DRIVER
 from helpers.query_runner import (
     BUDGET_LINE,
     BUDGETS,
@@ -27,7 +28,6 @@ from helpers.query_runner import (
 )
 from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
-from engine.test_differential import DRIVER
 
 from posplan.compiler.compile import compile_rules
 from posplan.engine.query import compile_goal

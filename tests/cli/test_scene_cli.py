@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 
 TASKS = Path(__file__).resolve().parents[1] / "data" / "tasks"
 PAPER = TASKS / "paper_table.toml"
@@ -130,7 +130,7 @@ def test_syntax_error_shows_the_line(tmp_path, capsys):
 
 def test_missing_file_no_traceback(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "posplan.cli", "scene", str(tmp_path / "none.toml")],
+        [sys.executable, "-m", "posplan.cli.main", "scene", str(tmp_path / "none.toml")],
         capture_output=True, text=True, cwd=tmp_path, check=False,
     )  # fmt: skip
     assert result.returncode == 2
@@ -140,12 +140,12 @@ def test_missing_file_no_traceback(tmp_path):
 
 def test_start_up_stays_lean():
     result = subprocess.run(
-        [sys.executable, "-X", "importtime", "-c", "import posplan.cli"],
+        [sys.executable, "-X", "importtime", "-c", "import posplan.cli.main"],
         capture_output=True, text=True, check=True,
     )  # fmt: skip
     imported = {line.split("|")[-1].strip() for line in result.stderr.splitlines()}
     assert {"numpy", "trimesh", "matplotlib", "scipy"}.isdisjoint(imported)
-    assert "posplan.cli_scene" in imported
+    assert "posplan.cli.scene" in imported
 
 
 def test_docs_show_the_real_output(tmp_path, monkeypatch, capsys):

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.solvers import registry
 from posplan.solvers.backend import Positioner
 from posplan.solvers.registry import solver_infos

@@ -3,7 +3,7 @@ long lines cut to a window round the column, the caret under the place."""
 
 from __future__ import annotations
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.errors import Diagnostic, UsageError, escape_controls
 
 # --- control characters never reach the terminal -------------------------------------------

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from helpers.rendering import assert_renders
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.compile import check_rules, compile_rules
 from posplan.compiler.terms import Struct
 from posplan.errors import Diagnostic, SourceError

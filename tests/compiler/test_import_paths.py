@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.compile import check_rules
 
 LIB = "shared(1).\n"

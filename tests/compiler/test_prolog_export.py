@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules, compile_text
 from posplan.compiler.prolog import pure_predicates, quote_atom
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 
 PAGE = Path(__file__).resolve().parents[2] / "docs" / "body.md"
 

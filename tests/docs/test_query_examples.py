@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = [ROOT / "README.md", ROOT / "docs" / "planner.md"]

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.dsl.formatter import WIDTH, format_source
 from posplan.dsl.parser import parse_text
 from posplan.dsl.source import Source

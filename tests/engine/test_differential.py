@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules
 from posplan.engine.query import compile_goal
 from posplan.engine.writer import answer_names

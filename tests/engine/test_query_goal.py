@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 
 import posplan.compiler.imports as imports
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.compile import compile_text
 from posplan.engine.engine import Engine
 from posplan.engine.query import compile_goal

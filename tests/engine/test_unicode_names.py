@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.compiler.compile import compile_text
 from posplan.compiler.prolog import quote_atom
 from posplan.compiler.terms import Struct, Var

@@ -16,7 +16,7 @@ import threading
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
-from posplan.cli import main
+from posplan.cli.main import main
 
 BUDGETS = ["--max-steps", "20000", "--max-depth", "200", "--timeout", "2"]
 ERROR_LINE = re.compile(r"(<goal>|[^\s:][^:]*):\d+:\d+: error: |error: ")

@@ -11,12 +11,12 @@ import pytest
 
 from posplan.compiler import compile_rules
 from posplan.compiler.terms import PART, Struct
+from posplan.pipeline.plan_document import PlanDocumentError, check_plan_document, plan_document
 from posplan.planner.plan import Planner
 from posplan.planner.records import ChartEntry, Explanation, GoalNode, PlanResult
 from posplan.planner.state import PlanFailed
 from posplan.planner.world import World
 from posplan.schemas import PLAN_SCHEMA_ID, plan_schema
-from posplan.schemas.plan_document import PlanDocumentError, check_plan_document, plan_document
 from posplan.world.taskfile import load_task
 
 ROOT = Path(__file__).resolve().parents[2]

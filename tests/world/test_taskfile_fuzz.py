@@ -17,7 +17,7 @@ import pytest
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.world.task import Task
 from posplan.world.taskfile import TaskError, load_task
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from helpers.tasks import PAPER, TASKS, error_of, paper_with, write_task
 
-from posplan.cli import main
+from posplan.cli.main import main
 from posplan.world.taskfile import load_task
 
 HUGE = "1" + "0" * 400  # a 401-digit integer: float() of it overflows

@@ -13,7 +13,7 @@ the name and SHA-256 of each file posplan wrote there. The rules:
 - Files are written into a hidden staging folder *inside* the output folder (named
   ``.posplan-staging-`` and a random suffix) and renamed into place: renames within one
   filesystem, even when the output folder is a mount point. The staging folder is removed on every
-  exit, including Ctrl-C and SIGTERM (:mod:`posplan.entry` turns both into exceptions);
+  exit, including Ctrl-C and SIGTERM (:mod:`posplan.cli.entry` turns both into exceptions);
   an output folder this run created is removed again when nothing was put in it.
 - The commit (the renames, the manifest, the removals) runs with SIGINT and SIGTERM held
   off, so an interruption leaves either the old files or the new ones. While it runs, the

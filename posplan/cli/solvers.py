@@ -29,19 +29,17 @@ def add_solvers_command(sub: argparse._SubParsersAction) -> None:
 
 def solvers_json(rows: list[SolverInfo]) -> list[dict[str, object]]:
     return [
-        {"name": r.name, "available": r.available, "description": r.description,
-         "reason": r.reason}
+        {"name": r.name, "available": r.available, "description": r.description, "reason": r.reason}
         for r in rows
-    ]  # fmt: skip
+    ]
 
 
 def solvers_table(rows: list[SolverInfo]) -> str:
     """An aligned table; an unavailable backend's reason follows its description."""
     cells = [
-        (r.name, "yes" if r.available else "no",
-         r.description if r.available else _unavailable(r))
+        (r.name, "yes" if r.available else "no", r.description if r.available else _unavailable(r))
         for r in rows
-    ]  # fmt: skip
+    ]
     widths = [max(len(c[k]) for c in [HEADERS, *cells]) for k in range(2)]
     lines = [f"{a:<{widths[0]}}  {b:<{widths[1]}}  {c}".rstrip() for a, b, c in [HEADERS, *cells]]
     return "\n".join(lines)

@@ -6,7 +6,7 @@ primitive motions as bars on a time axis, grouped by body part), and ``keyframe-
 each key posture (the figure with the scene). A goal that needs no motion is a plan with no
 motions (an empty chart that says so). The files are staged in a hidden folder inside
 ``DIR`` and moved in only when all are done; a rerun replaces or removes only files that
-``DIR``'s manifest says posplan wrote (:mod:`posplan.output_folder`). Progress goes to
+``DIR``'s manifest says posplan wrote (:mod:`posplan.cli.output_folder`). Progress goes to
 standard error; a summary to standard output (``--json``: the document itself), numbers
 rounded to the millimetre. ``--quiet`` silences the progress and numpy's and matplotlib's
 warnings. Exit 0 with a plan, 1 with the explanation when none exists (``plan.json`` then
@@ -30,11 +30,11 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from posplan.cli.output_folder import OutputFolder
 from posplan.errors import UsageError, escape_controls
-from posplan.output_folder import OutputFolder
 
 if TYPE_CHECKING:
-    from posplan.task_planning import TaskPlan
+    from posplan.pipeline.plan_task import TaskPlan
     from posplan.world.taskfile import Task
 
 #: Where ``posplan demo`` writes.
@@ -147,7 +147,7 @@ def load(task_path: str, args: argparse.Namespace) -> Task:
     """The task of ``task_path``, its files allowed from the ``--path`` folders too, and
     no object inside the floor (so that ``scene`` refuses what ``plan`` would).
     """
-    from posplan.task_goal import check_above_floor
+    from posplan.pipeline.task_goal import check_above_floor
     from posplan.world.taskfile import load_task
 
     task = load_task(task_path, search_path=args.path)
@@ -157,7 +157,7 @@ def load(task_path: str, args: argparse.Namespace) -> Task:
 
 def _run(task_path: str, args: argparse.Namespace) -> TaskPlan:
     # Imported here: numpy, scipy and matplotlib would slow every other command's start.
-    from posplan.task_planning import plan_task
+    from posplan.pipeline.plan_task import plan_task
 
     task = load(task_path, args)
     if not args.quiet:
@@ -208,7 +208,7 @@ def run_record(plan: TaskPlan, args: argparse.Namespace) -> dict[str, Any]:
     run used them (``--solver``/``--seed``, else the task's; the seed null when neither
     gave one, the solver's fixed default).
     """
-    from posplan.task_planning import DEFAULT_SOLVER
+    from posplan.pipeline.plan_task import DEFAULT_SOLVER
 
     seed = args.seed if args.seed is not None else plan.task.seed
     return {"solver": args.solver or plan.task.solver or DEFAULT_SOLVER, "seed": seed}
@@ -232,7 +232,7 @@ def write_plan(
     is the solver and seed it records; ``progress`` is told as each file is drawn.
     """
     from posplan.motion.chart import draw_chart, part_of_program
-    from posplan.schemas.plan_document import plan_document
+    from posplan.pipeline.plan_document import plan_document
     from posplan.world.picture import draw_scene
 
     tell = progress or (lambda _line: None)
@@ -269,11 +269,15 @@ def summary(plan: TaskPlan, out: Path) -> str:
     """A few lines for the terminal: the outcome, the motions, the key postures, the files;
     numbers rounded to the millimetre.
     """
-    stats = (f"{plan.seconds:.2f} s, {plan.steps} steps, {plan.backtracks} backtracks, "
-             f"{plan.solves} positioner solves")  # fmt: skip
+    stats = (
+        f"{plan.seconds:.2f} s, {plan.steps} steps, {plan.backtracks} backtracks, "
+        f"{plan.solves} positioner solves"
+    )
     if not plan.ok:
-        return f"no plan for {plan.task.goal} ({stats})\n{plan.explanation.render()}\n" \
-               f"wrote {out / 'plan.json'}"  # fmt: skip
+        return (
+            f"no plan for {plan.task.goal} ({stats})\n{plan.explanation.render()}\n"
+            f"wrote {out / 'plan.json'}"
+        )
     from posplan.engine.writer import pretty  # floats to the millimetre, never -0
 
     lines = [f"plan for {plan.task.goal} ({stats})", "motions:"]

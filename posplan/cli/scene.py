@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from posplan.cli_plan import add_path_option, load, quiet_libraries
+from posplan.cli.plan import add_path_option, load, quiet_libraries
 from posplan.errors import escape_controls
 
 if TYPE_CHECKING:
@@ -36,8 +36,12 @@ def add_scene_command(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("scene", help=help_text, description=help_text)
     p.add_argument("task", metavar="TASK.toml", help="the task file")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--out", metavar="DIR", default=".",
-                   help=f"write {PICTURE} into this folder (default: the current one)")  # fmt: skip
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=".",
+        help=f"write {PICTURE} into this folder (default: the current one)",
+    )
     add_path_option(p)
     p.add_argument("--quiet", action="store_true", help="no library warnings on standard error")
     p.set_defaults(run=cmd_scene)

@@ -28,6 +28,7 @@ from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.program import Program
 from posplan.engine.writer import pretty
 from posplan.errors import UsageError
+from posplan.pipeline.task_goal import check_above_floor, check_goal
 from posplan.planner.budget import BudgetSpent
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
 from posplan.planner.records import Explanation, Failure, PlanResult
@@ -36,7 +37,6 @@ from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
 from posplan.solvers.discrete.search import target_object
 from posplan.solvers.discrete.viewing import view_posture
-from posplan.task_goal import check_above_floor, check_goal
 from posplan.world.arguments import number_list
 from posplan.world.environment import Environment
 from posplan.world.taskfile import Task

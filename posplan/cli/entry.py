@@ -1,6 +1,6 @@
 """The ``posplan`` console script: interruptions handled before anything heavy is imported.
 
-The command line (:mod:`posplan.cli`) imports the compiler and Lark at start-up, and the
+The command line (:mod:`posplan.cli.main`) imports the compiler and Lark at start-up, and the
 planning commands numpy, SciPy, trimesh and matplotlib: seconds during which Ctrl-C would
 otherwise end in a ``KeyboardInterrupt`` traceback. :func:`main` first makes SIGTERM raise
 :class:`Terminated` (SIGINT already raises ``KeyboardInterrupt``), and only then imports the
@@ -56,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``posplan`` command with ``argv`` (default: ``sys.argv[1:]``)."""
     install_handlers()
     try:
-        from posplan.cli import main as cli_main
+        from posplan.cli.main import main as cli_main
 
         code = cli_main(argv)
         # Flushed here, where an interruption is still caught, not at the interpreter's exit.
