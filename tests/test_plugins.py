@@ -5,8 +5,7 @@ from __future__ import annotations
 import pytest
 
 from posplan.compiler import check_rules
-from posplan.plugins import PluginSpec, plugins, register_plugin
-from posplan.registry import DuplicatePluginError, Registry
+from posplan.plugins import DuplicatePluginError, PluginSpec, Registry, plugins, register_plugin
 
 
 @pytest.fixture(autouse=True)
@@ -90,7 +89,7 @@ def test_entry_points_are_discovered_lazily_and_broken_ones_remembered(monkeypat
         calls.append(group)
         return [_EntryPoint("good", [spec]), _EntryPoint("bad", ImportError("no module x"))]
 
-    monkeypatch.setattr("posplan.registry.entry_points", fake_entry_points)
+    monkeypatch.setattr("posplan.plugins.entry_points", fake_entry_points)
     reg: Registry[PluginSpec] = Registry("posplan.plugins-test")
     assert calls == []  # nothing is loaded before the first look-up
     assert reg.get("from-ep/1") is spec

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from importlib import import_module
 
 from posplan.errors import PosplanError
-from posplan.registry import Registry
+from posplan.plugins import Registry
 from posplan.solvers.backend import Positioner
 
 #: The registry of positioner classes, read from ``posplan.solvers`` entry points as well.

@@ -353,7 +353,7 @@ SPECS: tuple[PluginSpec, ...] = tuple(
 def register_world_relations() -> tuple[PluginSpec, ...]:
     """Register every relation and function of :data:`SPECS` not yet registered (a name
     already registered keeps its spec), so calling it again, or after
-    :meth:`posplan.registry.Registry.reset`, is harmless. Returns the registered specs.
+    :meth:`posplan.plugins.Registry.reset`, is harmless. Returns the registered specs.
     """
     for spec in SPECS:
         if plugins.get(spec.key) is None:

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from posplan.body.model import build_body
-from posplan.registry import DuplicatePluginError
+from posplan.plugins import DuplicatePluginError
 from posplan.solvers import registry
 from posplan.solvers.backend import Positioner
 from posplan.solvers.problem import PointGoal, placement_problem
