@@ -13,7 +13,9 @@ escape (``\\x1b``, ``\\u202e``), and the caret under a source line counts the es
 
 from __future__ import annotations
 
+import difflib
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 #: What a terminal would act on rather than show: the C0 controls but the newline (which
@@ -150,3 +152,14 @@ def render_all(diagnostics: tuple[Diagnostic, ...] | list[Diagnostic]) -> str:
     """Diagnostics as text, errors first, each in file order."""
     ordered = sorted(diagnostics, key=lambda d: d.severity != "error")
     return "\n".join(d.render() for d in ordered)
+
+
+def did_you_mean(
+    name: str, candidates: Iterable[str], *, quote: str = "`", prefix: str = ""
+) -> str | None:
+    """A "did you mean `x`?" for the candidate closest to ``name`` (difflib's ratio at least
+    0.6), or None when nothing is close. ``prefix`` is written before the candidate (a task
+    file's table name, for instance); ``quote`` is the quote a message's names use.
+    """
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f"did you mean {quote}{prefix}{close[0]}{quote}?" if close else None

@@ -21,8 +21,8 @@ from posplan.compiler.lower import ClauseScope, literal_terms, walk
 from posplan.compiler.program import Clause, Literal, Origin, goal_key
 from posplan.compiler.symbols import BUILTINS, SymbolTable
 from posplan.dsl import ast
-from posplan.dsl.source import did_you_mean
 from posplan.dsl.transform import fast_constructor
+from posplan.errors import did_you_mean
 
 RULE_META_KEYS = ("comfort", "tags", "doc")
 

@@ -11,7 +11,7 @@ from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Adjustment, Clause, Effect, Primitive, Profile, Task
 from posplan.compiler.symbols import SymbolTable
 from posplan.dsl import ast
-from posplan.dsl.source import did_you_mean
+from posplan.errors import did_you_mean
 
 PRIMITIVE_PROPERTIES = ("duration", "part", "pivot", "control", "doc")
 

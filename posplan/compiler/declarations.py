@@ -17,7 +17,7 @@ from posplan.compiler.reporter import Reporter
 from posplan.compiler.symbols import PrimitiveInfo, SymbolTable
 from posplan.compiler.terms import Term
 from posplan.dsl import ast
-from posplan.dsl.source import did_you_mean
+from posplan.errors import did_you_mean
 from posplan.plugins import PARAM_TYPES, PLUGIN_KINDS
 
 _MODES = {"-": "out", "+": "in"}

@@ -15,7 +15,7 @@ from posplan.compiler.reporter import Reporter
 from posplan.compiler.symbols import BUILTINS, SymbolTable, arities_of
 from posplan.compiler.terms import Struct
 from posplan.dsl import ast
-from posplan.dsl.source import did_you_mean
+from posplan.errors import did_you_mean
 
 ORDERING_OPS = frozenset({"<", "=<", ">", ">=", "=", "=:="})
 

@@ -203,7 +203,7 @@ class ToAst(Transformer):
         span = join(keyword, c[-1])
         word = str(keyword)
         if word not in DECLARATION_KEYWORDS:
-            from posplan.dsl.source import did_you_mean
+            from posplan.errors import did_you_mean
 
             raise ShapeError(
                 f"`{word}` does not begin a declaration",

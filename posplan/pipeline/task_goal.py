@@ -22,9 +22,8 @@ from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Program
 from posplan.compiler.terms import PART, Struct, Term, Var
 from posplan.dsl.parser import parse_goal
-from posplan.dsl.source import did_you_mean
 from posplan.engine.writer import pretty
-from posplan.errors import SourceError
+from posplan.errors import SourceError, did_you_mean
 from posplan.world.taskfile import Task
 from posplan.world.validation import TOUCH, TaskError
 

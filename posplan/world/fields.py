@@ -15,6 +15,7 @@ import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from posplan.errors import did_you_mean
 from posplan.world.validation import TaskError
 
 if TYPE_CHECKING:
@@ -55,7 +56,8 @@ class FieldReader:
         for key in raw:
             if key not in known:
                 listed = ", ".join(f"'{prefix}{k}'" for k in known)
-                guess = did_you_mean(key, known, prefix) or f"; expected one of {listed}"
+                hint = did_you_mean(key, known, quote="'", prefix=prefix)
+                guess = f"; {hint}" if hint else f"; expected one of {listed}"
                 raise self.fail(entry, prefix + key, f"unknown {what} '{prefix}{key}'{guess}")
 
     def table(
@@ -200,13 +202,6 @@ class FieldReader:
             return read_mesh(target, name, scale, suffix)
         except MeshFileError as exc:
             raise self.fail(entry, "mesh", str(exc)) from exc.__cause__
-
-
-def did_you_mean(word: str, known: Any, prefix: str = "") -> str:
-    import difflib
-
-    close = difflib.get_close_matches(word, list(known), n=1)
-    return f"; did you mean '{prefix}{close[0]}'?" if close else ""
 
 
 def show(value: Any) -> str:

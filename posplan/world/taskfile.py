@@ -30,8 +30,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from posplan.errors import UsageError
-from posplan.world.fields import ANGLE, COORDINATE, SCALE, SIZE, FieldReader, did_you_mean, show
+from posplan.errors import UsageError, did_you_mean
+from posplan.world.fields import ANGLE, COORDINATE, SCALE, SIZE, FieldReader, show
 from posplan.world.scene import Part, Scene, SceneObject, pose_matrix
 from posplan.world.task import AgentSpec, Task
 from posplan.world.validation import TaskError
@@ -184,7 +184,8 @@ class _Reader(FieldReader):
 
         known = [info.name for info in solver_infos()]
         if name not in known:
-            guess = did_you_mean(name, known)
+            hint = did_you_mean(name, known, quote="'")
+            guess = f"; {hint}" if hint else ""
             raise self.fail("[task]", "solver", f"unknown solver {name!r}{guess} "
                             f"(`posplan solvers` lists them: {', '.join(known)})")  # fmt: skip
         return name
