@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from posplan.compiler import compile_rules
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.errors import PosplanError
 from posplan.planner.plan import Planner
 from posplan.planner.world import World

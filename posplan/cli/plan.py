@@ -278,7 +278,7 @@ def summary(plan: TaskPlan, out: Path) -> str:
             f"no plan for {plan.task.goal} ({stats})\n{plan.explanation.render()}\n"
             f"wrote {out / 'plan.json'}"
         )
-    from posplan.engine.writer import pretty  # floats to the millimetre, never -0
+    from posplan.compiler.writer import pretty  # floats to the millimetre, never -0
 
     lines = [f"plan for {plan.task.goal} ({stats})", "motions:"]
     for e in plan.result.chart:

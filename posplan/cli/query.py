@@ -22,11 +22,11 @@ from pathlib import Path
 from posplan.compiler import check_rules
 from posplan.compiler.json_io import read_program_file
 from posplan.compiler.program import Program
+from posplan.engine.answers import answer_texts
 from posplan.engine.deep import run_deep
 from posplan.engine.engine import Budgets, Engine
 from posplan.engine.errors import BudgetExceeded
 from posplan.engine.query import compile_goal
-from posplan.engine.writer import answer_texts
 from posplan.errors import SourceError, UsageError
 
 

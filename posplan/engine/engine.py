@@ -52,7 +52,7 @@ __all__ = [
     "NotHornError",
     "values_of",
 ]
-from posplan.engine.writer import answer_texts
+from posplan.engine.answers import answer_texts
 
 
 class Engine:

@@ -154,7 +154,7 @@ class NotHornError(EngineError):
 
 def goal_text(key: str, args: tuple) -> str:
     """A call as text, shortened for messages."""
-    from posplan.engine.writer import term_text
+    from posplan.compiler.writer import term_text
 
     name = key.rsplit("/", 1)[0]
     if not args:

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 from posplan.body.picture import check_target
 from posplan.compiler.program import Program
 from posplan.compiler.terms import PART, Struct, Term, Var
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.errors import PosplanError, UsageError
 from posplan.planner.records import ChartEntry
 

@@ -14,7 +14,7 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.errors import PosplanError
 from posplan.planner.records import ChartEntry, Explanation, PlanResult
 from posplan.schemas import PLAN_SCHEMA_ID

@@ -26,7 +26,7 @@ from posplan.body import Pose
 from posplan.compiler.compile import compile_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.program import Program
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.errors import UsageError
 from posplan.pipeline.task_goal import check_above_floor, check_goal
 from posplan.planner.budget import BudgetSpent

@@ -21,8 +21,8 @@ from collections.abc import Iterator
 from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Program
 from posplan.compiler.terms import PART, Struct, Term, Var
+from posplan.compiler.writer import pretty
 from posplan.dsl.parser import parse_goal
-from posplan.engine.writer import pretty
 from posplan.errors import SourceError, did_you_mean
 from posplan.world.taskfile import Task
 from posplan.world.validation import TOUCH, TaskError

@@ -16,9 +16,9 @@ from collections.abc import Iterator
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
+from posplan.compiler.writer import pretty
 from posplan.engine.arith import EvalError, evaluate
 from posplan.engine.runtime import Ref, build, deref, resolve
-from posplan.engine.writer import pretty
 from posplan.planner.asking import ask, holds
 from posplan.planner.solver import variables_of
 from posplan.planner.temporal import Difference

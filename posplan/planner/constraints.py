@@ -17,8 +17,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from posplan.compiler.writer import pretty
 from posplan.engine.runtime import Ref, build, deref, resolve
-from posplan.engine.writer import pretty
 from posplan.planner.solver import Constraint, ConstraintGroup, Unsatisfiable
 from posplan.planner.world import fact_key
 

@@ -19,11 +19,11 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from posplan.compiler.program import Literal, Program
+from posplan.compiler.writer import pretty
 from posplan.engine.arith import EvalError
 from posplan.engine.deep import depth_allowed
 from posplan.engine.engine import Engine
 from posplan.engine.runtime import Ref, build, deref, resolve
-from posplan.engine.writer import pretty
 from posplan.errors import PosplanError
 from posplan.planner import actions, constraints, reduce
 from posplan.planner.asking import builtin, holds

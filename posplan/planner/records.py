@@ -15,7 +15,7 @@ from typing import Any
 
 from posplan.compiler.program import Clause, Origin
 from posplan.compiler.terms import Term
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 
 
 @dataclass(eq=False)

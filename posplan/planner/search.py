@@ -14,10 +14,10 @@ from typing import Any
 from posplan.compiler.lower import ClauseScope
 from posplan.compiler.program import Literal, Program
 from posplan.compiler.terms import Struct, Term, Var, indicator, slots_of
+from posplan.compiler.writer import pretty
 from posplan.dsl.parser import parse_goal
 from posplan.engine.engine import Engine
 from posplan.engine.runtime import Ref, build, deref, resolve
-from posplan.engine.writer import pretty
 from posplan.planner.budget import BudgetSpent, spent
 from posplan.planner.records import (
     ChartEntry,

@@ -37,7 +37,7 @@ class Constraint:
     origin: Origin
 
     def __str__(self) -> str:
-        from posplan.engine.writer import pretty
+        from posplan.compiler.writer import pretty
 
         return pretty(self.term)
 

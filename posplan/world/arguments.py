@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from posplan.compiler.terms import CONS, PART, Struct, Term, Var, list_items, make_list
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.errors import PosplanError
 
 if TYPE_CHECKING:

@@ -22,7 +22,7 @@ import numpy as np
 
 from posplan.body import BodyError
 from posplan.compiler.terms import Term
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.world.arguments import FUNCTIONS, Param, part_name, position, vector
 
 if TYPE_CHECKING:

@@ -30,8 +30,8 @@ from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 
 from posplan.compiler.compile import compile_rules
+from posplan.engine.answers import answer_names
 from posplan.engine.query import compile_goal
-from posplan.engine.writer import answer_names
 
 # --- (a) random goal texts against a fixed program -----------------------------------------
 

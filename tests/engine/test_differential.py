@@ -16,8 +16,8 @@ import pytest
 
 from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules
+from posplan.engine.answers import answer_names
 from posplan.engine.query import compile_goal
-from posplan.engine.writer import answer_names
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "prolog"
 PROGRAMS = sorted(DATA.glob("*.rules"))

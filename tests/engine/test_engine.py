@@ -9,6 +9,7 @@ import pytest
 from helpers.engine_programs import APP, NUMS, answers, engine, succeeds
 
 from posplan.compiler.compile import compile_text
+from posplan.compiler.writer import term_text
 from posplan.engine.engine import (
     Engine,
     EvaluationError,
@@ -16,7 +17,6 @@ from posplan.engine.engine import (
 )
 from posplan.engine.fact_table import FactTable
 from posplan.engine.query import compile_goal
-from posplan.engine.writer import term_text
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 

@@ -29,7 +29,7 @@ import numpy as np
 from posplan.body import Pose
 from posplan.body.balance import balance_of, sole_corners
 from posplan.compiler.terms import PART, Struct, Term, indicator
-from posplan.engine.writer import length_text, point_text, pretty, term_text
+from posplan.compiler.writer import length_text, point_text, pretty, term_text
 from posplan.planner.solver import ConstraintGroup, DetailedSolution, Solution, Unsatisfiable
 from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.search import (

@@ -35,7 +35,7 @@ import numpy as np
 from posplan.body import Body, Pose
 from posplan.body.control import head_radius_of
 from posplan.body.geometry import capsules
-from posplan.engine.writer import length_text, point_text
+from posplan.compiler.writer import length_text, point_text
 from posplan.errors import PosplanError
 from posplan.solvers.backend import Positioner
 from posplan.solvers.placement import Placement

@@ -11,11 +11,8 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
-from typing import Any
 
-from posplan.compiler.program import Clause
 from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var, list_items
-from posplan.engine.runtime import resolve
 
 SYMBOL_CHARS = frozenset("#$&*+-./:<=>?@^~\\")
 SOLO_ATOMS = frozenset({"[]", "!", ";", "{}"})
@@ -205,19 +202,6 @@ def int_text(n: int) -> str:
             return str(n)
         finally:
             sys.set_int_max_str_digits(old)
-
-
-def answer_names(clause: Clause) -> list[tuple[int, str]]:
-    """The query clause's variables that an answer reports: ``(slot, name)`` in order of
-    first appearance, without the anonymous ``_``.
-    """
-    return [(i, n) for i, n in enumerate(clause.var_names) if n != "_"]
-
-
-def answer_texts(clause: Clause, values: list[Any]) -> dict[str, str]:
-    """One solution as ``{variable name: value as Prolog text}``."""
-    names: dict[int, Var] = {}
-    return {name: term_text(resolve(values[slot], names)) for slot, name in answer_names(clause)}
 
 
 INFIX = frozenset({"<", "=<", ">", ">=", "=", "=:=", "=\\=", "==", "\\==", "\\=", "is",
