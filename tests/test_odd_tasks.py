@@ -17,7 +17,7 @@ from helpers.tasks import paper_with, write_task
 
 from posplan.cli.main import main
 from posplan.compiler.terms import Struct, make_list
-from posplan.engine.writer import pretty, term_text
+from posplan.compiler.writer import pretty, term_text
 from posplan.pipeline.plan_task import plan_task
 from posplan.schemas import plan_schema
 from posplan.world.taskfile import TaskError, load_task

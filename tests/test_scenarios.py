@@ -14,7 +14,7 @@ import pytest
 
 from posplan.body.balance import balance_of, sole_corners
 from posplan.compiler.terms import list_items
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.pipeline.plan_task import TaskPlan, plan_task
 from posplan.world.environment import Environment
 from posplan.world.taskfile import load_task

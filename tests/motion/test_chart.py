@@ -223,7 +223,7 @@ def test_numbers_in_labels_are_rounded_to_the_centimetre():
 
 def test_rounded_keeps_the_millimetre_and_drops_negative_zero():
     from posplan.compiler.terms import make_list
-    from posplan.engine.writer import pretty
+    from posplan.compiler.writer import pretty
     from posplan.motion.chart import rounded
 
     goal = make_list([0.55, 5.5109105961630896e-17, 0.9275, -0.0001, 0.7020000000000002])

@@ -10,7 +10,7 @@ import pytest
 
 import posplan.planner.finite_domain as fd
 from posplan.compiler.compile import compile_rules, compile_text
-from posplan.engine.writer import pretty
+from posplan.compiler.writer import pretty
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
 from posplan.planner.state import PlanningError
 from posplan.planner.world import World

@@ -19,8 +19,8 @@ import pytest
 from posplan.compiler.compile import check_rules, compile_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.terms import Struct
+from posplan.compiler.writer import pretty
 from posplan.engine.runtime import build
-from posplan.engine.writer import pretty
 from posplan.planner.plan import PlanFailed, Planner
 from posplan.planner.solver import Unsatisfiable
 from posplan.planner.world import World
