@@ -3,53 +3,23 @@
 The command line (:mod:`posplan.cli.main`) imports the compiler and Lark at start-up, and the
 planning commands numpy, SciPy, trimesh and matplotlib: seconds during which Ctrl-C would
 otherwise end in a ``KeyboardInterrupt`` traceback. :func:`main` first makes SIGTERM raise
-:class:`Terminated` (SIGINT already raises ``KeyboardInterrupt``), and only then imports the
+:class:`~posplan.cli.interrupts.Terminated` (SIGINT already raises ``KeyboardInterrupt``),
+and only then imports the
 command line, so that from then on an interruption runs the ``finally`` blocks that remove
 temporary files and prints one line: ``interrupted`` with exit 130 (128 + SIGINT), or
-``terminated`` with exit 143 (128 + SIGTERM). This module and ``posplan/__init__.py`` import
-nothing but the standard library, so the window before the handling is in place is the
-interpreter's own start-up (DESIGN.md §11: no traceback).
+``terminated`` with exit 143 (128 + SIGTERM). This module, :mod:`posplan.cli.interrupts` and
+``posplan/__init__.py`` import nothing but the standard library, so the window before the
+handling is in place is the interpreter's own start-up (DESIGN.md §11: no traceback).
 """
 
 from __future__ import annotations
 
-import signal
 import sys
 from collections.abc import Sequence
-from types import FrameType
 
-__all__ = ["Terminated", "exit_code_of", "install_handlers", "main"]
+from posplan.cli.interrupts import exit_code_of, ignore_signals, install_handlers
 
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is so that it unwinds as for Ctrl-C.
-
-    A subclass of ``KeyboardInterrupt`` so that code which lets Ctrl-C through (every
-    ``except Exception``) lets this through too.
-    """
-
-
-def _raise_terminated(signum: int, frame: FrameType | None) -> None:
-    raise Terminated
-
-
-def install_handlers() -> None:
-    """SIGINT raises ``KeyboardInterrupt``, SIGTERM raises :class:`Terminated`."""
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _raise_terminated)
-
-
-def exit_code_of(exc: KeyboardInterrupt) -> int:
-    """Print the one line for an interruption and return its exit code (130 or 143)."""
-    if isinstance(exc, Terminated):
-        line, code = "terminated", 128 + signal.SIGTERM
-    else:
-        line, code = "interrupted", 128 + signal.SIGINT
-    try:
-        print(line, file=sys.stderr, flush=True)
-    except (OSError, ValueError):  # standard error closed: the exit code still says it
-        pass
-    return code
+__all__ = ["main"]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -65,16 +35,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return code
     except KeyboardInterrupt as exc:
         # A second signal while the line is printed must not turn into a traceback.
-        _ignore_signals()
+        ignore_signals()
         return exit_code_of(exc)
     finally:
         # The command is over: a signal during the interpreter's shutdown changes nothing.
-        _ignore_signals()
-
-
-def _ignore_signals() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        ignore_signals()
 
 
 if __name__ == "__main__":

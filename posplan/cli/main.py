@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 from posplan import __version__
 from posplan.cli.body import add_body_command
-from posplan.cli.entry import exit_code_of
+from posplan.cli.interrupts import exit_code_of
 from posplan.cli.plan import add_plan_commands
 from posplan.cli.query import add_query_command
 from posplan.cli.rules import add_rules_commands
@@ -58,10 +58,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt as exc:
         return exit_code_of(exc)
-
-
-if __name__ == "__main__":
-    # Through the console script's entry, so that SIGTERM cleans up as it does there.
-    from posplan.cli.entry import main as entry_main
-
-    sys.exit(entry_main())

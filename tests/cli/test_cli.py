@@ -301,7 +301,7 @@ def test_python_dash_m(write, tmp_path):
     env = dict(os.environ, POSPLAN_NO_CACHE="1")
 
     def posplan(*args):
-        return subprocess.run([sys.executable, "-m", "posplan.cli.main", *map(str, args)],
+        return subprocess.run([sys.executable, "-m", "posplan.cli.entry", *map(str, args)],
                               capture_output=True, text=True, env=env, timeout=60)  # fmt: skip
 
     done = posplan("check", good)

@@ -116,7 +116,7 @@ def test_explain_prints_the_goal_tree_or_the_failure(capsys):
 
 @pytest.mark.slow
 def test_demo_plans_the_papers_scenario_from_the_installed_package(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "posplan.cli.main", "demo", "--quiet"],
+    run = subprocess.run([sys.executable, "-m", "posplan.cli.entry", "demo", "--quiet"],
                          cwd=tmp_path, capture_output=True, text=True, timeout=600)  # fmt: skip
     assert run.returncode == 0, run.stderr
     out = tmp_path / "posplan-demo"

@@ -99,7 +99,8 @@ def test_the_timeout_stops_what_the_engine_cannot_count(tmp_path):
     }
     running = {
         name: subprocess.Popen(
-            [sys.executable, "-m", "posplan.cli.main", "query", str(path), *argv, "--timeout", "1"],
+            [sys.executable, "-m", "posplan.cli.entry", "query", str(path), *argv]
+            + ["--timeout", "1"],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
             text=True,

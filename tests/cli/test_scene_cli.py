@@ -130,7 +130,7 @@ def test_syntax_error_shows_the_line(tmp_path, capsys):
 
 def test_missing_file_no_traceback(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "posplan.cli.main", "scene", str(tmp_path / "none.toml")],
+        [sys.executable, "-m", "posplan.cli.entry", "scene", str(tmp_path / "none.toml")],
         capture_output=True, text=True, cwd=tmp_path, check=False,
     )  # fmt: skip
     assert result.returncode == 2
