@@ -17,14 +17,12 @@ the paper's palm), ``fingertip``, ``hip``, ``knee``, ``foot`` (the sole under th
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from math import pi
 
 import numpy as np
 
-from posplan.body.anthropometry import HEEL_BEHIND_ANKLE
-
-if TYPE_CHECKING:
-    from posplan.body.model import Body
+from posplan.body.anthropometry import HEEL_BEHIND_ANKLE, TISSUE_DENSITY
+from posplan.body.neutral import NeutralFigure
 
 
 @dataclass(frozen=True)
@@ -79,7 +77,7 @@ def default_pivot(part: str) -> str:
     return DEFAULT_PIVOTS.get(part, "toes")
 
 
-def control_points(body: Body) -> dict[str, ControlPoint]:
+def control_points(body: NeutralFigure) -> dict[str, ControlPoint]:
     m = body.measures
     h = m.stature
     out: dict[str, ControlPoint] = {}
@@ -123,7 +121,7 @@ def control_points(body: Body) -> dict[str, ControlPoint]:
     return out
 
 
-def control_vectors(body: Body) -> dict[str, ControlVector]:
+def control_vectors(body: NeutralFigure) -> dict[str, ControlVector]:
     j = body.joint_index
     out = {
         "pelvis_vector": ControlVector("pelvis_vector", j["Head"], between=("pelvis", "head")),
@@ -142,13 +140,9 @@ def control_vectors(body: Body) -> dict[str, ControlVector]:
     return out
 
 
-def head_radius_of(body: Body) -> float:
+def head_radius_of(body: NeutralFigure) -> float:
     """The head's radius [m]: a sphere of the head-and-neck segment's volume at tissue
     density, no larger than half the vertex-to-chin height (0.13 H).
     """
-    from math import pi
-
-    from posplan.body.anthropometry import TISSUE_DENSITY
-
     volume = body.measures.segment_mass("head") / TISSUE_DENSITY
     return min((3.0 * volume / (4.0 * pi)) ** (1.0 / 3.0), 0.065 * body.measures.stature)

@@ -9,14 +9,11 @@ carry none of their own (the hand's mass includes them).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from posplan.body.anthropometry import HEEL_BEHIND_ANKLE
-
-if TYPE_CHECKING:
-    from posplan.body.model import Body
+from posplan.body.neutral import NeutralFigure
 
 
 @dataclass(frozen=True)
@@ -31,7 +28,7 @@ class Segment:
     com: tuple[float, float, float]
 
 
-def mass_segments(body: Body) -> tuple[Segment, ...]:
+def mass_segments(body: NeutralFigure) -> tuple[Segment, ...]:
     m = body.measures
     h = m.stature
     pos = body.neutral_positions
@@ -87,7 +84,7 @@ def mass_segments(body: Body) -> tuple[Segment, ...]:
     return tuple(out)
 
 
-def _vertebra_at(body: Body, z: float) -> str:
+def _vertebra_at(body: NeutralFigure, z: float) -> str:
     """The pelvis or vertebral joint whose segment spans height ``z`` in the neutral posture."""
     best = "Hips"
     for joint in body.joints:
