@@ -14,7 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from posplan.solvers.problem import DistanceField
+from posplan.world.regions import DistanceField
 
 
 class DistanceCallback(ca.Callback):

@@ -50,15 +50,13 @@ from posplan.solvers.casadi_field import DistanceCallback
 from posplan.solvers.problem import (
     VECTOR_SCALE,
     Balance,
-    Box,
     Clearance,
     Goal,
-    HalfSpace,
     PlacementProblem,
     PointGoal,
     ProblemError,
-    Region,
 )
+from posplan.world.regions import Box, HalfSpace, Region
 
 #: Weight ε [m²/rad², 1] of the pull towards the seed, relative to a point goal of weight 1.
 REGULARISER = 1.0e-8

@@ -13,19 +13,17 @@ import numpy as np
 from posplan.body import Body, BodyError
 from posplan.solvers.goals import (
     Balance,
-    Box,
     Clearance,
     Constraint,
     FeetFixed,
     Goal,
-    HalfSpace,
     JointLimits,
     PointGoal,
     ProblemError,
-    Region,
     VectorGoal,
     part_joints,
 )
+from posplan.world.regions import Box, HalfSpace, Region
 
 #: Names the positioners give their own terms; goals and constraints may not take them.
 RESERVED = ("left foot fixed", "right foot fixed")

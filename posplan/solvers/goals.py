@@ -3,20 +3,19 @@
 Goals are task-space conditions on the paper's control points and vectors (§2.1, Tables 1–2):
 a point at a position, a vector along a direction, each moved about a pivot. Constraints are
 what must hold while they are met: the feet fixed, the balance, the joint limits, regions and
-clearance from scene geometry.
+clearance from scene geometry (the shapes of regions and the distance field are the world's,
+:mod:`posplan.world.regions`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from math import radians
-
-import numpy as np
 
 from posplan.body import Body
 from posplan.body.control import default_pivot
 from posplan.errors import PosplanError
+from posplan.world.regions import DistanceField, Region
 
 
 class ProblemError(PosplanError):
@@ -106,40 +105,6 @@ class JointLimits:
 
     comfortable: bool = False
     name: str = "joint limits"
-
-
-@dataclass(frozen=True)
-class HalfSpace:
-    """The points x with n · x ≤ offset (``normal`` need not be unit; it is normalised)."""
-
-    normal: tuple[float, float, float]
-    offset: float
-
-
-@dataclass(frozen=True)
-class Box:
-    """An axis-aligned box, ``lower`` ≤ x ≤ ``upper`` [m]."""
-
-    lower: tuple[float, float, float]
-    upper: tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class Region:
-    """Control point ``point`` must stay inside ``shape`` (``keep="inside"``) or out of it
-    (``keep="outside"``), e.g. "under the table top" or "away from the legs" (paper §3.2).
-    Met when the point is at most ``tolerance`` [m] on the wrong side.
-    """
-
-    name: str
-    point: str
-    shape: HalfSpace | Box
-    keep: str = "inside"
-    tolerance: float = 1e-4
-
-
-#: A signed-distance callback: world points (n, 3) → distances (n,) [m] and gradients (n, 3).
-DistanceField = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)

@@ -27,10 +27,10 @@ from posplan.solvers.problem import (
     JointLimits,
     PlacementProblem,
     PointGoal,
-    Region,
     VectorGoal,
 )
 from posplan.solvers.terms import region_signed, region_violation
+from posplan.world.regions import Region
 
 
 class PoseLike(Protocol):

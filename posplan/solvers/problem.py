@@ -23,26 +23,31 @@ from posplan.solvers.checks import check_constraint, check_goal, check_names
 from posplan.solvers.goals import (
     VECTOR_SCALE,
     Balance,
-    Box,
     Clearance,
     Constraint,
-    DistanceField,
     FeetFixed,
     Goal,
-    HalfSpace,
     JointLimits,
     PointGoal,
     ProblemError,
-    Region,
     VectorGoal,
     part_joints,
 )
 
 __all__ = [
-    "VECTOR_SCALE", "Balance", "Box", "Clearance", "Constraint", "DistanceField", "FeetFixed",
-    "Goal", "HalfSpace", "JointLimits", "PlacementProblem", "PointGoal", "ProblemError",
-    "Region", "VectorGoal", "placement_problem",
-]  # fmt: skip
+    "VECTOR_SCALE",
+    "Balance",
+    "Clearance",
+    "Constraint",
+    "FeetFixed",
+    "Goal",
+    "JointLimits",
+    "PlacementProblem",
+    "PointGoal",
+    "ProblemError",
+    "VectorGoal",
+    "placement_problem",
+]
 
 
 @dataclass(frozen=True)

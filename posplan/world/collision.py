@@ -13,7 +13,7 @@ capsule. From it:
 - :meth:`SceneGeometry.collision_free` and :meth:`SceneGeometry.colliding_parts`, the rules'
   ``collision-free`` of a body chain;
 - :meth:`SceneGeometry.point_distance_field`, the scene's signed distance field for
-  :class:`posplan.solvers.problem.Clearance` (e.g. the head kept out of a table top).
+  :class:`posplan.solvers.goals.Clearance` (e.g. the head kept out of a table top).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from posplan.world.distance import (
 
 if TYPE_CHECKING:
     from posplan.body.kinematics import Pose
-    from posplan.solvers.problem import DistanceField
+    from posplan.world.regions import DistanceField
     from posplan.world.scene import Scene
 
 #: Distances within this of the margin count as touching, not colliding [m].
@@ -207,7 +207,7 @@ class SceneGeometry:
     def point_distance_field(
         self, ignore: Iterable[str] = (), cutoff: float = 1.0
     ) -> DistanceField:
-        """The scene's signed distance field for :class:`~posplan.solvers.problem.Clearance`:
+        """The scene's signed distance field for :class:`~posplan.solvers.goals.Clearance`:
         world points (n, 3) [m] → distances (n,) [m] (positive outside every part, capped at
         ``cutoff``) and their gradients (n, 3) (zero beyond the cut-off). The parts named in
         ``ignore`` are left out (e.g. the object the hand is to grasp).

@@ -53,8 +53,8 @@ import trimesh
 from trimesh.intersections import slice_faces_plane
 
 from posplan.errors import PosplanError
-from posplan.solvers.goals import Box, HalfSpace, Region
 from posplan.world.approach import Sector, free_directions, sectors
+from posplan.world.regions import Box, HalfSpace, Region
 from posplan.world.scene import Part, Scene
 
 __all__ = ["EPS", "Ceiling", "Discovery", "DiscoveryError", "KeepOut", "Sector", "discover"]

@@ -16,18 +16,16 @@ from posplan.solvers.casadi_model import nlp_cache
 from posplan.solvers.casadi_nlp import CasadiNLP
 from posplan.solvers.problem import (
     Balance,
-    Box,
     Clearance,
     FeetFixed,
-    HalfSpace,
     JointLimits,
     PointGoal,
     ProblemError,
-    Region,
     VectorGoal,
     placement_problem,
 )
 from posplan.solvers.registry import positioner
+from posplan.world.regions import Box, HalfSpace, Region
 
 ARM = [JointLimits()]
 WHOLE = (FeetFixed(), Balance(), JointLimits())

@@ -14,16 +14,14 @@ from posplan.body import Pose, build_body
 from posplan.body.balance import margin, support_polygon
 from posplan.solvers.problem import (
     Balance,
-    Box,
     FeetFixed,
-    HalfSpace,
     JointLimits,
     PointGoal,
-    Region,
     VectorGoal,
     placement_problem,
 )
 from posplan.solvers.registry import positioner, solver_infos
+from posplan.world.regions import Box, HalfSpace, Region
 
 BACKENDS = [info.name for info in solver_infos() if info.available]
 BODY = build_body()

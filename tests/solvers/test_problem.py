@@ -10,17 +10,15 @@ import pytest
 from posplan.body import build_body
 from posplan.solvers.problem import (
     Balance,
-    Box,
     Clearance,
     FeetFixed,
-    HalfSpace,
     JointLimits,
     PointGoal,
     ProblemError,
-    Region,
     VectorGoal,
     placement_problem,
 )
+from posplan.world.regions import Box, HalfSpace, Region
 
 BODY = build_body()
 

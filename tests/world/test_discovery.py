@@ -9,8 +9,8 @@ import pytest
 import trimesh
 from scipy.spatial import Delaunay
 
-from posplan.solvers.goals import Box, HalfSpace, Region
 from posplan.world.discovery import DiscoveryError, discover
+from posplan.world.regions import Box, HalfSpace, Region
 from posplan.world.scene import Scene, SceneObject, box, mesh_part, paper_table_scene
 
 BLOCK = (1.0, 0.1, 0.03)
