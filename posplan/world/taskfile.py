@@ -26,7 +26,7 @@ import math
 import os
 import re
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -49,16 +49,26 @@ SEED_MAX = 2**32 - 1
 
 
 def load_task(
-    path: str | os.PathLike[str], *, search_path: Sequence[str | os.PathLike[str]] = ()
+    path: str | os.PathLike[str],
+    *,
+    search_path: Sequence[str | os.PathLike[str]] = (),
+    solvers: Collection[str] | None = None,
 ) -> Task:
     """Read, check and build the task of ``path``; raise :class:`TaskError` at the first
     problem (syntax, a field, a missing file, a file outside the allowed folders, an agent
     standing inside an object, two objects interpenetrating). ``search_path`` holds the
     folders besides the task's own from which its ``rules`` and meshes may come (``--path``).
+
+    ``solvers`` are the names of the positioner backends installed here
+    (:func:`posplan.solvers.registry.solver_infos`): a ``[task] solver`` that is not one of
+    them is a mistake of the file, at that field. The world does not know the backends (they
+    are a later stage), so the caller that loads a task to plan it passes their names; with
+    None any name is read, and the solvers' registry refuses an unknown one when it plans.
     """
     path = Path(path)
     extra = tuple(Path(p).resolve() for p in search_path)
-    return _Reader(path, extra).task(_parse(path, _read(path)))
+    known = None if solvers is None else tuple(solvers)
+    return _Reader(path, extra, known).task(_parse(path, _read(path)))
 
 
 def _read(path: Path) -> str:
@@ -111,11 +121,14 @@ class _Reader(FieldReader):
     must lie in :attr:`roots`.
     """
 
-    def __init__(self, path: Path, search_path: tuple[Path, ...]) -> None:
+    def __init__(
+        self, path: Path, search_path: tuple[Path, ...], solvers: tuple[str, ...] | None
+    ) -> None:
         from posplan.compiler.imports import stdlib_dir
 
         super().__init__(path)
         self.search_path = search_path
+        self.solvers = solvers
         self.roots = [path.parent, stdlib_dir(), *search_path]
 
     def task(self, data: dict[str, Any]) -> Task:
@@ -180,10 +193,8 @@ class _Reader(FieldReader):
 
     def solver(self, value: Any) -> str:
         name = self.string(value, "[task]", "solver")
-        from posplan.solvers.registry import solver_infos
-
-        known = [info.name for info in solver_infos()]
-        if name not in known:
+        known = self.solvers
+        if known is not None and name not in known:
             hint = did_you_mean(name, known, quote="'")
             guess = f"; {hint}" if hint else ""
             raise self.fail("[task]", "solver", f"unknown solver {name!r}{guess} "

@@ -11,6 +11,11 @@ import trimesh
 from helpers.tasks import PAPER, TASKS, error_of, paper_with, write_task
 
 from posplan.errors import PosplanError
+from posplan.solvers.registry import solver_infos
+from posplan.world.taskfile import TaskError, load_task
+
+#: The backends installed here, as the command line passes them to :func:`load_task`.
+SOLVERS = tuple(info.name for info in solver_infos())
 
 # -- errors in files of their own ------------------------------------------------------------
 
@@ -189,11 +194,22 @@ EDITS = [
 @pytest.mark.parametrize(("old", "new", "message"), EDITS, ids=[e[1][:30] for e in EDITS])
 def test_one_mistake_one_message(tmp_path, old, new, message):
     path = write_task(tmp_path, paper_with(old, new))
-    from posplan.solvers.registry import solver_infos
+    expected = message.replace("{folder}", str(tmp_path)).replace("{solvers}", ", ".join(SOLVERS))
+    with pytest.raises(TaskError) as info:
+        load_task(path, solvers=SOLVERS)
+    assert str(info.value) == f"{path}: {expected}"
 
-    solvers = ", ".join(info.name for info in solver_infos())
-    expected = message.replace("{folder}", str(tmp_path)).replace("{solvers}", solvers)
-    assert str(error_of(path)) == f"{path}: {expected}"
+
+def test_a_solver_is_checked_against_the_names_the_caller_passes(tmp_path):
+    # The world does not know the backends: the caller that plans passes their names.
+    path = write_task(tmp_path, paper_with('rules = ["paper_table.rules"]', 'solver = "mine"'))
+    assert load_task(path).solver == "mine"
+    assert load_task(path, solvers=("mine",)).solver == "mine"
+    with pytest.raises(TaskError) as info:
+        load_task(path, solvers=("scipy-ik", "casadi-nlp"))
+    assert (info.value.entry, info.value.field) == ("[task]", "solver")
+    assert "unknown solver 'mine'" in str(info.value)
+    assert "lists them: scipy-ik, casadi-nlp)" in str(info.value)
 
 
 def test_unknown_top_level_table(tmp_path):
