@@ -3,67 +3,36 @@
 A predicate is pure when every clause of it uses only other pure predicates, unification,
 arithmetic, comparisons and negation as failure: no world queries, no planning literals.
 Clauses are written predicate by predicate in the order the planner tries them, in
-canonical (functional) notation so no operator table is needed to read them back.
+canonical (functional) notation so no operator table is needed to read them back, by the one
+term writer (:mod:`posplan.compiler.writer`), every atom but the plain words quoted.
 """
 
 from __future__ import annotations
 
-import re
 from typing import TYPE_CHECKING
 
-from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var, list_items
+from posplan.compiler.terms import Struct, Term, Var
+from posplan.compiler.writer import prolog_atom, term_text
 
 if TYPE_CHECKING:
     from posplan.compiler.program import Clause, Program
 
-_PLAIN_ATOM = re.compile(r"[a-z][A-Za-z0-9_]*\Z")
 
-
-def quote_atom(name: str) -> str:
-    if name == NIL or _PLAIN_ATOM.match(name):
-        return name
-    return "'" + name.replace("\\", "\\\\").replace("'", "\\'").replace("\n", "\\n") + "'"
-
-
-def _number(value: int | float) -> str:
-    if isinstance(value, int):
-        return str(value)
-    text = repr(value)
-    if "e" in text and "." not in text.split("e")[0]:
-        mantissa, exponent = text.split("e")
-        text = f"{mantissa}.0e{exponent}"
-    return text
-
-
-def term_text(t: Term, names: tuple[str, ...]) -> str:
-    """``t`` in canonical Prolog syntax; ``names`` gives the clause's variable names."""
-    if isinstance(t, Var):
-        name = names[t.slot] if t.slot < len(names) else f"_V{t.slot}"
-        return "_" if name == "_" else name
-    if isinstance(t, str):
-        return quote_atom(t)
-    if isinstance(t, Str):
-        return '"' + t.value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(t, Struct):
-        if t.name == CONS and len(t.args) == 2:
-            items, tail = list_items(t)
-            inner = ",".join(term_text(i, names) for i in items)
-            if tail == NIL:
-                return f"[{inner}]"
-            return f"[{inner}|{term_text(tail, names)}]"
-        args = ",".join(term_text(a, names) for a in t.args)
-        return f"{quote_atom(t.name)}({args})"
-    return _number(t)
+def export_text(t: Term, names: tuple[str, ...]) -> str:
+    """``t`` as the export writes it (:func:`posplan.compiler.writer.term_text`, portable):
+    ``names`` gives the clause's variable names.
+    """
+    return term_text(t, names=names, portable=True)
 
 
 def clause_text(clause: Clause) -> str:
     names = _export_names(clause)
-    head = term_text(clause.head, names)
+    head = export_text(clause.head, names)
     if not clause.body:
         return head + "."
     goals = []
     for lit in clause.body:
-        text = term_text(lit.term, names)
+        text = export_text(lit.term, names)
         goals.append(f"\\+ {text}" if lit.negated else text)
     return f"{head} :-\n    " + ",\n    ".join(goals) + "."
 
@@ -99,8 +68,9 @@ def pure_predicates(program: Program) -> set[str]:
         for k in list(pure):
             # A dynamic predicate with no clauses is simply empty in Prolog too; one with
             # impure clauses makes its callers impure like any other.
-            if any(d not in pure and (d in keys or d not in program.dynamic)
-                   for d in called.get(k, ())):  # fmt: skip
+            if any(
+                d not in pure and (d in keys or d not in program.dynamic) for d in called.get(k, ())
+            ):
                 pure.discard(k)
                 changed = True
     return pure
@@ -118,7 +88,7 @@ def program_to_prolog(program: Program) -> str:
     pure = pure_predicates(program)
     for ind in sorted(program.dynamic):
         name, arity = ind.rsplit("/", 1)
-        out.append(f":- dynamic({quote_atom(name)}/{arity}).")
+        out.append(f":- dynamic({prolog_atom(name, portable=True)}/{arity}).")
     if program.dynamic:
         out.append("")
     for key, entry in program.index.items():

@@ -1,60 +1,99 @@
-"""Writing answers as Prolog terms, the way SWI-Prolog's ``writeq`` writes them with
-operators ignored (``write_term(T, [quoted(true), ignore_ops(true)])``), so that an answer
-can be read back by any Prolog and compared with SWI-Prolog's own (paper §2.3: rules are
-Horn clauses "as in Prolog").
+"""The one writer of compiled terms as text, in the two notations posplan reads and writes
+(paper §2.3: rules are Horn clauses "as in Prolog"; DESIGN.md §3: the compiler owns terms).
 
-Unbound variables are written ``_A``, ``_B``, ... in order of first appearance in an answer,
-so that variables shared between the values of several goal variables keep one name.
+- **Prolog notation** (:func:`term_text`): as SWI-Prolog's ``writeq`` writes a term with
+  operators ignored (``write_term(T, [quoted(true), ignore_ops(true)])``), so that an answer
+  reads back in any Prolog and compares equal, byte for byte, with SWI-Prolog's own. Atoms
+  are quoted by :func:`prolog_needs_quotes`, quoted text escaped by :func:`prolog_quoted`.
+  The Prolog export (:mod:`posplan.compiler.prolog`) writes clauses with it, quoting every
+  atom that is not a plain ASCII word (``portable``) and naming variables as the source did.
+- **posplan notation** (:func:`rules_text`, :func:`pretty`): as a ``.rules`` file writes a
+  term, atoms spelled by :mod:`posplan.dsl.spelling` (hyphenated atoms bare), operators
+  infix, part paths dotted (``ag.right_hand``). :func:`rules_text` is exact: it reads back
+  through posplan's parser as the same term. :func:`pretty` is for a person: floats rounded
+  to the thousandth, the planner's time points written ``t3``.
+
+Unbound variables are written ``_A``, ``_B``, ... by slot; a query's answers number them in
+order of first appearance (:func:`posplan.engine.runtime.resolve`), so that variables shared
+between the values of several goal variables keep one name. Writing is iterative, so a
+deeply nested term or a long list is written too.
 """
 
 from __future__ import annotations
 
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
-from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var, list_items
+from posplan.compiler.terms import CONS, NIL, PART, Str, Struct, Term, Var, list_items
+from posplan.dsl.spelling import atom_text, quoted
 
+#: Characters that make up a symbol atom (``+``, ``=..``, ``\==``), written bare by writeq.
 SYMBOL_CHARS = frozenset("#$&*+-./:<=>?@^~\\")
+#: Atoms writeq writes bare although they are neither words nor symbol atoms.
 SOLO_ATOMS = frozenset({"[]", "!", ";", "{}"})
+#: The binary operators posplan notation writes infix (the grammar's comparisons and
+#: arithmetic); any other compound term is written in functional notation.
+INFIX = frozenset(
+    {"<", "=<", ">", ">=", "=", "=:=", "=\\=", "==", "\\==", "\\=", "is"}
+    | {"+", "-", "*", "/", "//", "mod", "rem", "^", "**"}
+)
+#: The planner's time points (:mod:`posplan.planner.timing`), ``'$t'(3)``.
+TIME_POINT = "$t"
+
+_CONTROL = {"\n": "\\n", "\t": "\\t", "\r": "\\r", "\a": "\\a", "\b": "\\b", "\f": "\\f"}
+_CONTROL["\v"] = "\\v"
 
 
-def quote_atom(name: str) -> str:
-    """``name`` as ``writeq`` writes an atom: bare when it reads back as the same atom."""
-    if name in SOLO_ATOMS:
-        return name
-    if (
-        name
-        and name[0].isalpha()
-        and name[0].islower()
-        and all(c.isalnum() or c == "_" for c in name)
-    ):
-        return name
-    if name and name != "." and all(c in SYMBOL_CHARS for c in name):
-        return name
-    return "'" + _escape(name, "'") + "'"
+def _plain_word(name: str) -> bool:
+    """A lower-case ASCII letter, then ASCII letters, digits and underscores."""
+    return bool(name) and "a" <= name[0] <= "z" and name.isascii() and _word_tail(name)
 
 
-_CONTROL = {"\n": "\\n", "\t": "\\t", "\r": "\\r", "\a": "\\a", "\b": "\\b",
-            "\f": "\\f", "\v": "\\v"}  # fmt: skip
+def _word_tail(name: str) -> bool:
+    return all(c.isalnum() or c == "_" for c in name)
 
 
-def _escape(text: str, quote: str) -> str:
-    """Quoted-text escapes as SWI-Prolog writes them: ``\\n``, ``\\r``... and other
-    control characters as ``\\u0001``.
+def prolog_needs_quotes(name: str, portable: bool = False) -> bool:
+    """Whether ``writeq`` quotes the atom ``name``: not when it reads back bare as the same
+    atom (a word that starts with a lower-case letter, a symbol atom, a solo atom). With
+    ``portable``, every atom but ``[]`` and the plain ASCII words is quoted, so that the text
+    reads the same in any Prolog, whatever its character tables.
     """
-    out = []
+    if name == NIL or _plain_word(name):
+        return False
+    if portable or not name:
+        return True
+    if name in SOLO_ATOMS:
+        return False
+    if name[0].isalpha() and name[0].islower() and _word_tail(name):
+        return False
+    return name == "." or not all(c in SYMBOL_CHARS for c in name)
+
+
+def prolog_quoted(text: str, mark: str) -> str:
+    """``text`` between ``mark`` quotes, escaped as SWI-Prolog writes quoted text: ``\\n``,
+    ``\\r``... and other control characters as ``\\u0001``.
+    """
+    out = [mark]
     for c in text:
         if c == "\\":
             out.append("\\\\")
-        elif c == quote:
-            out.append("\\" + quote)
+        elif c == mark:
+            out.append("\\" + mark)
         elif c in _CONTROL:
             out.append(_CONTROL[c])
         elif c < " " or c == "\x7f":
             out.append(f"\\u{ord(c):04x}")
         else:
             out.append(c)
+    out.append(mark)
     return "".join(out)
+
+
+def prolog_atom(name: str, portable: bool = False) -> str:
+    """The atom ``name`` in Prolog notation (see :func:`prolog_needs_quotes`)."""
+    return prolog_quoted(name, "'") if prolog_needs_quotes(name, portable) else name
 
 
 def float_text(x: float) -> str:
@@ -79,87 +118,25 @@ def float_text(x: float) -> str:
     return f"{mantissa}e{sign}{exponent.lstrip('+-').lstrip('0') or '0'}"
 
 
+def int_text(n: int) -> str:
+    """An integer in decimal, however long (Python refuses more than 4300 digits unless
+    asked; Prolog's integers are unbounded).
+    """
+    try:
+        return str(n)
+    except ValueError:
+        old = sys.get_int_max_str_digits()
+        sys.set_int_max_str_digits(0)
+        try:
+            return str(n)
+        finally:
+            sys.set_int_max_str_digits(old)
+
+
 def var_name(n: int) -> str:
+    """The name of variable slot ``n``: ``_A`` ... ``_Z``, then ``_A1`` ..."""
     letter = chr(ord("A") + n % 26)
     return f"_{letter}" if n < 26 else f"_{letter}{n // 26}"
-
-
-def term_text(t: Term, max_chars: int | None = None) -> str:
-    """Compiled term ``t`` in canonical Prolog syntax (iterative over list tails)."""
-    out: list[str] = []
-    _write(t, out)
-    text = "".join(out)
-    if max_chars is not None and len(text) > max_chars:
-        return text[: max_chars - 3] + "..."
-    return text
-
-
-def _write(t: Term, out: list[str], pretty: bool = False) -> None:
-    """Append the text of ``t``: canonical Prolog, or with ``pretty`` posplan's notation
-    (see :func:`pretty`). Iterative (a work stack of literal text and ``(term, top)``
-    pairs), so deeply nested terms are written too.
-    """
-    work: list[object] = [(t, True)]
-    while work:
-        item = work.pop()
-        if type(item) is _Text:
-            out.append(item.text)
-            continue
-        x, top = item  # type: ignore[misc]
-        if isinstance(x, Var):
-            out.append(var_name(x.slot))
-        elif isinstance(x, str):
-            out.append(_rules_atom(x) if pretty else quote_atom(x))
-        elif isinstance(x, Str):
-            out.append('"' + _escape(x.value, '"') + '"')
-        elif isinstance(x, Struct):
-            work.extend(reversed(_parts(x, top, pretty)))
-        elif isinstance(x, float):
-            out.append(_pretty_float(x) if pretty else float_text(x))
-        else:
-            out.append(int_text(x))  # type: ignore[arg-type]
-
-
-class _Text:
-    """Literal text among the terms of :func:`_write`'s work stack."""
-
-    __slots__ = ("text",)
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-
-
-def _parts(t: Struct, top: bool, pretty: bool) -> list[object]:
-    """The pieces of a compound term, in order: text, and ``(subterm, top)`` pairs (an
-    operand of an infix operator is not at the top, so it is bracketed if infix itself).
-    """
-    comma = _Text(", " if pretty else ",")
-    if t.name == CONS and len(t.args) == 2:
-        items, tail = list_items(t)
-        parts: list[object] = [_Text("[")]
-        for i, item in enumerate(items):
-            if i:
-                parts.append(comma)
-            parts.append((item, True))
-        if tail != NIL:
-            parts.extend([_Text(" | " if pretty else "|"), (tail, True)])
-        parts.append(_Text("]"))
-        return parts
-    if t.name == "$t" and len(t.args) == 1:  # a time point of the planner
-        return [_Text(f"t{t.args[0]}")]
-    if pretty and t.name == "$part" and len(t.args) == 2:
-        return [(t.args[0], False), _Text("."), (t.args[1], False)]
-    if pretty and t.name in INFIX and len(t.args) == 2:
-        infix = [(t.args[0], False), _Text(f" {t.name} "), (t.args[1], False)]
-        return infix if top else [_Text("("), *infix, _Text(")")]
-    name = _rules_atom(t.name) if pretty else quote_atom(t.name)
-    parts = [_Text(name + "(")]
-    for i, arg in enumerate(t.args):
-        if i:
-            parts.append(comma)
-        parts.append((arg, True))
-    parts.append(_Text(")"))
-    return parts
 
 
 def _pretty_float(x: float) -> str:
@@ -189,35 +166,91 @@ def point_text(p: Sequence[float]) -> str:
     return "(" + ", ".join(length_text(v) for v in p) + ")"
 
 
-def int_text(n: int) -> str:
-    """An integer in decimal, however long (Python refuses more than 4300 digits unless
-    asked; Prolog's integers are unbounded).
+@dataclass(frozen=True)
+class _Notation:
+    """How one notation writes each kind of term."""
+
+    atom: Callable[[str], str]
+    functor: Callable[[str], str]
+    float: Callable[[float], str]
+    var: Callable[[int], str]
+    string: Callable[[str], str]
+    comma: str
+    bar: str
+    infix: bool  # posplan notation: operators infix, part paths dotted
+    report: bool  # for a person: time points as ``t3``, every part path dotted
+
+
+def _prolog(portable: bool = False, var: Callable[[int], str] = var_name) -> _Notation:
+    def atom(name: str) -> str:
+        return prolog_atom(name, portable)
+
+    return _Notation(
+        atom, atom, float_text, var, lambda s: prolog_quoted(s, '"'), ",", "|", False, False
+    )
+
+
+def _functor_text(name: str) -> str:
+    return atom_text(name, functor=True)
+
+
+def _rules_float(x: float) -> str:
+    return repr(x)
+
+
+def _string_text(text: str) -> str:
+    return quoted(text, '"')
+
+
+_PROLOG = _prolog()
+_RULES = _Notation(
+    atom_text, _functor_text, _rules_float, var_name, _string_text, ", ", " | ", True, False
+)
+_PRETTY = _Notation(
+    atom_text, _functor_text, _pretty_float, var_name, _string_text, ", ", " | ", True, True
+)
+
+
+def _cut(text: str, max_chars: int | None) -> str:
+    if max_chars is not None and len(text) > max_chars:
+        return text[: max_chars - 3] + "..."
+    return text
+
+
+def term_text(
+    t: Term,
+    max_chars: int | None = None,
+    names: Sequence[str] | None = None,
+    portable: bool = False,
+) -> str:
+    """``t`` in Prolog notation, as ``writeq`` writes it with operators ignored; cut to
+    ``max_chars`` (ending ``...``) if given. ``names`` names the variables by slot (as a
+    clause's source did; ``_V7`` past their end) and ``portable`` quotes every atom but the
+    plain words, as the Prolog export writes a clause.
     """
-    try:
-        return str(n)
-    except ValueError:
-        old = sys.get_int_max_str_digits()
-        sys.set_int_max_str_digits(0)
-        try:
-            return str(n)
-        finally:
-            sys.set_int_max_str_digits(old)
+    notation = _PROLOG
+    if names is not None or portable:
+        notation = _prolog(portable, var_name if names is None else _source_names(names))
+    out: list[str] = []
+    _write(t, out, notation)
+    return _cut("".join(out), max_chars)
 
 
-INFIX = frozenset({"<", "=<", ">", ">=", "=", "=:=", "=\\=", "==", "\\==", "\\=", "is",
-                   "+", "-", "*", "/", "//", "mod", "rem", "^", "**"})  # fmt: skip
+def _source_names(names: Sequence[str]) -> Callable[[int], str]:
+    def name(slot: int) -> str:
+        return names[slot] if slot < len(names) else f"_V{slot}"
+
+    return name
 
 
-def _rules_atom(name: str) -> str:
-    """An atom as a ``.rules`` file writes it: hyphenated names (``within-view-of``) bare."""
-    parts = name.split("-")
-    if (
-        name
-        and name[0].islower()
-        and all(p and all(c.isalnum() or c == "_" for c in p) for p in parts)
-    ):
-        return name
-    return quote_atom(name)
+def rules_text(t: Term) -> str:
+    """``t`` in posplan notation, exactly: the text reads back through posplan's parser as
+    the same term (up to the names of variables). Infinities and NaN have no posplan
+    literal; they are written as Python writes them.
+    """
+    out: list[str] = []
+    _write(t, out, _RULES)
+    return "".join(out)
 
 
 def pretty(t: Term, max_chars: int | None = None) -> str:
@@ -227,8 +260,80 @@ def pretty(t: Term, max_chars: int | None = None) -> str:
     are written by :func:`term_text` instead.
     """
     out: list[str] = []
-    _write(t, out, pretty=True)
-    text = "".join(out)
-    if max_chars is not None and len(text) > max_chars:
-        return text[: max_chars - 3] + "..."
-    return text
+    _write(t, out, _PRETTY)
+    return _cut("".join(out), max_chars)
+
+
+class _Text:
+    """Literal text among the terms of :func:`_write`'s work stack."""
+
+    __slots__ = ("text",)
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+
+def _write(t: Term, out: list[str], notation: _Notation) -> None:
+    """Append the text of ``t`` in ``notation``. Iterative: a work stack of literal text
+    and ``(term, top)`` pairs (an operand of an infix operator is not at the top).
+    """
+    work: list[object] = [(t, True)]
+    while work:
+        item = work.pop()
+        if type(item) is _Text:
+            out.append(item.text)
+            continue
+        x, top = item  # type: ignore[misc]
+        if isinstance(x, Var):
+            out.append(notation.var(x.slot))
+        elif isinstance(x, str):
+            out.append(notation.atom(x))
+        elif isinstance(x, Str):
+            out.append(notation.string(x.value))
+        elif isinstance(x, Struct):
+            work.extend(reversed(_parts(x, top, notation)))
+        elif isinstance(x, float):
+            out.append(notation.float(x))
+        else:
+            out.append(int_text(x))  # type: ignore[arg-type]
+
+
+def _parts(t: Struct, top: bool, notation: _Notation) -> list[object]:
+    """The pieces of a compound term, in order: text, and ``(subterm, top)`` pairs (an
+    operand of an infix operator is bracketed if it is infix itself).
+    """
+    comma = _Text(notation.comma)
+    if t.name == CONS and len(t.args) == 2:
+        items, tail = list_items(t)
+        parts: list[object] = [_Text("[")]
+        for i, item in enumerate(items):
+            if i:
+                parts.append(comma)
+            parts.append((item, True))
+        if tail != NIL:
+            parts.extend([_Text(notation.bar), (tail, True)])
+        parts.append(_Text("]"))
+        return parts
+    if notation.report and t.name == TIME_POINT and len(t.args) == 1:
+        return [_Text(f"t{t.args[0]}")]
+    if notation.infix and t.name == PART and len(t.args) == 2 and _path_ends(t, notation):
+        return [(t.args[0], False), _Text("."), (t.args[1], False)]
+    if notation.infix and t.name in INFIX and len(t.args) == 2:
+        infix = [(t.args[0], False), _Text(f" {t.name} "), (t.args[1], False)]
+        return infix if top else [_Text("("), *infix, _Text(")")]
+    parts = [_Text(notation.functor(t.name) + "(")]
+    for i, arg in enumerate(t.args):
+        if i:
+            parts.append(comma)
+        parts.append((arg, True))
+    parts.append(_Text(")"))
+    return parts
+
+
+def _path_ends(t: Struct, notation: _Notation) -> bool:
+    """Whether a part path can be written dotted: its owner and part are variables or bare
+    atoms (the grammar takes nothing else there); a report dots every path.
+    """
+    if notation.report:
+        return True
+    return all(isinstance(a, Var) or (isinstance(a, str) and atom_text(a) == a) for a in t.args)

@@ -23,6 +23,7 @@ import re
 from collections.abc import Callable
 
 from posplan.dsl import ast
+from posplan.dsl.spelling import ATOM_PATTERN, QUOTED_ATOM_PATTERN
 from posplan.dsl.transform import (
     _MAX_DIGITS,
     ShapeError,
@@ -37,8 +38,8 @@ from posplan.dsl.transform import (
     _Var,
 )
 
-_ATOM = r"[a-z][A-Za-z0-9_]*(?:-[a-z][A-Za-z0-9_]*)*"
-_QATOM = r"'(?:[^'\\\n]|\\.|'')*'"
+_ATOM = ATOM_PATTERN
+_QATOM = QUOTED_ATOM_PATTERN
 #: One token of a fact line; the group number says which (see the ``_T...`` names).
 _TOKEN = re.compile(
     rf"""[ \t\f\r]*(?:

@@ -20,15 +20,12 @@ from typing import Union
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_source_with_comments
 from posplan.dsl.source import Source
+from posplan.dsl.spelling import ATOM_PATTERN, KEYWORDS, atom_text, quoted
 from posplan.errors import SourceError
 
 WIDTH = 100
 INDENT = 4
-_PLAIN = re.compile(r"[a-z][A-Za-z0-9_]*(?:-[a-z][A-Za-z0-9_]*)*\Z")
-# Words the lexer reads as keywords where an atom could also stand (`?not G`, `X is Y`,
-# `A mod B`): written alone they are quoted, so that they read back as atoms.
-_KEYWORDS = frozenset({"not", "is", "mod", "rem"})
-_ATOM_MOD = re.compile(r"[a-z][A-Za-z0-9_]*(?:-[a-z][A-Za-z0-9_]*)* (?:mod|rem) ")
+_ATOM_MOD = re.compile(ATOM_PATTERN + " (?:mod|rem) ")
 # Binary operators and their precedence (a higher number binds more loosely), as in the
 # grammar: `+ -` over `* / // mod rem` over the right-associative `** ^`, over unary signs.
 _BINARY = {"+": 500, "-": 500, "*": 400, "/": 400, "//": 400, "mod": 400, "rem": 400,
@@ -38,27 +35,9 @@ _COMMA = frozenset({","})
 _UNARY = 100
 _COMPARE = frozenset({"=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=",
                       "@<", "@>", "@=<", "@>="})  # fmt: skip
-_ESCAPES = {"\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\0": "\\0"}
 
 # A term's written form is a sequence of fixed text and subterms.
 Piece = Union[str, ast.Term]  # noqa: UP007 - ast.Term is itself a union
-
-
-def _escape(text: str, mark: str) -> str:
-    # \r and \0 are escaped too: a raw carriage return would not survive reading the file.
-    return mark + "".join(_ESCAPES.get(c, "\\" + c if c == mark else c) for c in text) + mark
-
-
-def quote(name: str) -> str:
-    """An atom as written: bare if the lexer reads it back as that atom, else quoted."""
-    if name == "[]" or (_PLAIN.match(name) and name not in _KEYWORDS):
-        return name
-    return _escape(name, "'")
-
-
-def _functor(name: str) -> str:
-    # A functor touches its bracket, so keywords need no quotes there, but `[]` does.
-    return name if _PLAIN.match(name) else _escape(name, "'")
 
 
 def _operands(t: ast.Term) -> bool:
@@ -130,7 +109,7 @@ def _structure(t: ast.Term, plain: bool = False) -> tuple | None:
         if _is_op(t, _COMPARE):
             return ("seq", ["(", *_inner(t), ")"])
     if isinstance(t, ast.Compound):
-        return ("args", _functor(t.functor) + "(", [("", a) for a in t.args], ")")
+        return ("args", atom_text(t.functor, functor=True) + "(", [("", a) for a in t.args], ")")
     return None
 
 
@@ -138,11 +117,11 @@ def _token(t: ast.Term) -> str:
     if isinstance(t, ast.Var):
         return t.name
     if isinstance(t, ast.Atom):
-        return quote(t.name)
+        return atom_text(t.name)
     if isinstance(t, ast.Number):  # the parser refuses infinities, so repr always reads back
         return repr(t.value)
     if isinstance(t, ast.String):
-        return _escape(t.value, '"')
+        return quoted(t.value, '"')
     if isinstance(t, ast.PartPath):
         return f"{t.owner.name}.{t.part.name}"  # the grammar takes bare words only here
     raise TypeError(f"not a term: {t!r}")
@@ -246,7 +225,7 @@ def _lead_word(t: ast.Term) -> bool:
     # `not.x` after `?`, or `mod.x` after a property key, would read as a keyword.
     while isinstance(t, ast.Compound) and _prec(t) > _UNARY:
         t = t.args[0]
-    return isinstance(t, ast.PartPath) and getattr(t.owner, "name", "") in _KEYWORDS
+    return isinstance(t, ast.PartPath) and getattr(t.owner, "name", "") in KEYWORDS
 
 
 def _first(t: ast.Term) -> list[Piece]:
@@ -334,7 +313,9 @@ def _indicator(t: ast.Term) -> str | None:
         return None
     if type(arity.value) is not int or arity.value < 0:
         return None
-    return f"{_functor(name.name) if name.name == '[]' else quote(name.name)}/{arity.value}"
+    # `[]` is quoted as a functor is, the keywords as atoms are: `'[]'/0`, `'not'/1`.
+    functor = name.name == "[]"
+    return f"{atom_text(name.name, functor)}/{arity.value}"
 
 
 def _directive(it: ast.Directive) -> str:

@@ -13,13 +13,13 @@ about twice as much as writing the slots directly. The nodes are the same frozen
 from __future__ import annotations
 
 import dataclasses
-import re
 from typing import Any
 
 from lark import Token, Transformer
 
 from posplan.dsl import ast
 from posplan.dsl.ast import Span
+from posplan.dsl.spelling import UnknownEscape, unquoted
 
 DECLARATION_KEYWORDS = (
     "rule",
@@ -35,12 +35,9 @@ DECLARATION_KEYWORDS = (
     "task",
 )
 
-_ESCAPES = {"n": "\n", "t": "\t", "\\": "\\", "'": "'", '"': '"', "0": "\0", "r": "\r"}
-_ESCAPE_RE = re.compile(r"\\(.)|''")
 # Python refuses to convert longer digit strings (sys.get_int_max_str_digits); say so first.
 _MAX_DIGITS = 4000
 _INF = float("inf")
-_ESCAPE_ONLY_RE = re.compile(r"\\(.)")
 
 
 def fast_constructor(cls: type) -> Any:
@@ -125,29 +122,18 @@ def join(first: Any, last: Any) -> Span:
 
 
 def _unquote(text: str, span: Span | None = None) -> str:
-    """The text inside quotes. In a quoted atom a doubled ``''`` stands for one quote; in
-    both atoms and strings the escapes of :data:`_ESCAPES` apply, and any other escape is an
-    error (as in SWI-Prolog) rather than a silent change of the text.
+    """The text inside quotes (:func:`posplan.dsl.spelling.unquoted`); an unknown escape is
+    an error at ``span``.
     """
-    body = text[1:-1]
-    if "\\" not in body and "''" not in body:
-        return body
-
-    def replace(m: re.Match[str]) -> str:
-        if m.group(0) == "''":
-            return "'"
-        char = m.group(1)
-        if char not in _ESCAPES:
-            raise ShapeError(
-                f"unknown escape `\\{char}` in a quoted text",
-                span or Span(0, 0, 0, 0),
-                hint=r"the escapes are \n \t \r \0 \\ \' and \"; write \\ for a backslash",
-                code="bad-escape",
-            )
-        return _ESCAPES[char]
-
-    pattern = _ESCAPE_RE if text[0] == "'" else _ESCAPE_ONLY_RE
-    return pattern.sub(replace, body)
+    try:
+        return unquoted(text)
+    except UnknownEscape as exc:
+        raise ShapeError(
+            f"unknown escape `\\{exc.char}` in a quoted text",
+            span or Span(0, 0, 0, 0),
+            hint=r"the escapes are \n \t \r \0 \\ \' and \"; write \\ for a backslash",
+            code="bad-escape",
+        ) from None
 
 
 class _DeclBody:

@@ -16,7 +16,8 @@ import pytest
 
 from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules, compile_text
-from posplan.compiler.prolog import pure_predicates, quote_atom
+from posplan.compiler.prolog import pure_predicates
+from posplan.compiler.writer import prolog_atom
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "prolog"
 PROGRAMS = sorted(DATA.glob("*.rules"))
@@ -186,8 +187,8 @@ def test_dynamic_and_auxiliary_clauses():
         ("$neg1", "'$neg1'"), ("é", "'é'"), ("line\nbreak", "'line\\nbreak'"),
     ],
 )  # fmt: skip
-def test_quote_atom(atom, text):
-    assert quote_atom(atom) == text
+def test_the_export_quotes_every_atom_but_the_plain_words(atom, text):
+    assert prolog_atom(atom, portable=True) == text
 
 
 def test_cli_prolog_output_is_the_same_text(tmp_path, capsys):

@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 
 from posplan.cli.main import main
 from posplan.compiler.compile import compile_text
-from posplan.compiler.prolog import quote_atom
 from posplan.compiler.terms import Struct, Var
+from posplan.dsl import spelling
 from posplan.engine.codegen import INLINE_KEYS
 from posplan.engine.engine import Engine, values_of
 from posplan.engine.query import CompiledGoal
@@ -31,7 +31,8 @@ pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 
 
 def quoted(name: str) -> str:
-    return quote_atom(name) if quote_atom(name) != name else f"'{name}'"
+    """``name`` as a quoted atom of a rule file, always quoted."""
+    return spelling.quoted(name, "'")
 
 
 def program(name: str, keys: list[str], rules: bool) -> str:
