@@ -37,6 +37,7 @@ from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
 from posplan.solvers.discrete.search import target_object
 from posplan.solvers.discrete.viewing import view_posture
+from posplan.solvers.placing_relations import register_placing_relations
 from posplan.world.arguments import number_list
 from posplan.world.environment import Environment
 from posplan.world.taskfile import Task
@@ -138,6 +139,7 @@ def plan_task(
                             field="profiles", hint=f"the rules define: {known}")  # fmt: skip
     check_goal(task, program)
     check_above_floor(task)
+    register_placing_relations()  # the relations the plan's world answers, after any reset
     env = Environment.from_task(task)
     profile = "weak-waist" if "weak-waist" in task.agent.profiles else None
     search = PlacementSearch(solver or task.solver or DEFAULT_SOLVER,

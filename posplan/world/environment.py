@@ -2,15 +2,16 @@
 agent's figure and its current posture.
 
 An :class:`Environment` is given to the planner's world (``World(environment=...)``); the
-relations of :mod:`posplan.world.relations` reach it as ``world.environment``. The posture
+relations of :mod:`posplan.world.relations` reach it as ``world.environment``, with the
+figure where the plan has put it (:func:`posplan.world.planned.environment_of`). The posture
 ``q`` is the figure's posture parameters, its root at the agent's ground position and facing
 (``Hips.x``, ``Hips.y`` [m], ``Hips.yaw`` [rad]). The scene's collision geometry is built on
 first use and shared by every environment :meth:`Environment.moved` derives, since the scene
 does not change when the figure moves.
 
-Building an environment registers the relations with the plug-in registry (once, and again
-after a reset), so that a world built with it answers them; the compiler knows their
-signatures anyway, since the prelude declares them.
+The relations are registered with the plug-in registry by whoever plans with an environment
+(:func:`posplan.solvers.placing_relations.register_placing_relations`); the compiler knows
+their signatures anyway, since the prelude declares them.
 """
 
 from __future__ import annotations
@@ -52,10 +53,6 @@ class Environment:
             raise ValueError(f"q: expected {len(self.body.params)} posture parameters")
         q.setflags(write=False)
         object.__setattr__(self, "q", q)
-        # Whoever builds an environment has the relations, even after a registry reset.
-        from posplan.world.relations import register_world_relations
-
-        register_world_relations()
 
     @classmethod
     def standing(
@@ -81,8 +78,9 @@ class Environment:
         (:class:`posplan.world.taskfile.Task`); ``body`` when the figure is already built.
         """
         spec = task.agent
-        return cls.standing(task.scene, body or spec.body(), spec.name, spec.position,
-                            spec.facing_deg)  # fmt: skip
+        return cls.standing(
+            task.scene, body or spec.body(), spec.name, spec.position, spec.facing_deg
+        )
 
     def moved(self, position: tuple[float, float], facing_deg: float | None = None) -> Environment:
         """The same figure, posture and scene with the pelvis over the ground point
@@ -140,18 +138,3 @@ class Environment:
     def object_names(self) -> list[str]:
         return [o.name for o in self.scene.objects]
 
-
-def environment_of(world: Any, relation: str) -> Environment:
-    """The environment of the planner's ``world``, the figure where the plan has put it
-    so far (:func:`posplan.world.planned.planned_body`); a relation asked without one
-    explains that it needs a scene.
-    """
-    env = getattr(world, "environment", None)
-    if env is None:
-        raise NoSceneError(
-            f"`{relation}`: this relation needs a scene: plan with a task file, whose "
-            "objects and agent are what the spatial relations look at"
-        )
-    from posplan.world.planned import planned_body
-
-    return planned_body(world, env)

@@ -1,35 +1,32 @@
-"""Where a part must be for a condition to hold, and how far the body must turn (paper
-Table 5, §3.2, §2.2 rules 4–6, §4; DESIGN.md §9): ``position-of`` and ``turn-angle``.
+"""Where a part must be for a condition to hold, as far as the world's geometry answers it,
+and how far the body must turn (paper Table 5, §3.2, §2.2 rules 4–6, §4; DESIGN.md §9).
 
-``position-of(-Position, Part, Condition)`` answers candidate positions [m] of ``Part``,
-best first, for the conditions the standard rules ask:
+``position-of(-Position, Part, Condition)`` (:mod:`posplan.solvers.placing_relations`, since
+its standing places come from the discrete search) answers these conditions from here, each
+as candidate positions [m] of the part, best first:
 
-- the pelvis, ``within-horizontal-reach(Goal, Hand)`` / ``within-comfortable-reach(Goal,
-  Hand)``: standing places, the least walking first (Table 5's minimum walking), from which
-  the arm can get to the goal (no wall between them);
 - the pelvis, ``within-comfortable-reach(Goal, Hand, Pivot)`` (pivot the shoulder or the
   pelvis): the pelvis lowered over its ground point, the highest first (lowered as little as
-  needed, §2.2 rule 4); about the pelvis the torso may bend forward up to 90°;
+  needed, §2.2 rule 4); about the pelvis the torso may bend forward up to 90°
+  (:func:`lowered_pelvis`);
 - the eyes, ``within-view-of(Goal, Ag.eyes)``: eye positions from which nothing occludes
   the goal (the view vector is turned there afterwards): the eyes lowered where they are,
   or carried towards it by a bend, the feet fixed (the least eye motion), then placed round
-  each of the goal's free sides (:func:`posplan.world.discovery.discover`): one place each;
+  each of the goal's free sides (:func:`posplan.world.discovery.discover`): one place each
+  (:func:`eyes_seeing`);
 - a foot, ``supporting(Ag.pelvis, Position)`` / ``facing(Ag, Direction)``: the sole's centre
   on the ground at the figure's natural stance width, under the pelvis at that position
-  (facing as now) or under the pelvis as it stands, turned to the direction.
+  (facing as now) or under the pelvis as it stands, turned to the direction
+  (:func:`feet_under`).
 
-A condition that cannot hold has no answer; one this module does not know is a
-:class:`~posplan.world.arguments.RelationError`. Limits: the lowered pelvis and the moved eyes
-are not checked against collisions of the whole figure (only of the line of sight), and the
-lowered body is the standing one translated down (its knees are the positioner's concern);
-a standing place only needs one straight line from over it to the goal to miss the scene,
-neither the arm's path nor the walk there is planned.
+``turn-angle(Agent, Direction, Angle)`` is here too. Limits: the lowered pelvis and the moved
+eyes are not checked against collisions of the whole figure (only of the line of sight), and
+the lowered body is the standing one translated down (its knees are the positioner's concern).
 """
 
 from __future__ import annotations
 
 from math import atan2, cos, pi, radians, sin
-from typing import Any
 
 import numpy as np
 
@@ -40,19 +37,18 @@ from posplan.world.arguments import (
     Param,
     RelationError,
     agent,
-    as_term,
     parts,
     position,
     vector,
 )
 from posplan.world.discovery import discover
-from posplan.world.environment import Environment, environment_of
+from posplan.world.environment import Environment
+from posplan.world.plan_world import PlanWorld
+from posplan.world.planned import environment_of
 from posplan.world.scene import Part
 
 Answers = list[tuple[Term, ...]]
 
-#: The pelvis conditions of standing places (position-of solves them by walking).
-STANDING = ("within-horizontal-reach", "within-comfortable-reach")
 #: Every condition ``position-of`` answers, as the rules write them.
 KNOWN = (
     "Ag.pelvis: within-horizontal-reach(Goal, Ag.Hand), within-comfortable-reach(Goal, "
@@ -84,142 +80,9 @@ VIEW_DISTANCES = (0.6, 0.9)
 SIGHT_MARGIN = 0.02
 #: Slack when a bound output is checked against the computed value.
 MATCH = 1e-6
-#: The largest height step [m] between the lines along which a standing place's arm may get
-#: to the goal (:func:`_arm_gets_there`).
-ARM_LINE_STEP = 0.25
 
 
-def position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
-    """``position-of(-Position, Part, Condition)``: positions [x, y, z] [m] of ``Part`` at
-    which ``Condition`` holds, best first (see the module's list); with ``Position`` bound,
-    whether it is one of them (within 1 mm). Unknown conditions raise a RelationError.
-    """
-    env = environment_of(world, "position-of")
-    p2, p3 = Param("position-of", "Part", 2), Param("position-of", "Condition", 3)
-    name = getattr(condition, "name", None)
-    arity = len(condition.args) if isinstance(condition, Struct) else -1
-    if not isinstance(part, Struct) or isinstance(part.args[1], Var):
-        raise p2.error("a bound part of the agent such as ag.pelvis", part)
-    which = part.args[1]
-    key = (which, name, arity)
-    if which == "pelvis" and name in STANDING and arity == 2:
-        return standing_position_of(world, out, part, condition)
-    if key == ("pelvis", "within-comfortable-reach", 3):
-        found = _lowered_pelvis(env, condition)
-    elif key == ("eyes", "within-view-of", 2):
-        found = _eyes_seeing(env, condition)
-    elif which in ("left_foot", "right_foot") and (name, arity) in (
-        ("supporting", 2),
-        ("facing", 2),
-    ):
-        found = _feet(env, which, condition)
-    else:
-        raise p3.error(f"a condition position-of answers ({KNOWN})", condition)
-    parts(env, p2, part, [which])  # the agent must be the scene's
-    if isinstance(out, Var):
-        return [(as_term(at), part, condition) for at in found]
-    fixed = position(env, Param("position-of", "Position", 1), out)
-    hit = any(np.linalg.norm(fixed - at) <= 1e-3 for at in found)
-    return [(out, part, condition)] if hit else []
-
-
-def standing_position_of(world: Any, out: Term, part: Term, condition: Term) -> Answers:
-    """``position-of(-Position, Ag.pelvis, Condition)`` for the standing figure: pelvis
-    positions [x, y, z] at which ``Condition`` (one of :data:`STANDING`) holds with the figure
-    turned to face the goal, the standing figure clear of the scene and the goal not cut off
-    from it (:func:`_arm_gets_there`); the least walking first (Table 5's minimum walking),
-    the place where the agent stands when it already holds there. With ``Position`` bound,
-    whether the condition holds with the pelvis there.
-    """
-    env = environment_of(world, "position-of")
-    p3 = Param("position-of", "Condition", 3)
-    if not (isinstance(condition, Struct) and condition.name in STANDING
-            and len(condition.args) == 2):  # fmt: skip
-        raise p3.error(" or ".join(f"{n}(Goal, Ag.Hand)" for n in STANDING), condition)
-    ((_, pelvis),) = parts(env, Param("position-of", "Part", 2), part, ["pelvis"])
-    kind, (goal_term, hand_term) = condition.name, condition.args
-    goal = position(env, Param(kind, "Position", 1), goal_term)
-    hands = parts(env, Param(kind, "Part", 2), hand_term, reach.REACHING_PARTS, reach.HANDS)
-    if kind == "within-comfortable-reach" and any(n == "head" for n, _ in hands):
-        raise Param(kind, "Part", 2).error("a hand", hand_term)
-    fixed = (
-        None if isinstance(out, Var) else position(env, Param("position-of", "Position", 1), out)
-    )
-    ignore = own_parts(env, goal_term, goal)
-    found: list[tuple[tuple[int, float], Term, Term]] = []
-    for name, bound in hands:
-        held = Struct(kind, (goal_term, bound))
-        for walk, pelvis_xy, facing in _standing_candidates(env, goal, name, kind, fixed):
-            moved = env.moved(pelvis_xy, facing)
-            if (_holds(moved, kind, name, goal) and moved.geometry.collision_free(moved.pose)
-                    and _arm_gets_there(moved, goal, ignore)):  # fmt: skip
-                at = np.array([*pelvis_xy, env.pose.point("pelvis")[2]])
-                found.append((walk, out if fixed is not None else as_term(at), held))
-    # Where the agent stands, then the search's places, then the rest, the least walking
-    # first within each (Table 5's minimum walking); the sort is stable.
-    found.sort(key=lambda f: (f[0][0], f[0][1]))
-    return [(at, pelvis, held) for _, at, held in found]
-
-
-def _standing_candidates(env: Environment, goal: np.ndarray, hand: str, kind: str,
-                         fixed: np.ndarray | None):  # fmt: skip
-    if fixed is not None:
-        d = goal[:2] - fixed[:2]
-        facing = np.degrees(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else env.facing_deg
-        return [((0, 0.0), (float(fixed[0]), float(fixed[1])), float(facing))]
-    here = []
-    if _holds(env, kind, hand, goal):
-        here = [((0, 0.0), tuple(map(float, env.ground_position)), env.facing_deg)]
-    comfortable = kind == "within-comfortable-reach"
-    search = [] if comfortable else _search_positions(env, goal, hand)
-    rest = reach.approach_positions(env.body, env.pose, goal, hand, comfortable)
-    return (here + [((1, 0.0), at, f) for _, at, f in search]
-            + [((2, walk), at, f) for walk, at, f in rest])  # fmt: skip
-
-
-def _search_positions(env: Environment, goal: np.ndarray, hand: str):
-    """The ground positions the discrete search tries first for ``goal`` (paper §3.2: from
-    the open sides collision discovery finds, at a comfortable distance, the least walking
-    first; :func:`posplan.solvers.discrete.candidates.ground_candidates`), as
-    (walk [m], (x, y) [m], facing [deg]), so that the body is placed where a placement
-    can be found.
-    """
-    from posplan.solvers.discrete.candidates import ground_candidates
-
-    ignore = own_parts(env, None, goal)
-    objects = tuple(dict.fromkeys(k.split(".")[0] for k in ignore))
-    prefer = env.ground_position - goal[:2]
-    found = discover(env.scene, goal, ignore=objects,
-                     prefer=(*prefer, 0.0) if np.hypot(*prefer) > 1e-6 else None)  # fmt: skip
-    return [(c.walk, c.position, c.facing_deg)
-            for c in ground_candidates(env.body, env.pose, env.scene, goal, hand, found)
-            if not c.rejected]  # fmt: skip
-
-
-def _holds(env: Environment, kind: str, hand: str, goal: np.ndarray) -> bool:
-    if kind == "within-horizontal-reach":
-        return reach.within_horizontal_reach(env.body, env.pose, hand, goal)
-    return reach.comfortable_reach(env.body, env.pose, hand).contains(goal)
-
-
-def _arm_gets_there(env: Environment, goal: np.ndarray, ignore: tuple[str, ...]) -> bool:
-    """Whether the goal [m] is not cut off from the figure as it stands in ``env``: some
-    straight line to it from over the pelvis, at a height between the goal's and the
-    shoulders' (every :data:`ARM_LINE_STEP` or closer), misses the scene but ``ignore``.
-    Horizontal reach is a ground distance (Table 5), blind to a wall between the place and
-    the goal; this keeps out the places on the wall's far side, which the hand cannot get
-    through (nor the agent walk to), while a goal under a table top (the horizontal line) or
-    inside a bin (a line from above) stays reachable.
-    """
-    shoulder = max(float(env.pose.point(f"{s}_shoulder")[2]) for s in ("left", "right"))
-    lo, hi = sorted((float(goal[2]), shoulder))
-    n = max(int(np.ceil((hi - lo) / ARM_LINE_STEP)), 1)
-    xy = env.pose.point("pelvis")[:2]
-    return any(env.sight.visible(np.array([*xy, z]), goal, ignore)
-               for z in np.linspace(lo, hi, n + 1))  # fmt: skip
-
-
-def _lowered_pelvis(env: Environment, condition: Struct) -> list[np.ndarray]:
+def lowered_pelvis(env: Environment, condition: Struct) -> list[np.ndarray]:
     goal_t, hand_t, pivot_t = condition.args
     kind = "within-comfortable-reach"
     goal = position(env, Param(kind, "Position", 1), goal_t)
@@ -270,7 +133,7 @@ def _reaches(env: Environment, at: np.ndarray, forward: np.ndarray, left: np.nda
     return False
 
 
-def _eyes_seeing(env: Environment, condition: Struct) -> list[np.ndarray]:
+def eyes_seeing(env: Environment, condition: Struct) -> list[np.ndarray]:
     goal_t, viewer_t = condition.args
     p1 = Param("within-view-of", "Position", 1)
     parts(env, Param("within-view-of", "Viewer", 2), viewer_t, ["eyes"])
@@ -323,7 +186,7 @@ def _inside(part: Part, point: np.ndarray) -> bool:
     return bool(mesh.contains(point[None, :])[0]) if mesh.is_watertight else True
 
 
-def _feet(env: Environment, foot: str, condition: Struct) -> list[np.ndarray]:
+def feet_under(env: Environment, foot: str, condition: Struct) -> list[np.ndarray]:
     name = condition.name
     if name == "supporting":
         pel_t, at_t = condition.args
@@ -358,7 +221,7 @@ def _direction(env: Environment, p: Param, term: Term) -> np.ndarray | None:
     return d
 
 
-def turn_angle(world: Any, who: Term, direction: Term, out: Term) -> Answers:
+def turn_angle(world: PlanWorld, who: Term, direction: Term, out: Term) -> Answers:
     """``turn-angle(Agent, Direction, Angle)``: the signed angle [rad] in (−π, π] about +z
     from the body's forward axis to ``Direction`` (a vector [x, y, z] or a function such as
     direction-of(...); an object or a part stands for the direction from the pelvis to it);

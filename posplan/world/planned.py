@@ -16,35 +16,43 @@ view vector, not the standing ones. :func:`planned_sight` reads them from those 
 
 The positioner computes the joint angles later; here the placement is symbolic, as the
 planner's is (§3.2 defers the real-valued posture to the solvers).
+
+:func:`environment_of` is how every relation reaches the figure: the planner's world's
+environment with the agent where the plan has put it so far (:func:`planned_body`).
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 
 from posplan.compiler.terms import PART, Struct, Term
 from posplan.world.arguments import Param, RelationError, position, vector
-from posplan.world.environment import Environment
+from posplan.world.environment import Environment, NoSceneError
+from posplan.world.plan_world import PlanWorld, fluents
 
 
-def _facts(world: Any, key: str) -> list[Term]:
-    """The world's ground facts ``key`` (``name/arity``) as compiled terms."""
-    from posplan.engine.runtime import resolve
-
-    facts = getattr(world, "facts", None)
-    return [resolve(f) for f in facts(key)] if facts is not None else []
+def environment_of(world: PlanWorld, relation: str) -> Environment:
+    """The environment of the planner's ``world``, the figure where the plan has put it
+    so far (:func:`planned_body`); a relation asked without one explains that it needs a
+    scene.
+    """
+    env = world.environment
+    if env is None:
+        raise NoSceneError(
+            f"`{relation}`: this relation needs a scene: plan with a task file, whose "
+            "objects and agent are what the spatial relations look at"
+        )
+    return planned_body(world, env)
 
 
 def _is_part(term: Term, env: Environment, name: str) -> bool:
     return isinstance(term, Struct) and term.name == PART and term.args == (env.agent, name)
 
 
-def placed_at(world: Any, env: Environment, part: str) -> np.ndarray | None:
+def placed_at(world: PlanWorld, env: Environment, part: str) -> np.ndarray | None:
     """Where the plan last put the agent's ``part`` [m], or None."""
     p = Param("positioned-at", "Position", 2)
-    for fact in _facts(world, "positioned-at/2"):
+    for fact in fluents(world, "positioned-at", 2):
         if _is_part(fact.args[0], env, part):
             try:
                 return position(env, p, fact.args[1])
@@ -53,12 +61,16 @@ def placed_at(world: Any, env: Environment, part: str) -> np.ndarray | None:
     return None
 
 
-def _aligned(world: Any, env: Environment, function: str, part: str) -> Term | None:
+def _aligned(world: PlanWorld, env: Environment, function: str, part: str) -> Term | None:
     """The direction term the plan last aligned ``function(Ag.part)`` with, or None."""
-    for fact in _facts(world, "aligned/2"):
+    for fact in fluents(world, "aligned", 2):
         v = fact.args[0]
-        if isinstance(v, Struct) and v.name == function and len(v.args) == 1 \
-                and _is_part(v.args[0], env, part):  # fmt: skip
+        if (
+            isinstance(v, Struct)
+            and v.name == function
+            and len(v.args) == 1
+            and _is_part(v.args[0], env, part)
+        ):
             return fact.args[1]
     return None
 
@@ -67,8 +79,12 @@ def _direction(env: Environment, term: Term, eye: np.ndarray) -> np.ndarray | No
     """A direction term as a unit vector; ``direction-of(Ag.eyes, X)`` from ``eye``."""
     p = Param("aligned", "Direction", 2)
     try:
-        if isinstance(term, Struct) and term.name == "direction-of" and len(term.args) == 2 \
-                and _is_part(term.args[0], env, "eyes"):  # fmt: skip
+        if (
+            isinstance(term, Struct)
+            and term.name == "direction-of"
+            and len(term.args) == 2
+            and _is_part(term.args[0], env, "eyes")
+        ):
             d = position(env, p, term.args[1]) - eye
         else:
             d = vector(env, p, term)
@@ -78,7 +94,7 @@ def _direction(env: Environment, term: Term, eye: np.ndarray) -> np.ndarray | No
     return d / n if n > 1e-9 else None
 
 
-def planned_body(world: Any, env: Environment) -> Environment:
+def planned_body(world: PlanWorld, env: Environment) -> Environment:
     """``env`` with the figure's ground position and facing where the plan put them
     (``positioned-at(Ag.pelvis, P)`` and ``aligned(forward-axis-of(Ag.pelvis), D)``).
     """
@@ -102,10 +118,10 @@ def planned_body(world: Any, env: Environment) -> Environment:
     return cache[key]
 
 
-def planned_sight(world: Any, body: Environment) -> tuple[np.ndarray, np.ndarray]:
+def planned_sight(world: PlanWorld, body: Environment) -> tuple[np.ndarray, np.ndarray]:
     """The eyes' position [m] and unit view vector after the motions planned so far;
     ``body`` is the planned environment (:func:`planned_body`, as
-    :func:`~posplan.world.environment.environment_of` gives it).
+    :func:`environment_of` gives it).
     """
     env = body
     eye = body.pose.point("eyes")

@@ -11,21 +11,22 @@ docstring says "strictly", closed otherwise.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from posplan.compiler.terms import PART, Struct, Term, Var
 from posplan.world import reach
 from posplan.world.arguments import Param, objects, points_of, position, scene_object
-from posplan.world.environment import Environment, environment_of
+from posplan.world.environment import Environment
+from posplan.world.plan_world import PlanWorld
+from posplan.world.planned import environment_of
 from posplan.world.vertical import on_top, under_object
 
 TOL = reach.TOLERANCE
 Answers = list[tuple[Term, ...]]
 
 
-def under(world: Any, thing: Term, above: Term) -> Answers:
+def under(world: PlanWorld, thing: Term, above: Term) -> Answers:
     """``under(Thing, Above)``: the thing lies below a part of ``Above`` over it and not
     inside it (:func:`posplan.world.vertical.under_object`); an object by the centre of its
     top face. An unbound ``Thing`` or ``Above`` is answered with every object that fits.
@@ -39,7 +40,7 @@ def under(world: Any, thing: Term, above: Term) -> Answers:
     ]
 
 
-def on_top_of(world: Any, thing: Term, below: Term) -> Answers:
+def on_top_of(world: PlanWorld, thing: Term, below: Term) -> Answers:
     """``on-top-of(Thing, Below)``: the thing rests on an upper face of ``Below``
     (:func:`posplan.world.vertical.on_top`); an object by the centre of its bottom face. An
     unbound ``Thing`` or ``Below`` is answered with every object that fits.
@@ -53,10 +54,10 @@ def on_top_of(world: Any, thing: Term, below: Term) -> Answers:
     ]
 
 
-def _side_relation(side: str) -> Callable[[Any, Term, Term], Answers]:
+def _side_relation(side: str) -> Callable[[PlanWorld, Term, Term], Answers]:
     relation = {"front": "in-front-of", "left": "left-of", "right": "right-of"}[side]
 
-    def holds(world: Any, thing: Term, reference: Term) -> Answers:
+    def holds(world: PlanWorld, thing: Term, reference: Term) -> Answers:
         env = environment_of(world, relation)
         normal, offset, ref_name = _side_plane(env, Param(relation, "Reference", 2),
                                                reference, side)  # fmt: skip

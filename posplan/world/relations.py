@@ -7,14 +7,15 @@ relation reads the scene through ``world.environment``
 holds (binding what was unbound: an output such as ``-Position``, an unbound hand), or none.
 Lengths are metres, angles degrees; a comparison is closed (a point on a boundary counts)
 unless its docstring says otherwise. Importing this module registers every relation and
-function (:func:`register_world_relations`); building an
-:class:`~posplan.world.environment.Environment` registers them again after a registry reset.
+function (:func:`register_world_relations`); the caller that plans a scene registers them
+again after a registry reset
+(:func:`posplan.solvers.placing_relations.register_placing_relations`, which adds
+``position-of``, the relation that needs the discrete search).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -31,10 +32,11 @@ from posplan.world.arguments import (
     position,
     scene_object,
 )
-from posplan.world.environment import Environment, environment_of
+from posplan.world.environment import Environment
 from posplan.world.functions import FUNCTIONS
-from posplan.world.placing import own_parts, position_of, turn_angle
-from posplan.world.planned import planned_sight
+from posplan.world.placing import own_parts, turn_angle
+from posplan.world.plan_world import PlanWorld
+from posplan.world.planned import environment_of, planned_sight
 from posplan.world.positional import in_front_of, left_of, on_top_of, right_of, under
 from posplan.world.visibility import in_view_cone
 
@@ -65,7 +67,7 @@ def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = (),
     )
 
 
-def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
+def within_view_of(world: PlanWorld, goal: Term, viewer: Term) -> Answers:
     """``within-view-of(Position, Viewer)``: the position is in the view cone of the eyes
     and not occluded, the eyes and the view vector where the plan has put them so far
     (:func:`posplan.world.planned.planned_sight`). An object is seen when the centre of its
@@ -81,7 +83,7 @@ def within_view_of(world: Any, goal: Term, viewer: Term) -> Answers:
     return [(goal, bound) for _, bound in views if sees(env, target, ignore, sight)]
 
 
-def why_not_within_view_of(world: Any, goal: Term, viewer: Term) -> str | None:
+def why_not_within_view_of(world: PlanWorld, goal: Term, viewer: Term) -> str | None:
     """Why ``within-view-of`` does not hold, in plain words: what hides the position, or how
     far it lies from the line of sight (and above the eyes' level, for a goal overhead).
     """
@@ -110,7 +112,7 @@ def _degrees(u: np.ndarray, v: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
-def within_horizontal_reach(world: Any, goal: Term, part: Term) -> Answers:
+def within_horizontal_reach(world: PlanWorld, goal: Term, part: Term) -> Answers:
     """``within-horizontal-reach(Position, Part)``: the ground distance from the shoulder
     (the head: the pelvis) to the position is at most the arm's length (the upper body's),
     the part moving about its default pivot (:func:`posplan.world.reach.horizontal_reach`).
@@ -123,7 +125,7 @@ def within_horizontal_reach(world: Any, goal: Term, part: Term) -> Answers:
             if reach.within_horizontal_reach(env.body, env.pose, name, target)]  # fmt: skip
 
 
-def within_vertical_reach(world: Any, goal: Term, part: Term) -> Answers:
+def within_vertical_reach(world: PlanWorld, goal: Term, part: Term) -> Answers:
     """``within-vertical-reach(Position, Hand)``: the position is no higher than the hand
     reaches, the arm raised straight up from the standing shoulder on tiptoe
     (:func:`posplan.world.reach.vertical_shortfall`), and not below the floor: wherever the
@@ -140,7 +142,7 @@ def within_vertical_reach(world: Any, goal: Term, part: Term) -> Answers:
     ]
 
 
-def why_not_within_vertical_reach(world: Any, goal: Term, part: Term) -> str | None:
+def why_not_within_vertical_reach(world: PlanWorld, goal: Term, part: Term) -> str | None:
     """Why ``within-vertical-reach`` does not hold, in plain words, with the shortfall."""
     env = environment_of(world, "within-vertical-reach")
     target = position(env, Param("within-vertical-reach", "Position", 1), goal)
@@ -158,7 +160,7 @@ def why_not_within_vertical_reach(world: Any, goal: Term, part: Term) -> str | N
     return None
 
 
-def movable(world: Any, obj: Term) -> Answers:
+def movable(world: PlanWorld, obj: Term) -> Answers:
     """``movable(Object)``: the object may be picked up or pushed (a task file's
     ``movable = true``); every movable object when ``Object`` is unbound.
     """
@@ -167,7 +169,7 @@ def movable(world: Any, obj: Term) -> Answers:
     return [(bound,) for o, bound in found if getattr(o, "movable", True)]
 
 
-def why_not_movable(world: Any, obj: Term) -> str | None:
+def why_not_movable(world: PlanWorld, obj: Term) -> str | None:
     """Why ``movable`` does not hold: the object is fixed."""
     env = environment_of(world, "movable")
     found = objects(env, Param("movable", "Object", 1), obj)
@@ -194,7 +196,7 @@ def _words(part: str) -> str:
     return part.replace("_", " ")
 
 
-def within_comfortable_reach(world: Any, goal: Term, part: Term) -> Answers:
+def within_comfortable_reach(world: PlanWorld, goal: Term, part: Term) -> Answers:
     """``within-comfortable-reach(Position, Part)``: the position lies in the hand's
     comfortable region as the body stands (:func:`posplan.world.reach.comfortable_reach`).
     """
@@ -205,7 +207,7 @@ def within_comfortable_reach(world: Any, goal: Term, part: Term) -> Answers:
             if reach.comfortable_reach(env.body, env.pose, name).contains(target)]  # fmt: skip
 
 
-def goal_position_of(world: Any, obj: Term, out: Term) -> Answers:
+def goal_position_of(world: PlanWorld, obj: Term, out: Term) -> Answers:
     """``goal-position-of(Object, -Position)``: the centre of the object's bounding box
     [x, y, z] (DESIGN.md §9); every object with its centre when ``Object`` is unbound.
     """
@@ -214,7 +216,7 @@ def goal_position_of(world: Any, obj: Term, out: Term) -> Answers:
     return [(bound, as_term(o.centre)) for o, bound in found]
 
 
-def preferred_hand(world: Any, who: Term, goal: Term, out: Term) -> Answers:
+def preferred_hand(world: PlanWorld, who: Term, goal: Term, out: Term) -> Answers:
     """``preferred-hand(Agent, Position, -Hand)``: the hand on the position's side of the
     body's median plane; the right hand for a position on the plane (straight ahead).
     """
@@ -226,7 +228,7 @@ def preferred_hand(world: Any, who: Term, goal: Term, out: Term) -> Answers:
     return [(name, goal, "left_hand" if lateral > TOL else "right_hand")]
 
 
-def in_frontal_half_space(world: Any, goal: Term, who: Term) -> Answers:
+def in_frontal_half_space(world: PlanWorld, goal: Term, who: Term) -> Answers:
     """``in-frontal-half-space(Position, Agent)``: the position lies in front of the frontal
     plane through the pelvis, or on it (Table 5, the frontal orientation constraint).
     """
@@ -236,7 +238,7 @@ def in_frontal_half_space(world: Any, goal: Term, who: Term) -> Answers:
     return [(goal, name)] if reach.in_frontal_half_space(env.pose, target) else []
 
 
-def distance_to_walk(world: Any, who: Term, goal: Term, out: Term) -> Answers:
+def distance_to_walk(world: PlanWorld, who: Term, goal: Term, out: Term) -> Answers:
     """``distance-to-walk(Agent, Position, -Distance)``: the ground distance [m] the pelvis
     must still cover toward the position before a hand reaches it horizontally, ≥ 0
     (:func:`posplan.world.reach.walking_distance`).
@@ -258,7 +260,7 @@ def _target(env: Environment, p: Param, term: Term) -> tuple[np.ndarray, str | N
 
 
 def _function_plugin(name: str, fn: Callable[..., object]) -> Callable[..., Term]:
-    def call(world: Any, *args: Term) -> Term:
+    def call(world: PlanWorld, *args: Term) -> Term:
         value = fn(environment_of(world, name), *args)
         if isinstance(value, list):
             return make_list(value)
@@ -275,7 +277,6 @@ _RELATIONS: tuple[tuple[str, tuple[tuple[str, str | None], ...], Callable[..., A
     ("within-comfortable-reach", (("Position", _P), ("Part", _PART)), within_comfortable_reach),
     ("within-vertical-reach", (("Position", _P), ("Part", _PART)), within_vertical_reach),
     ("movable", (("Object", _O),), movable),
-    ("position-of", (("-Position", _P), ("Part", _PART), ("Condition", _T)), position_of),
     ("goal-position-of", (("Object", _O), ("-Position", _P)), goal_position_of),
     ("preferred-hand", (("Agent", _A), ("Position", _P), ("-Hand", _PART)), preferred_hand),
     ("under", (("Thing", _T), ("Above", _O)), under),
@@ -318,13 +319,13 @@ class WorldRelation:
         self.fn, self._why_not = fn, why_not
         self.__name__, self.__doc__ = fn.__name__, fn.__doc__
 
-    def __call__(self, world: Any, *args: Term) -> Answers:
+    def __call__(self, world: PlanWorld, *args: Term) -> Answers:
         try:
             return self.fn(world, *args)
         except NoValue:
             return []
 
-    def why_not(self, world: Any, *args: Term) -> str | None:
+    def why_not(self, world: PlanWorld, *args: Term) -> str | None:
         if self._why_not is None:
             return None
         try:

@@ -17,8 +17,9 @@ from posplan.compiler import check_rules
 from posplan.compiler.compile import compile_text
 from posplan.compiler.terms import PART, Struct, Var, list_items
 from posplan.planner.plan import PlanFailed, Planner
-from posplan.planner.world import World
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.plugins import plugins
+from posplan.solvers.placing_relations import POSITION_OF, register_placing_relations
 from posplan.world import reach
 from posplan.world.arguments import NoValue, RelationError
 from posplan.world.environment import Environment, NoSceneError
@@ -33,7 +34,7 @@ def test_the_plugins_have_the_prelude_signatures(rel):
     text = "import stepping.\ntask t(Ag): ?under(block, table)."
     plugins.reset()  # the prelude's own declarations
     declared = compile_text(text, "t.rules", use_cache=False).signatures
-    rel.register_world_relations()
+    register_placing_relations()
     result = check_rules(texts=[("t.rules", text)])
     assert result.errors == ()  # no plug-in conflicts with its declaration
     for spec in rel.SPECS:
@@ -45,19 +46,23 @@ def test_the_plugins_have_the_prelude_signatures(rel):
     assert [p.mode for p in bare.signatures["goal-position-of/2"].params] == ["any", "out"]
 
 
-def test_registering_twice_is_harmless_and_an_environment_registers_after_a_reset(rel):
+def test_registering_twice_is_harmless_and_registering_after_a_reset_restores_them(rel):
     first = rel.register_world_relations()
     assert rel.register_world_relations() == first
     plugins.reset()
     assert plugins.get("under/2") is None
-    Environment.standing(paper_table_scene(), BODY)
+    Environment.standing(paper_table_scene(), BODY)  # an environment registers nothing
+    assert plugins.get("under/2") is None
+    rel.register_world_relations()
     assert plugins.get("under/2") is next(s for s in rel.SPECS if s.key == "under/2")
-    assert "within-view-of/2" in World().relations
+    assert "within-view-of/2" in SimulatedWorld().relations
+    assert "position-of/3" not in {s.key for s in rel.SPECS}  # the solvers' (it searches)
+    register_placing_relations()  # as the module's fixture left them, for the tests below
 
 
 def test_a_relation_without_a_scene_says_so(rel):
     with pytest.raises(NoSceneError, match="`under`: this relation needs a scene: plan with a"):
-        rel.under(World(), "block", "table")
+        rel.under(SimulatedWorld(), "block", "table")
 
 
 # --- within view --------------------------------------------------------------------------
@@ -147,46 +152,11 @@ def test_a_tall_figure_reaches_what_a_small_one_does_not(rel):
     small = Environment.standing(Scene(), build_body(percentile=5), "ag")
     tall = Environment.standing(Scene(), build_body(percentile=95), "ag")
     assert not holds(
-        rel.within_horizontal_reach(World(environment=small), goal, part("right_hand"))
+        rel.within_horizontal_reach(SimulatedWorld(environment=small), goal, part("right_hand"))
     )
-    assert holds(rel.within_horizontal_reach(World(environment=tall), goal, part("right_hand")))
-
-
-# --- position-of (paper Rule 2) -----------------------------------------------------------
-
-
-def test_position_of_puts_the_pelvis_where_the_hand_reaches_the_block(rel):
-    w = world()
-    condition = Struct("within-horizontal-reach", ("block", part("right_hand")))
-    answers = rel.position_of(w, Var(0), part("pelvis"), condition)
-    assert answers and all(a[1:] == (part("pelvis"), condition) for a in answers)
-    x, y, z = values(answers[0][0])
-    env = w.environment.moved((x, y), None)
-    block = w.environment.scene.object("block").centre
-    facing = np.degrees(np.arctan2(block[1] - y, block[0] - x))
-    there = w.environment.moved((x, y), facing)
-    assert reach.within_horizontal_reach(BODY, there.pose, "right_hand", block)
-    assert there.geometry.collision_free(there.pose)  # not standing in the table
-    assert z == pytest.approx(env.pose.point("pelvis")[2])
-    # Straight towards the block the pelvis would stand under the top: it goes around.
-    assert abs(y) > 0.4
-
-
-def test_position_of_answers_where_the_agent_stands_when_it_already_reaches(rel):
-    w = world(Scene())
-    condition = Struct(
-        "within-horizontal-reach", (pos(0.4, -0.2, 1.0), Struct(PART, ("ag", Var(0))))
+    assert holds(
+        rel.within_horizontal_reach(SimulatedWorld(environment=tall), goal, part("right_hand"))
     )
-    first = rel.position_of(w, Var(1), part("pelvis"), condition)[0]
-    assert values(first[0])[:2] == [0.0, 0.0]
-    # A bound position is checked, not searched.
-    assert rel.position_of(w, pos(5.0, 0.0, 0.93), part("pelvis"), condition) == []
-
-
-def test_position_of_names_a_condition_it_does_not_know(rel):
-    condition = Struct("within-view-of", ("block", part("eyes")))
-    with pytest.raises(RelationError, match=r"argument 3 \(Condition\) must be a condition posi"):
-        rel.position_of(world(), Var(0), part("pelvis"), condition)
 
 
 # --- objects, hands, walking ---------------------------------------------------------------
@@ -269,7 +239,7 @@ def test_a_direction_between_equal_points_is_no_answer_not_an_error(rel):
                                        Struct("ground-of", (pos(0.0, 0.0, 2.0),))))  # fmt: skip
     assert implementation(rel, "turn-angle")(w, "ag", overhead, Var(0)) == []
     facing = Struct("facing", ("ag", overhead))
-    assert implementation(rel, "position-of")(w, Var(0), part("left_foot"), facing) == []
+    assert POSITION_OF.implementation(w, Var(0), part("left_foot"), facing) == []
     zero = Struct("parallel", (pos(0.0, 0.0, 0.0), pos(1.0, 0.0, 0.0)))
     with pytest.raises(NoValue, match="zero vector"):
         rel.FUNCTIONS["parallel"](w.environment, *zero.args)
@@ -347,7 +317,7 @@ def test_an_environment_from_the_paper_task_file(rel):
     task = load_task(Path(__file__).parents[1] / "data" / "tasks" / "paper_table.toml")
     env = Environment.from_task(task)
     assert (env.agent, list(env.ground_position), env.facing_deg) == ("agent", [0.0, 0.0], 0.0)
-    w = World(environment=env)
+    w = SimulatedWorld(environment=env)
     assert holds(rel.under(w, "block", "table"))  # cylinder legs, cast through their meshes
     assert not holds(rel.within_view_of(w, "block", Struct(PART, ("agent", "eyes"))))
 
@@ -355,4 +325,4 @@ def test_an_environment_from_the_paper_task_file(rel):
 def test_planning_with_the_relations_but_no_scene_fails_clearly(rel):
     program = compile_text(RULES, "t.rules", use_cache=False)
     with pytest.raises(NoSceneError, match="this relation needs a scene"):
-        Planner(program, World()).plan_task("find-under(ag, X)")
+        Planner(program, SimulatedWorld()).plan_task("find-under(ag, X)")

@@ -43,8 +43,8 @@ from posplan.solvers.placement import Placement
 from posplan.solvers.problem import PlacementProblem
 from posplan.solvers.registry import positioner as make_positioner
 from posplan.world.arguments import Param, position
-from posplan.world.environment import Environment, environment_of
-from posplan.world.planned import placed_at
+from posplan.world.environment import Environment
+from posplan.world.planned import environment_of, placed_at
 from posplan.world.reach import vertical_shortfall
 
 if TYPE_CHECKING:

@@ -1,21 +1,24 @@
-"""Where a part must be for a condition to hold, and how far the body must turn (paper
-Table 5, §3.2, §2.2 rules 4–6, §4), asked of the standing agent before the paper's table:
-the lowered pelvis, the eyes that see under the table, the feet under a pelvis, turn-angle.
+"""Where a part must be for a condition to hold (paper Table 5, §3.2, §2.2 rules 4–6), asked
+of the standing agent before the paper's table through ``position-of``: the lowered pelvis,
+the eyes that see under the table, the feet under a pelvis; and the relation's registration.
 """
 
 from __future__ import annotations
-
-from math import pi
 
 import numpy as np
 import pytest
 from helpers.relations import BODY, holds, part, pos, values, world
 
 from posplan.compiler.terms import Struct, Var
+from posplan.plugins import plugins
+from posplan.solvers.placing_relations import (
+    POSITION_OF,
+    position_of,
+    register_placing_relations,
+)
 from posplan.world import placing, reach
 from posplan.world.arguments import RelationError
 from posplan.world.discovery import discover
-from posplan.world.placing import position_of, turn_angle
 from posplan.world.scene import paper_table_scene
 
 TOP_HEIGHT = 0.75  # the paper table's top face [m]
@@ -163,21 +166,27 @@ def test_a_condition_posplan_does_not_know_is_named(rel):
         position_of(world(), Var(0), Var(1), Struct("facing", ("ag", pos(0, 1, 0))))
 
 
-# --- turn-angle ---------------------------------------------------------------------------
+# --- registration -------------------------------------------------------------------------
 
 
-def test_turn_angle_to_a_target_behind_ahead_and_beside(rel):
-    w = world()
-    assert turn_angle(w, "ag", pos(-1.0, 0.0, 0.0), Var(0))[0][2] == pytest.approx(pi)
-    assert abs(turn_angle(w, "ag", pos(-1.0, -0.01, 0.0), Var(0))[0][2]) == pytest.approx(
-        pi, abs=0.02
-    )
-    assert turn_angle(w, "ag", pos(0.0, 1.0, 0.0), Var(0))[0][2] == pytest.approx(pi / 2)
-    # An object is a position: the direction from the pelvis to it (the block is ahead).
-    block = turn_angle(w, "ag", "block", Var(0))[0][2]
-    assert block == pytest.approx(np.arctan2(0.1, 1.0))
-    behind = world(facing=180.0)
-    assert abs(turn_angle(behind, "ag", "block", Var(0))[0][2]) == pytest.approx(pi, abs=0.11)
-    assert turn_angle(w, "ag", pos(0.0, 1.0, 0.0), pi / 2)
-    assert turn_angle(w, "ag", pos(0.0, 1.0, 0.0), 0.0) == []
-    assert turn_angle(w, "ag", pos(0.0, 0.0, 1.0), Var(0)) == []  # straight up: no turn
+def test_registering_after_a_reset_brings_back_position_of_and_the_worlds_relations(rel):
+    first = register_placing_relations()
+    assert register_placing_relations() == first  # twice is harmless
+    plugins.reset()
+    assert plugins.get("position-of/3") is None and plugins.get("under/2") is None
+    specs = register_placing_relations()
+    assert POSITION_OF in specs and plugins.get("position-of/3") is POSITION_OF
+    assert plugins.get("under/2") is next(s for s in rel.SPECS if s.key == "under/2")
+    assert {"position-of/3", "within-view-of/2"} <= set(world().relations)
+
+
+def test_position_of_has_the_signature_the_prelude_declares(rel):
+    from posplan.compiler.compile import compile_text
+
+    plugins.reset()  # the prelude's own declaration
+    declared = compile_text("task t(Ag): ?under(block, table).", "t.rules", use_cache=False)
+    sig = declared.signatures["position-of/3"]
+    assert sig.kind == POSITION_OF.kind
+    assert [p.mode for p in sig.params] == ["out", "any", "any"]
+    assert [p.name for p in sig.params] == ["Position", "Part", "Condition"]
+    register_placing_relations()

@@ -1,7 +1,7 @@
 """Where the standing figure may be placed for a hand to reach (paper Rule 2, Table 4; Table 5's
 horizontal reach and minimum walking): ``position-of(-Position, Ag.pelvis, Condition)`` keeps
 out the places a wall cuts off from the goal, and the big table's ball is reached only from the
-side it lies near.
+side it lies near; where the agent already stands comes first, and a bound place is checked.
 """
 
 from __future__ import annotations
@@ -9,13 +9,15 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from helpers.relations import BODY, part, pos, values, world
 
 from posplan.compiler.terms import PART, Struct, Var
-from posplan.planner.world import World
+from posplan.planner.simulated_world import SimulatedWorld
+from posplan.solvers.placing_relations import position_of
 from posplan.world import reach
+from posplan.world.arguments import RelationError
 from posplan.world.environment import Environment
-from posplan.world.placing import position_of
 from posplan.world.scene import Scene, SceneObject, box
 from posplan.world.taskfile import load_task
 
@@ -27,7 +29,7 @@ def horizontal(goal, hand: str, agent: str = "ag") -> Struct:
     return Struct("within-horizontal-reach", (goal, Struct(PART, (agent, hand))))
 
 
-def places(w: World, goal, hand: str) -> list[np.ndarray]:
+def places(w: SimulatedWorld, goal, hand: str) -> list[np.ndarray]:
     agent = w.environment.agent
     pelvis, condition = Struct(PART, (agent, "pelvis")), horizontal(goal, hand, agent)
     return [np.array(values(a[0])) for a in position_of(w, Var(0), pelvis, condition)]
@@ -67,7 +69,7 @@ def test_a_goal_inside_an_open_bin_is_reached_from_above_its_walls(rel):
 
 def test_the_big_tables_ball_is_reached_from_the_side_it_lies_near(rel):
     env = Environment.from_task(load_task(EXAMPLES / "big_table" / "task.toml"))
-    w = World(environment=env)
+    w = SimulatedWorld(environment=env)
     table, ball = env.scene.object("table"), env.scene.object("ball").centre
     found = [p for hand in HANDS for p in places(w, pos(*ball), hand)]
     assert found
@@ -80,8 +82,45 @@ def test_the_big_tables_ball_is_reached_from_the_side_it_lies_near(rel):
 
 def test_the_shelf_box_is_reached_from_before_the_worktop(rel):
     env = Environment.from_task(load_task(EXAMPLES / "shelf" / "reachable.toml"))
-    w = World(environment=env)
+    w = SimulatedWorld(environment=env)
     box_centre = env.scene.object("box").centre
     front = env.scene.object("worktop").bounds[0][0]
     found = places(w, pos(*box_centre), "right_hand")
     assert found and all(p[0] < front for p in found)  # never behind the wall
+
+
+# --- position-of (paper Rule 2) -----------------------------------------------------------
+
+
+def test_position_of_puts_the_pelvis_where_the_hand_reaches_the_block(rel):
+    w = world()
+    condition = Struct("within-horizontal-reach", ("block", part("right_hand")))
+    answers = position_of(w, Var(0), part("pelvis"), condition)
+    assert answers and all(a[1:] == (part("pelvis"), condition) for a in answers)
+    x, y, z = values(answers[0][0])
+    env = w.environment.moved((x, y), None)
+    block = w.environment.scene.object("block").centre
+    facing = np.degrees(np.arctan2(block[1] - y, block[0] - x))
+    there = w.environment.moved((x, y), facing)
+    assert reach.within_horizontal_reach(BODY, there.pose, "right_hand", block)
+    assert there.geometry.collision_free(there.pose)  # not standing in the table
+    assert z == pytest.approx(env.pose.point("pelvis")[2])
+    # Straight towards the block the pelvis would stand under the top: it goes around.
+    assert abs(y) > 0.4
+
+
+def test_position_of_answers_where_the_agent_stands_when_it_already_reaches(rel):
+    w = world(Scene())
+    condition = Struct(
+        "within-horizontal-reach", (pos(0.4, -0.2, 1.0), Struct(PART, ("ag", Var(0))))
+    )
+    first = position_of(w, Var(1), part("pelvis"), condition)[0]
+    assert values(first[0])[:2] == [0.0, 0.0]
+    # A bound position is checked, not searched.
+    assert position_of(w, pos(5.0, 0.0, 0.93), part("pelvis"), condition) == []
+
+
+def test_position_of_names_a_condition_it_does_not_know(rel):
+    condition = Struct("within-view-of", ("block", part("eyes")))
+    with pytest.raises(RelationError, match=r"argument 3 \(Condition\) must be a condition posi"):
+        position_of(world(), Var(0), part("pelvis"), condition)
