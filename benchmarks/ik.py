@@ -36,6 +36,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 from ik_targets import ARM, TOLERANCE, body_targets, hand_problem, height_classes
+from local_minima_problems import problems
 
 
 def log(message: str) -> None:
@@ -246,11 +247,6 @@ def run_body(body, backends: list[str], per_class: int, seed: int) -> dict:
 
 
 def run_local_minima(body, quick: bool) -> dict:
-    try:
-        from posplan.solvers.local_minima import problems
-    except ImportError as exc:
-        return {"with_remedy": None, "without_remedy": None,
-                "skipped": f"cannot import posplan.solvers.local_minima: {exc}"}  # fmt: skip
     from posplan.solvers.scipy_ik import ScipyIK
 
     cases = list(problems(body, count=6) if quick else problems(body))

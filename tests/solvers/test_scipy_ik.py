@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers.benchmark_sets import local_minima_problems
 
 from posplan.body import Pose, build_body
 from posplan.solvers.active_kinematics import ActiveKinematics
-from posplan.solvers.local_minima import problems
 from posplan.solvers.problem import Balance, FeetFixed, JointLimits, PointGoal, placement_problem
 from posplan.solvers.remedy import MAJOR, allocate, remedied_force
 from posplan.solvers.scipy_ik import ScipyIK
 from posplan.solvers.terms import Potentials
 
 BODY = build_body()
+problems = local_minima_problems.problems
 
 
 def test_the_knee_serves_the_lowering_and_the_hip_the_bending() -> None:

@@ -1,4 +1,5 @@
-"""The §3.3 problem set: bend the pelvis forward while lowering it, feet fixed (paper §3.3).
+"""The §3.3 problem set for ``benchmarks/ik.py``: bend the pelvis forward while lowering it,
+feet fixed (paper §3.3).
 
 "Bending the pelvis forwards conflicts with moving the pelvis down. Bending the pelvis
 requires the knee joint to be extended, while the lowering the pelvis requires the knee joint
@@ -9,7 +10,8 @@ squat-and-bend posture (ankle dorsiflexion, knee flexion, hip flexion) in the sa
 
 Plain weighted-sum descent from the straight-kneed start often leaves the knee at its
 extension limit, where the two potentials' knee forces cancel; the remedy lets the knee serve
-the lowering and the hip the bending. The tests and ``benchmarks/ik.py`` use this set.
+the lowering and the hip the bending. ``benchmarks/ik.py`` measures the remedy on this set;
+``tests/solvers/test_scipy_ik.py`` checks it (through ``tests/helpers/benchmark_sets.py``).
 """
 
 from __future__ import annotations
