@@ -174,8 +174,10 @@ def measures(
         derived.append("mass")
     _check_finite("stature", stature)
     _check_finite("mass", mass)
-    for field, value, lo, hi, unit in (("stature", stature, 0.5, 2.6, "metres"),
-                                       ("mass", mass, 10.0, 400.0, "kilograms")):  # fmt: skip
+    for field, value, lo, hi, unit in (
+        ("stature", stature, 0.5, 2.6, "metres"),
+        ("mass", mass, 10.0, 400.0, "kilograms"),
+    ):
         if lo <= value <= hi:
             continue
         if field in derived and percentile is not None:

@@ -91,8 +91,9 @@ def standing_position_of(world: PlanWorld, out: Term, part: Term, condition: Ter
     """
     env = environment_of(world, "position-of")
     p3 = Param("position-of", "Condition", 3)
-    if not (isinstance(condition, Struct) and condition.name in STANDING
-            and len(condition.args) == 2):  # fmt: skip
+    if not (
+        isinstance(condition, Struct) and condition.name in STANDING and len(condition.args) == 2
+    ):
         raise p3.error(" or ".join(f"{n}(Goal, Ag.Hand)" for n in STANDING), condition)
     ((_, pelvis),) = parts(env, Param("position-of", "Part", 2), part, ["pelvis"])
     kind, (goal_term, hand_term) = condition.name, condition.args
@@ -109,8 +110,11 @@ def standing_position_of(world: PlanWorld, out: Term, part: Term, condition: Ter
         held = Struct(kind, (goal_term, bound))
         for walk, pelvis_xy, facing in _standing_candidates(env, goal, name, kind, fixed):
             moved = env.moved(pelvis_xy, facing)
-            if (_holds(moved, kind, name, goal) and moved.geometry.collision_free(moved.pose)
-                    and _arm_gets_there(moved, goal, ignore)):  # fmt: skip
+            if (
+                _holds(moved, kind, name, goal)
+                and moved.geometry.collision_free(moved.pose)
+                and _arm_gets_there(moved, goal, ignore)
+            ):
                 at = np.array([*pelvis_xy, env.pose.point("pelvis")[2]])
                 found.append((walk, out if fixed is not None else as_term(at), held))
     # Where the agent stands, then the search's places, then the rest, the least walking
@@ -119,8 +123,9 @@ def standing_position_of(world: PlanWorld, out: Term, part: Term, condition: Ter
     return [(at, pelvis, held) for _, at, held in found]
 
 
-def _standing_candidates(env: Environment, goal: np.ndarray, hand: str, kind: str,
-                         fixed: np.ndarray | None):  # fmt: skip
+def _standing_candidates(
+    env: Environment, goal: np.ndarray, hand: str, kind: str, fixed: np.ndarray | None
+):
     if fixed is not None:
         d = goal[:2] - fixed[:2]
         facing = np.degrees(np.arctan2(d[1], d[0])) if np.hypot(*d) > 1e-9 else env.facing_deg
@@ -131,8 +136,11 @@ def _standing_candidates(env: Environment, goal: np.ndarray, hand: str, kind: st
     comfortable = kind == "within-comfortable-reach"
     search = [] if comfortable else _search_positions(env, goal, hand)
     rest = reach.approach_positions(env.body, env.pose, goal, hand, comfortable)
-    return (here + [((1, 0.0), at, f) for _, at, f in search]
-            + [((2, walk), at, f) for walk, at, f in rest])  # fmt: skip
+    return (
+        here
+        + [((1, 0.0), at, f) for _, at, f in search]
+        + [((2, walk), at, f) for walk, at, f in rest]
+    )
 
 
 def _search_positions(env: Environment, goal: np.ndarray, hand: str):
@@ -145,11 +153,14 @@ def _search_positions(env: Environment, goal: np.ndarray, hand: str):
     ignore = own_parts(env, None, goal)
     objects = tuple(dict.fromkeys(k.split(".")[0] for k in ignore))
     prefer = env.ground_position - goal[:2]
-    found = discover(env.scene, goal, ignore=objects,
-                     prefer=(*prefer, 0.0) if np.hypot(*prefer) > 1e-6 else None)  # fmt: skip
-    return [(c.walk, c.position, c.facing_deg)
-            for c in ground_candidates(env.body, env.pose, env.scene, goal, hand, found)
-            if not c.rejected]  # fmt: skip
+    found = discover(
+        env.scene, goal, ignore=objects, prefer=(*prefer, 0.0) if np.hypot(*prefer) > 1e-6 else None
+    )
+    return [
+        (c.walk, c.position, c.facing_deg)
+        for c in ground_candidates(env.body, env.pose, env.scene, goal, hand, found)
+        if not c.rejected
+    ]
 
 
 def _holds(env: Environment, kind: str, hand: str, goal: np.ndarray) -> bool:
@@ -171,8 +182,9 @@ def _arm_gets_there(env: Environment, goal: np.ndarray, ignore: tuple[str, ...])
     lo, hi = sorted((float(goal[2]), shoulder))
     n = max(int(np.ceil((hi - lo) / ARM_LINE_STEP)), 1)
     xy = env.pose.point("pelvis")[:2]
-    return any(env.sight.visible(np.array([*xy, z]), goal, ignore)
-               for z in np.linspace(lo, hi, n + 1))  # fmt: skip
+    return any(
+        env.sight.visible(np.array([*xy, z]), goal, ignore) for z in np.linspace(lo, hi, n + 1)
+    )
 
 
 #: ``position-of`` as the planner's world calls it.

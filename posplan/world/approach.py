@@ -65,8 +65,14 @@ class Sector:
         return min(_gap(angle_deg, self.start_deg), _gap(angle_deg, self.end_deg))
 
 
-def free_directions(hits: RayHits, g: np.ndarray, heights: Sequence[float], corridor: float,
-                    reach: float, step_deg: float) -> np.ndarray:  # fmt: skip
+def free_directions(
+    hits: RayHits,
+    g: np.ndarray,
+    heights: Sequence[float],
+    corridor: float,
+    reach: float,
+    step_deg: float,
+) -> np.ndarray:
     """For each direction k · ``step_deg`` [deg] from g [m], whether every ray of its corridor
     (at each of ``heights`` [m], centre and ± ``corridor`` [m] sideways) runs ``reach`` [m]
     without a hit, as cast by ``hits``.
@@ -75,8 +81,9 @@ def free_directions(hits: RayHits, g: np.ndarray, heights: Sequence[float], corr
     a = np.radians(np.arange(n) * step_deg)
     d = np.column_stack([np.cos(a), np.sin(a), np.zeros(n)])
     side = np.column_stack([-np.sin(a), np.cos(a), np.zeros(n)])
-    origins = [np.array([g[0], g[1], z]) + s * side
-               for z in heights for s in (0.0, -corridor, corridor)]  # fmt: skip
+    origins = [
+        np.array([g[0], g[1], z]) + s * side for z in heights for s in (0.0, -corridor, corridor)
+    ]
     dist, _ = hits(np.vstack(origins), np.tile(d, (len(origins), 1)))
     # rays are stacked per (height, offset), n directions each
     return ~np.any(dist.reshape(len(origins), n) < reach, axis=0)

@@ -145,8 +145,9 @@ class SceneGeometry:
         """
         A, B, r = capsule_arrays(A, B, r)
         cap, part, d, grad, point = self.pair_distances(A, B, r, cutoff, ignore)
-        out = Clearances(np.full(len(A), float(cutoff)), np.full(len(A), -1),
-                         np.zeros((len(A), 3)), A.copy())  # fmt: skip
+        out = Clearances(
+            np.full(len(A), float(cutoff)), np.full(len(A), -1), np.zeros((len(A), 3)), A.copy()
+        )
         if len(cap):
             order = np.lexsort((d, cap))
             first = order[np.r_[True, cap[order][1:] != cap[order][:-1]]]

@@ -167,8 +167,13 @@ def discover(
     from the goal towards the agent) whose sector comes first.
     """
     g = _point(goal_point)
-    for name, value in (("clearance_radius", clearance_radius), ("margin", margin),
-                        ("radius", radius), ("reach", reach), ("headroom", headroom)):  # fmt: skip
+    for name, value in (
+        ("clearance_radius", clearance_radius),
+        ("margin", margin),
+        ("radius", radius),
+        ("reach", reach),
+        ("headroom", headroom),
+    ):
         _non_negative(name, value)
     if not (math.isfinite(step_deg) and 0.0 < step_deg <= 180.0 and (360.0 / step_deg) % 1 < 1e-9):
         raise DiscoveryError(
@@ -207,8 +212,16 @@ def discover(
     heights = sorted({min(max(g[2] + float(h), bottom), top) for h in ray_heights} | {bottom})
     free = free_directions(soup.hits, g, heights, clearance_radius, reach, step_deg)
     open_sides = sectors(free, step_deg, prefer_deg)
-    return Discovery(_t(g), ceiling, floor, tuple(keep_outs), tuple(surrounding),
-                     float(step_deg), tuple(bool(f) for f in free), open_sides)  # fmt: skip
+    return Discovery(
+        _t(g),
+        ceiling,
+        floor,
+        tuple(keep_outs),
+        tuple(surrounding),
+        float(step_deg),
+        tuple(bool(f) for f in free),
+        open_sides,
+    )
 
 
 class _Soup:
@@ -257,8 +270,9 @@ class _Soup:
         """
         angles = np.radians(np.arange(0, 360, 45))
         offsets = np.vstack([[0.0, 0.0], ring * np.column_stack([np.cos(angles), np.sin(angles)])])
-        origins = np.column_stack([g[0] + offsets[:, 0], g[1] + offsets[:, 1],
-                                   np.full(len(offsets), g[2])])  # fmt: skip
+        origins = np.column_stack(
+            [g[0] + offsets[:, 0], g[1] + offsets[:, 1], np.full(len(offsets), g[2])]
+        )
         direction = np.array([0.0, 0.0, 1.0 if up else -1.0])
         dist, owner = self.hits(origins, np.tile(direction, (len(origins), 1)))
         k = int(np.argmin(dist))
@@ -267,8 +281,9 @@ class _Soup:
         return float(g[2] + direction[2] * dist[k]), int(owner[k])
 
 
-def _pieces(part: Part, g: np.ndarray, lo: float, hi: float, radius: float
-            ) -> list[tuple[str, np.ndarray]]:  # fmt: skip
+def _pieces(
+    part: Part, g: np.ndarray, lo: float, hi: float, radius: float
+) -> list[tuple[str, np.ndarray]]:
     """The connected pieces of ``part`` inside the band lo < z < hi whose footprint lies
     within ``radius`` [m] of g horizontally: (key, world bounds (2, 3)) each.
     """

@@ -193,8 +193,9 @@ def cylinder_field(
     u, v = rho - radius, np.abs(x[:, 2]) - half_height
     radial = np.zeros_like(x)
     # On the axis any radial direction is steepest: x is as good as another.
-    radial[:, :2] = np.where((rho > TINY)[:, None], x[:, :2] / np.maximum(rho, TINY)[:, None],
-                             [1.0, 0.0])  # fmt: skip
+    radial[:, :2] = np.where(
+        (rho > TINY)[:, None], x[:, :2] / np.maximum(rho, TINY)[:, None], [1.0, 0.0]
+    )
     axial = np.zeros_like(x)
     axial[:, 2] = np.where(x[:, 2] < 0, -1.0, 1.0)
     rim = (u > 0) & (v > 0)
@@ -209,15 +210,17 @@ def cylinder_field(
     return value, grad
 
 
-def _cylinder_slope(x: np.ndarray, d: np.ndarray, radius: np.ndarray, half: np.ndarray
-                    ) -> np.ndarray:  # fmt: skip
+def _cylinder_slope(
+    x: np.ndarray, d: np.ndarray, radius: np.ndarray, half: np.ndarray
+) -> np.ndarray:
     """ds/dt along direction ``d`` at ``x``, the same (sub)gradient as :func:`cylinder_field`
     on (n,) arrays alone (the bisection's inner loop).
     """
     rho = np.hypot(x[:, 0], x[:, 1])
     u, v = rho - radius, np.abs(x[:, 2]) - half
-    rdot = np.where(rho > TINY, (x[:, 0] * d[:, 0] + x[:, 1] * d[:, 1]) / np.maximum(rho, TINY),
-                    d[:, 0])  # fmt: skip
+    rdot = np.where(
+        rho > TINY, (x[:, 0] * d[:, 0] + x[:, 1] * d[:, 1]) / np.maximum(rho, TINY), d[:, 0]
+    )
     zdot = np.where(x[:, 2] < 0, -d[:, 2], d[:, 2])
     rim = (u > 0) & (v > 0)
     corner = np.where(rim, np.hypot(u, v), 1.0)

@@ -137,4 +137,3 @@ class Environment:
 
     def object_names(self) -> list[str]:
         return [o.name for o in self.scene.objects]
-

@@ -32,8 +32,17 @@ if TYPE_CHECKING:
     from posplan.world.taskfile import Task
 
 #: Colours of the objects, in file order (matplotlib's tab10, without its grey).
-_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-            "#bcbd22", "#17becf")  # fmt: skip
+_COLOURS = (
+    "#1f77b4",
+    "#ff7f0e",
+    "#2ca02c",
+    "#d62728",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#bcbd22",
+    "#17becf",
+)
 _FIGURE = "#5a6b7b"
 #: The views: (title, world axes across and up, the depth axis, whether a small depth value
 #: is far from the viewer).
@@ -69,12 +78,22 @@ def draw_scene(task: Task, pose: Pose, path: str | os.PathLike[str], dpi: int = 
     side.axhline(0.0, color="black", linewidth=0.8)
     for o in task.scene.objects:  # above each object's shadow, clear of the others' names
         (x0, _, _), (x1, y1, _) = o.bounds
-        top.annotate(o.name, (0.5 * (x0 + x1), y1), xytext=(0, 2), textcoords="offset points",
-                     ha="center", va="bottom", fontsize=8, zorder=20)  # fmt: skip
+        top.annotate(
+            o.name,
+            (0.5 * (x0 + x1), y1),
+            xytext=(0, 2),
+            textcoords="offset points",
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            zorder=20,
+        )
     top.margins(0.08)  # room for the names above the shadows
     top.autoscale_view()
-    handles = [_patch(colours[o.name], o.name + (" (movable)" if o.movable else ""))
-               for o in task.scene.objects]  # fmt: skip
+    handles = [
+        _patch(colours[o.name], o.name + (" (movable)" if o.movable else ""))
+        for o in task.scene.objects
+    ]
     handles.append(_patch(_FIGURE, f"{task.agent.name} ({task.agent.stature:.2f} m)"))
     side.legend(handles=handles, loc="upper right", fontsize=8)
     fig.suptitle(f"{task.path.name}: {task.goal}")
@@ -83,8 +102,14 @@ def draw_scene(task: Task, pose: Pose, path: str | os.PathLike[str], dpi: int = 
     return target
 
 
-def _draw_parts(ax: Axes, task: Task, plane: tuple[int, int], depth: int, far_is_low: bool,
-                colours: dict[str, str]) -> None:  # fmt: skip
+def _draw_parts(
+    ax: Axes,
+    task: Task,
+    plane: tuple[int, int],
+    depth: int,
+    far_is_low: bool,
+    colours: dict[str, str],
+) -> None:
     from matplotlib.collections import PolyCollection
 
     def nearness(part: Part) -> float:
@@ -145,16 +170,26 @@ def part_outlines(part: Part, plane: tuple[int, int]) -> list[tuple[np.ndarray, 
     return out
 
 
-def _draw_figure(ax: Axes, pose: Pose, plane: tuple[int, int], depth: int, far_is_low: bool
-                 ) -> None:  # fmt: skip
+def _draw_figure(
+    ax: Axes, pose: Pose, plane: tuple[int, int], depth: int, far_is_low: bool
+) -> None:
     from matplotlib.patches import Polygon
 
     a, b, r = world_capsules(pose)
     nearness = 0.5 * (a[:, depth] + b[:, depth]) * (1.0 if far_is_low else -1.0)
     for k in np.argsort(nearness):
         outline = stadium(a[k, list(plane)], b[k, list(plane)], float(r[k]))
-        ax.add_patch(Polygon(outline, closed=True, facecolor=_FIGURE, edgecolor="white",
-                             linewidth=0.3, alpha=0.9, zorder=10))  # fmt: skip
+        ax.add_patch(
+            Polygon(
+                outline,
+                closed=True,
+                facecolor=_FIGURE,
+                edgecolor="white",
+                linewidth=0.3,
+                alpha=0.9,
+                zorder=10,
+            )
+        )
     ax.autoscale_view()
 
 
@@ -163,14 +198,33 @@ def _agent_marks(ax: Axes, task: Task) -> None:
     from matplotlib.patches import Circle
 
     x, y = task.agent.position
-    ax.add_patch(Circle((x, y), FOOTPRINT_RADIUS, fill=False, linestyle="--", linewidth=0.8,
-                        edgecolor=_FIGURE, zorder=11))  # fmt: skip
+    ax.add_patch(
+        Circle(
+            (x, y),
+            FOOTPRINT_RADIUS,
+            fill=False,
+            linestyle="--",
+            linewidth=0.8,
+            edgecolor=_FIGURE,
+            zorder=11,
+        )
+    )
     length = 0.4
     dx, dy = length * np.cos(task.agent.facing_rad), length * np.sin(task.agent.facing_rad)
-    ax.annotate("", (x + dx, y + dy), (x, y), zorder=12,
-                arrowprops={"arrowstyle": "->", "color": "black", "linewidth": 1.0})  # fmt: skip
-    ax.update_datalim([[x - FOOTPRINT_RADIUS, y - FOOTPRINT_RADIUS], [x + dx, y + dy],
-                       [x + FOOTPRINT_RADIUS, y + FOOTPRINT_RADIUS]])  # fmt: skip
+    ax.annotate(
+        "",
+        (x + dx, y + dy),
+        (x, y),
+        zorder=12,
+        arrowprops={"arrowstyle": "->", "color": "black", "linewidth": 1.0},
+    )
+    ax.update_datalim(
+        [
+            [x - FOOTPRINT_RADIUS, y - FOOTPRINT_RADIUS],
+            [x + dx, y + dy],
+            [x + FOOTPRINT_RADIUS, y + FOOTPRINT_RADIUS],
+        ]
+    )
     ax.autoscale_view()
 
 

@@ -110,8 +110,15 @@ def lowered_pelvis(env: Environment, condition: Struct) -> list[np.ndarray]:
     return found
 
 
-def _reaches(env: Environment, at: np.ndarray, forward: np.ndarray, left: np.ndarray,
-             hand: str, goal: np.ndarray, bend: bool) -> bool:  # fmt: skip
+def _reaches(
+    env: Environment,
+    at: np.ndarray,
+    forward: np.ndarray,
+    left: np.ndarray,
+    hand: str,
+    goal: np.ndarray,
+    bend: bool,
+) -> bool:
     """Whether ``goal`` lies in the comfortable shell about the shoulder of ``hand`` with
     the pelvis at ``at`` facing ``forward``, the torso bent forward by one of
     :data:`BENDS_DEG` when ``bend`` (else upright), and in front of the frontal plane.
@@ -144,8 +151,7 @@ def eyes_seeing(env: Environment, condition: Struct) -> list[np.ndarray]:
     toward = eye[:2] - goal[:2]
     ahead = -toward / max(float(np.hypot(*toward)), 1e-9)
     # (group, eye position): -1 the feet fixed, k the k-th free side.
-    candidates = [(-1, np.array([*(eye[:2] + s * ahead), z])) for s in BENDS_AHEAD
-                  for z in heights]  # fmt: skip
+    candidates = [(-1, np.array([*(eye[:2] + s * ahead), z])) for s in BENDS_AHEAD for z in heights]
     prefer = (*toward, 0.0) if np.hypot(*toward) > 1e-9 else None
     found = discover(env.scene, goal, ignore=ignore, prefer=prefer)
     for k, sector in enumerate(found.sectors):
@@ -159,8 +165,12 @@ def eyes_seeing(env: Environment, condition: Struct) -> list[np.ndarray]:
         if env.sight.visible(c, goal, ignore) and env.sight.visible(c + lift, goal, ignore)
     ]
     # Feet fixed first (the eyes move about the toes), then the places that need steps.
-    seen.sort(key=lambda kc: (float(np.hypot(*(kc[1][:2] - eye[:2]))) > EYE_SHIFT + 1e-9,
-                              float(np.linalg.norm(kc[1] - eye))))  # fmt: skip
+    seen.sort(
+        key=lambda kc: (
+            float(np.hypot(*(kc[1][:2] - eye[:2]))) > EYE_SHIFT + 1e-9,
+            float(np.linalg.norm(kc[1] - eye)),
+        )
+    )
     # The best of each group only: the eyes 5 cm lower, or bent 15 cm further, are no new
     # way of seeing the goal (nothing but within-view-of looks at the eyes), and each extra
     # answer multiplies the plans tried when a later goal fails whatever the eyes do (the

@@ -59,8 +59,9 @@ def _side_relation(side: str) -> Callable[[PlanWorld, Term, Term], Answers]:
 
     def holds(world: PlanWorld, thing: Term, reference: Term) -> Answers:
         env = environment_of(world, relation)
-        normal, offset, ref_name = _side_plane(env, Param(relation, "Reference", 2),
-                                               reference, side)  # fmt: skip
+        normal, offset, ref_name = _side_plane(
+            env, Param(relation, "Reference", 2), reference, side
+        )
         p = Param(relation, "Thing", 1)
         names = [o.name for o in env.scene.objects] if isinstance(thing, Var) else [thing]
         out = []

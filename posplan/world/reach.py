@@ -173,8 +173,9 @@ def comfortable_reach(body: Body, pose: Pose, hand: str) -> ComfortRegion:
     arm = arm_length(body, hand)
     origin, normal = frontal_half_space(pose)
     lo, hi = COMFORT_FRACTIONS
-    return ComfortRegion(pose.point(f"{side_of(hand)}_shoulder"), lo * arm, hi * arm, origin,
-                         normal)  # fmt: skip
+    return ComfortRegion(
+        pose.point(f"{side_of(hand)}_shoulder"), lo * arm, hi * arm, origin, normal
+    )
 
 
 def forward_axis(pose: Pose) -> np.ndarray:

@@ -55,8 +55,12 @@ Answers = list[tuple[Term, ...]]
 # --- seeing and reaching -----------------------------------------------------------------
 
 
-def sees(env: Environment, target: np.ndarray, ignore: tuple[str, ...] = (),
-         sight: tuple[np.ndarray, np.ndarray] | None = None) -> bool:  # fmt: skip
+def sees(
+    env: Environment,
+    target: np.ndarray,
+    ignore: tuple[str, ...] = (),
+    sight: tuple[np.ndarray, np.ndarray] | None = None,
+) -> bool:
     """Whether ``target`` [m] lies in the view cone of :data:`VIEW_HALF_ANGLE_DEG` about the
     view vector from the eyes, with no part of the scene (but ``ignore``) in between;
     ``sight`` (eyes [m], view vector) when not the environment's posture's.
@@ -119,10 +123,14 @@ def within_horizontal_reach(world: PlanWorld, goal: Term, part: Term) -> Answers
     """
     env = environment_of(world, "within-horizontal-reach")
     target = position(env, Param("within-horizontal-reach", "Position", 1), goal)
-    found = parts(env, Param("within-horizontal-reach", "Part", 2), part, reach.REACHING_PARTS,
-                  reach.HANDS)  # fmt: skip
-    return [(goal, bound) for name, bound in found
-            if reach.within_horizontal_reach(env.body, env.pose, name, target)]  # fmt: skip
+    found = parts(
+        env, Param("within-horizontal-reach", "Part", 2), part, reach.REACHING_PARTS, reach.HANDS
+    )
+    return [
+        (goal, bound)
+        for name, bound in found
+        if reach.within_horizontal_reach(env.body, env.pose, name, target)
+    ]
 
 
 def within_vertical_reach(world: PlanWorld, goal: Term, part: Term) -> Answers:
@@ -203,8 +211,11 @@ def within_comfortable_reach(world: PlanWorld, goal: Term, part: Term) -> Answer
     env = environment_of(world, "within-comfortable-reach")
     target = position(env, Param("within-comfortable-reach", "Position", 1), goal)
     found = parts(env, Param("within-comfortable-reach", "Part", 2), part, reach.HANDS)
-    return [(goal, bound) for name, bound in found
-            if reach.comfortable_reach(env.body, env.pose, name).contains(target)]  # fmt: skip
+    return [
+        (goal, bound)
+        for name, bound in found
+        if reach.comfortable_reach(env.body, env.pose, name).contains(target)
+    ]
 
 
 def goal_position_of(world: PlanWorld, obj: Term, out: Term) -> Answers:
@@ -285,11 +296,13 @@ _RELATIONS: tuple[tuple[str, tuple[tuple[str, str | None], ...], Callable[..., A
     ("right-of", (("Thing", _T), ("Reference", _T)), right_of),
     ("on-top-of", (("Thing", _T), ("Below", _O)), on_top_of),
     ("in-frontal-half-space", (("Position", _P), ("Agent", _A)), in_frontal_half_space),
-    ("distance-to-walk", (("Agent", _A), ("Position", _P), ("-Distance", "number")),
-     distance_to_walk),
-    ("turn-angle", (("Agent", _A), ("Direction", "direction"), ("Angle", "number")),
-     turn_angle),
-)  # fmt: skip
+    (
+        "distance-to-walk",
+        (("Agent", _A), ("Position", _P), ("-Distance", "number")),
+        distance_to_walk,
+    ),
+    ("turn-angle", (("Agent", _A), ("Direction", "direction"), ("Angle", "number")), turn_angle),
+)
 _FUNCTION_PARAMS: dict[str, tuple[tuple[str, str | None], ...]] = {
     "ground-of": (("Thing", _T),),
     "direction-of": (("From", _P), ("To", _P)),
@@ -345,10 +358,15 @@ SPECS: tuple[PluginSpec, ...] = tuple(
     )
     for name, params, fn in _RELATIONS
 ) + tuple(
-    PluginSpec("function", name, params, _function_plugin(name, FUNCTIONS[name]),
-               (FUNCTIONS[name].__doc__ or "").strip().split("\n")[0])
+    PluginSpec(
+        "function",
+        name,
+        params,
+        _function_plugin(name, FUNCTIONS[name]),
+        (FUNCTIONS[name].__doc__ or "").strip().split("\n")[0],
+    )
     for name, params in _FUNCTION_PARAMS.items()
-)  # fmt: skip
+)
 
 
 def register_world_relations() -> tuple[PluginSpec, ...]:

@@ -66,8 +66,7 @@ class Part:
         if self.kind == "box":
             local = trimesh.creation.box(extents=self.size)
         elif self.kind == "cylinder":
-            local = trimesh.creation.cylinder(radius=self.size[0], height=self.size[1],
-                                              sections=48)  # fmt: skip
+            local = trimesh.creation.cylinder(radius=self.size[0], height=self.size[1], sections=48)
         elif self.kind == "sphere":
             local = trimesh.creation.icosphere(subdivisions=3, radius=self.size[0])
         else:
@@ -81,8 +80,10 @@ class Part:
         """The world-axis-aligned bounding box, ``[[x, y, z]_min, [x, y, z]_max]`` [m]."""
         if self.kind == "box":
             half = np.asarray(self.size) / 2.0
-            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
-                                for sz in (-1, 1)]) * half  # fmt: skip
+            corners = (
+                np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+                * half
+            )
             world = corners @ self.pose[:3, :3].T + self.pose[:3, 3]
             return np.array([world.min(axis=0), world.max(axis=0)])
         centre = self.pose[:3, 3]
@@ -195,9 +196,14 @@ def box(
     return Part(obj, name, "box", tuple(map(float, extents)), pose_matrix(at, rpy_deg))
 
 
-def cylinder(obj: str, name: str, radius: float, height: float,
-             at: tuple[float, float, float], rpy_deg: tuple[float, float, float] = (0, 0, 0)
-             ) -> Part:  # fmt: skip
+def cylinder(
+    obj: str,
+    name: str,
+    radius: float,
+    height: float,
+    at: tuple[float, float, float],
+    rpy_deg: tuple[float, float, float] = (0, 0, 0),
+) -> Part:
     """A cylinder part, its axis along its frame's z."""
     return Part(obj, name, "cylinder", (float(radius), float(height)), pose_matrix(at, rpy_deg))
 
@@ -224,8 +230,10 @@ def paper_table_scene(as_mesh: bool = False) -> Scene:
     that nothing but geometry tells its top from its legs.
     """
     top = box("table", "top", (1.2, 0.8, 0.04), (1.0, 0.0, 0.73))
-    legs = [box("table", f"leg{i}", (0.06, 0.06, 0.71), (1.0 + sx * 0.55, sy * 0.35, 0.355))
-            for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)), 1)]  # fmt: skip
+    legs = [
+        box("table", f"leg{i}", (0.06, 0.06, 0.71), (1.0 + sx * 0.55, sy * 0.35, 0.355))
+        for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)), 1)
+    ]
     if as_mesh:
         fused = trimesh.util.concatenate([p.world_mesh for p in (top, *legs)])
         table = SceneObject("table", (mesh_part("table", "body", fused),), movable=False)

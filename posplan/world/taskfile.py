@@ -100,9 +100,12 @@ def _parse(path: Path, text: str) -> dict[str, Any]:
             raise TaskError(path, f"TOML syntax error: {message}") from None
         source_line = lines[line - 1] if 0 < line <= len(lines) else ""
         raise TaskError(
-            path, f"TOML syntax error: {message[0].lower()}{message[1:]}", line=line,
-            column=column or 1, source_line=source_line,
-        ) from None  # fmt: skip
+            path,
+            f"TOML syntax error: {message[0].lower()}{message[1:]}",
+            line=line,
+            column=column or 1,
+            source_line=source_line,
+        ) from None
     except ValueError:  # Python's cap on the digits of an integer it converts
         message = "a number has more than 4,300 digits; numbers here are metres, degrees, kg"
         raise TaskError(path, message) from None
@@ -142,8 +145,9 @@ class _Reader(FieldReader):
         if "seed" in raw:
             seed = raw["seed"]
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-                raise self.fail("[task]", "seed", f"seed must be a non-negative integer, "
-                                f"got {show(seed)}")  # fmt: skip
+                raise self.fail(
+                    "[task]", "seed", f"seed must be a non-negative integer, got {show(seed)}"
+                )
             if seed > SEED_MAX:
                 message = f"seed must be at most {SEED_MAX}, got {show(seed)}"
                 raise self.fail("[task]", "seed", message)
@@ -157,8 +161,11 @@ class _Reader(FieldReader):
     def goal(self, value: Any) -> str:
         example = 'goal = "pick-up(agent, block)"'
         if value is None:
-            raise self.fail("[task]", "goal", "goal is missing; write the task's goal in the "
-                            f"rule language, e.g. {example}")  # fmt: skip
+            raise self.fail(
+                "[task]",
+                "goal",
+                f"goal is missing; write the task's goal in the rule language, e.g. {example}",
+            )
         text = self.string(value, "[task]", "goal").strip()
         if not text:
             raise self.fail("[task]", "goal", f"goal is empty; write e.g. {example}")
@@ -169,25 +176,34 @@ class _Reader(FieldReader):
             parse_goal(text)
         except SourceError as exc:
             d = (exc.errors or exc.diagnostics)[0]
-            raise self.fail("[task]", "goal", f"goal {text!r} does not parse: at {d.line}:"
-                            f"{d.column}: {d.message}", d.hint) from None  # fmt: skip
+            raise self.fail(
+                "[task]",
+                "goal",
+                f"goal {text!r} does not parse: at {d.line}:{d.column}: {d.message}",
+                d.hint,
+            ) from None
         return text
 
     def rules(self, value: Any) -> tuple[Path, ...]:
         if not isinstance(value, list):
-            raise self.fail("[task]", "rules", "rules must be a list of file names, "
-                            f"got {show(value)}")  # fmt: skip
+            raise self.fail(
+                "[task]", "rules", f"rules must be a list of file names, got {show(value)}"
+            )
         out = []
         for i, name in enumerate(value):
             name = self.string(name, "[task]", f"rules[{i}]")
             target = self.path.parent / name
             self.inside(target, self.roots, "[task]", f"rules[{i}]", name)
             if not target.exists():
-                raise self.fail("[task]", f"rules[{i}]", f"rules[{i}] {name!r}: no such file "
-                                f"(looked for {target})")  # fmt: skip
+                raise self.fail(
+                    "[task]",
+                    f"rules[{i}]",
+                    f"rules[{i}] {name!r}: no such file (looked for {target})",
+                )
             if not target.is_file():
-                raise self.fail("[task]", f"rules[{i}]", f"rules[{i}] {name!r} is a folder, "
-                                "not a .rules file")  # fmt: skip
+                raise self.fail(
+                    "[task]", f"rules[{i}]", f"rules[{i}] {name!r} is a folder, not a .rules file"
+                )
             out.append(target.resolve())
         return tuple(out)
 
@@ -197,8 +213,12 @@ class _Reader(FieldReader):
         if known is not None and name not in known:
             hint = did_you_mean(name, known, quote="'")
             guess = f"; {hint}" if hint else ""
-            raise self.fail("[task]", "solver", f"unknown solver {name!r}{guess} "
-                            f"(`posplan solvers` lists them: {', '.join(known)})")  # fmt: skip
+            raise self.fail(
+                "[task]",
+                "solver",
+                f"unknown solver {name!r}{guess} "
+                f"(`posplan solvers` lists them: {', '.join(known)})",
+            )
         return name
 
     def agent(self, raw: dict[str, Any]) -> AgentSpec:
@@ -208,9 +228,11 @@ class _Reader(FieldReader):
         self.fields(raw, entry, AGENT_FIELDS)
         name = self.name(raw.get("name", "agent"), entry)
         sex = self.string(raw.get("sex", "male"), entry, "sex")
-        given = {f: self.number(raw[f], entry, f, unit, finite=False)
-                 for f, unit in (("stature", "[m]"), ("mass", "[kg]"), ("percentile", ""))
-                 if f in raw}  # fmt: skip
+        given = {
+            f: self.number(raw[f], entry, f, unit, finite=False)
+            for f, unit in (("stature", "[m]"), ("mass", "[kg]"), ("percentile", ""))
+            if f in raw
+        }
         try:
             m = measures(given.get("stature"), given.get("mass"), sex, given.get("percentile"))
         except BodyError as exc:
@@ -221,19 +243,30 @@ class _Reader(FieldReader):
         facing = self.number(raw.get("facing", 0.0), entry, "facing", "[deg]", within=ANGLE)
         profiles = raw.get("profiles", [])
         if not isinstance(profiles, list):
-            raise self.fail(entry, "profiles", "profiles must be a list of profile names, "
-                            f"got {show(profiles)}")  # fmt: skip
+            raise self.fail(
+                entry, "profiles", f"profiles must be a list of profile names, got {show(profiles)}"
+            )
         names = tuple(self.name(p, entry, f"profiles[{i}]") for i, p in enumerate(profiles))
         for i, p in enumerate(names):
             if p in names[:i]:
                 raise self.fail(entry, f"profiles[{i}]", f"profiles[{i}] {p!r} is listed twice")
-        return AgentSpec(name, m.sex, m.stature, m.mass, m.percentile, position,  # type: ignore[arg-type]
-                         facing, math.radians(facing), names)  # fmt: skip
+        return AgentSpec(
+            name,
+            m.sex,
+            m.stature,
+            m.mass,
+            m.percentile,
+            position,  # type: ignore[arg-type]
+            facing,
+            math.radians(facing),
+            names,
+        )
 
     def scene(self, value: Any, agent: str) -> Scene:
         if isinstance(value, dict):
-            raise self.fail(None, "object", "object must be an array of tables: write "
-                            "[[object]], not [object]")  # fmt: skip
+            raise self.fail(
+                None, "object", "object must be an array of tables: write [[object]], not [object]"
+            )
         if not isinstance(value, list):
             raise self.fail(None, "object", f"object must be an array of tables, got {show(value)}")
         seen: dict[str, int] = {}
@@ -243,8 +276,11 @@ class _Reader(FieldReader):
             if obj.name == agent:
                 raise self.fail(f"object #{i}", "name", f"name {obj.name!r} is the agent's name")
             if obj.name in seen:
-                raise self.fail(f"object #{i}", "name", f"name {obj.name!r} is already used "
-                                f"by object #{seen[obj.name]}")  # fmt: skip
+                raise self.fail(
+                    f"object #{i}",
+                    "name",
+                    f"name {obj.name!r} is already used by object #{seen[obj.name]}",
+                )
             seen[obj.name] = i
             objects.append(obj)
         return Scene(tuple(objects))
@@ -258,18 +294,28 @@ class _Reader(FieldReader):
             part, gap = hit
             where = f"position {show(list(agent.position))} stands inside object {part.object!r}"
             if gap <= 1e-9:
-                raise self.fail("[agent]", "position", f"{where}: the agent's vertical axis "
-                                f"passes through its part {part.name!r}")  # fmt: skip
-            raise self.fail("[agent]", "position", f"{where}: its part {part.name!r} is "
-                            f"{gap:.3f} m from the agent's vertical axis, inside the standing "
-                            f"figure's {check.FOOTPRINT_RADIUS:g} m footprint")  # fmt: skip
+                raise self.fail(
+                    "[agent]",
+                    "position",
+                    f"{where}: the agent's vertical axis passes through its part {part.name!r}",
+                )
+            raise self.fail(
+                "[agent]",
+                "position",
+                f"{where}: its part {part.name!r} is "
+                f"{gap:.3f} m from the agent's vertical axis, inside the standing "
+                f"figure's {check.FOOTPRINT_RADIUS:g} m footprint",
+            )
         overlap = check.first_overlap(scene)
         if overlap is not None:
             a, b, depth = overlap
-            raise self.fail(f"object {b.object!r}, part {b.name!r}", None,
-                            f"interpenetrates object {a.object!r}, part {a.name!r} by "
-                            f"{depth * 1000:.1f} mm; objects may touch (within "
-                            f"{check.TOUCH * 1000:g} mm) but not overlap")  # fmt: skip
+            raise self.fail(
+                f"object {b.object!r}, part {b.name!r}",
+                None,
+                f"interpenetrates object {a.object!r}, part {a.name!r} by "
+                f"{depth * 1000:.1f} mm; objects may touch (within "
+                f"{check.TOUCH * 1000:g} mm) but not overlap",
+            )
 
     def object(self, raw: Any, i: int) -> SceneObject:
         named = isinstance(raw, dict) and isinstance(raw.get("name"), str)
@@ -289,8 +335,7 @@ class _Reader(FieldReader):
         pose = pose_matrix(position, (0.0, 0.0, yaw))
         specs = raw.get("part", [])
         if not isinstance(specs, list):
-            raise self.fail(entry, "part", "part must be an array of tables: write "
-                            "[[object.part]]")  # fmt: skip
+            raise self.fail(entry, "part", "part must be an array of tables: write [[object.part]]")
         if not specs:
             raise self.fail(entry, "part", "has no parts; add [[object.part]] entries")
         parts: list[Part] = []
@@ -298,8 +343,11 @@ class _Reader(FieldReader):
             part = self.part(spec, name, j, pose)
             first = next((k for k, p in enumerate(parts, 1) if p.name == part.name), None)
             if first is not None:
-                raise self.fail(f"{entry}, part #{j}", "name", f"name {part.name!r} is already "
-                                f"used by part #{first}")  # fmt: skip
+                raise self.fail(
+                    f"{entry}, part #{j}",
+                    "name",
+                    f"name {part.name!r} is already used by part #{first}",
+                )
             parts.append(part)
         return SceneObject(name, tuple(parts), pose, kind, movable)
 
@@ -315,8 +363,12 @@ class _Reader(FieldReader):
         if not shapes:
             raise self.fail(entry, None, "no shape; give one of box, cylinder, sphere or mesh")
         if len(shapes) > 1:
-            raise self.fail(entry, shapes[1], f"two shapes ({shapes[0]} and {shapes[1]}); "
-                            "a part has one, make another part for the other")  # fmt: skip
+            raise self.fail(
+                entry,
+                shapes[1],
+                f"two shapes ({shapes[0]} and {shapes[1]}); "
+                "a part has one, make another part for the other",
+            )
         kind = shapes[0]
         if "scale" in raw and kind != "mesh":
             raise self.fail(entry, "scale", "scale applies to a mesh part only")
@@ -351,8 +403,11 @@ class _Reader(FieldReader):
 
     def shape_size(self, spec: dict[str, Any], entry: str, kind: str, field: str) -> float:
         if field not in spec:
-            raise self.fail(entry, f"{kind}.{field}", f"{kind}.{field} is missing; write e.g. "
-                            f"{kind} = {_EXAMPLE[kind]}")  # fmt: skip
+            raise self.fail(
+                entry,
+                f"{kind}.{field}",
+                f"{kind}.{field} is missing; write e.g. {kind} = {_EXAMPLE[kind]}",
+            )
         name = f"{kind}.{field}"
         return self.number(spec[field], entry, name, "[m]", positive=True, within=SIZE)
 

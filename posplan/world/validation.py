@@ -66,8 +66,17 @@ class TaskError(PosplanError):
     def render(self) -> str:
         """One line; a syntax error also shows its line with a caret (STYLE.md habit 5)."""
         if self.line is not None and self.source_line:
-            d = Diagnostic("error", "toml-syntax", self.message, self.path, self.line,
-                           self.column or 1, 1, self.source_line, self.hint)  # fmt: skip
+            d = Diagnostic(
+                "error",
+                "toml-syntax",
+                self.message,
+                self.path,
+                self.line,
+                self.column or 1,
+                1,
+                self.source_line,
+                self.hint,
+            )
             return d.render()
         text = f"error: {self}" + (f"\n      = help: {self.hint}" if self.hint else "")
         return escape_controls(text)  # the file's own text may hold terminal escapes
@@ -77,9 +86,11 @@ class TaskError(PosplanError):
 
 
 def agent_conflict(
-    scene: Scene, position: tuple[float, float], stature: float,
+    scene: Scene,
+    position: tuple[float, float],
+    stature: float,
     radius: float = FOOTPRINT_RADIUS,
-) -> tuple[Part, float] | None:  # fmt: skip
+) -> tuple[Part, float] | None:
     """The part nearest the agent's vertical axis among those that enter its standing
     footprint (the cylinder of ``radius`` [m] around ``position`` (x, y) [m], from
     :data:`TOUCH` above the floor up to ``stature`` [m]; a floor under the feet touches it
@@ -186,8 +197,15 @@ def first_overlap(scene: Scene, touch: float = TOUCH) -> tuple[Part, Part, float
         for a in parts[:j]:
             if a.object == b.object or not _boxes_overlap(a.bounds, b.bounds, touch):
                 continue
-            depth = max((_depth(pa, pb) for pa in _pieces(a) for pb in _pieces(b)
-                         if _boxes_overlap(pa.bounds, pb.bounds, touch)), default=0.0)  # fmt: skip
+            depth = max(
+                (
+                    _depth(pa, pb)
+                    for pa in _pieces(a)
+                    for pb in _pieces(b)
+                    if _boxes_overlap(pa.bounds, pb.bounds, touch)
+                ),
+                default=0.0,
+            )
             if depth > touch:
                 return a, b, depth
     return None
@@ -203,8 +221,12 @@ class _Piece:
     non-convex one (``planes`` is ``None``), with its world mesh and bounds.
     """
 
-    def __init__(self, mesh: trimesh.Trimesh, planes: tuple[np.ndarray, np.ndarray] | None,
-                 bounds: np.ndarray | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        mesh: trimesh.Trimesh,
+        planes: tuple[np.ndarray, np.ndarray] | None,
+        bounds: np.ndarray | None = None,
+    ) -> None:
         self.mesh = mesh
         self.planes = planes
         self.bounds = np.asarray(mesh.bounds if bounds is None else bounds, dtype=float)
@@ -272,8 +294,14 @@ def _depth(a: _Piece, b: _Piece) -> float:
         n = np.vstack([a.planes[0], b.planes[0]])
         d = np.concatenate([a.planes[1], b.planes[1]])
         a_ub = np.hstack([n, np.ones((len(n), 1))])
-        res = linprog(np.array([0.0, 0.0, 0.0, -1.0]), A_ub=a_ub, b_ub=d,
-                      bounds=[(None, None)] * 3 + [(None, 1e3)], method="highs")  # fmt: skip
+        res = linprog(
+            np.array([0.0, 0.0, 0.0, -1.0]),
+            A_ub=a_ub,
+            b_ub=d,
+            bounds=[(None, None)] * 3 + [(None, 1e3)],
+            method="highs",
+        )
         return 2.0 * float(res.x[3]) if res.status == 0 else 0.0
-    return float(max(np.max(b.depth_of(a.surface_points())),
-                     np.max(a.depth_of(b.surface_points()))))  # fmt: skip
+    return float(
+        max(np.max(b.depth_of(a.surface_points())), np.max(a.depth_of(b.surface_points())))
+    )

@@ -32,8 +32,10 @@ def spans(obj: SceneObject, x: float, y: float) -> list[tuple[float, float]]:
     out: list[tuple[float, float]] = []
     for part in obj.parts:
         lo, hi = part.bounds
-        if not (lo[0] - TOLERANCE <= x <= hi[0] + TOLERANCE
-                and lo[1] - TOLERANCE <= y <= hi[1] + TOLERANCE):  # fmt: skip
+        if not (
+            lo[0] - TOLERANCE <= x <= hi[0] + TOLERANCE
+            and lo[1] - TOLERANCE <= y <= hi[1] + TOLERANCE
+        ):
             continue
         if part.kind == "box":
             span = _box_span(part, x, y)

@@ -160,8 +160,9 @@ class SceneView:
         unit = direction / norm
         if self._tree is not None:
             # Past the scene's farthest corner there is nothing more to meet.
-            far = np.maximum(np.abs(self._tree.bounds[:, 0] - eye),
-                             np.abs(self._tree.bounds[:, 1] - eye))  # fmt: skip
+            far = np.maximum(
+                np.abs(self._tree.bounds[:, 0] - eye), np.abs(self._tree.bounds[:, 1] - eye)
+            )
             reach = float(np.linalg.norm(far, axis=1).max())
             dist, part = self._segment_hits(eye, unit, reach + 1.0)
         elif self._rays is not None:

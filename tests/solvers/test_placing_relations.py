@@ -40,15 +40,18 @@ def test_a_lowered_pelvis_bends_the_hand_to_the_block_under_the_table(rel):
     assert heights == sorted(heights, reverse=True)  # lowered as little as needed first
     assert all(values(a[0])[:2] == pytest.approx([0.3, 0.1]) for a in answers)
     # The block is more than an arm's length away: the upright squat alone does not reach.
-    assert position_of(w, Var(0), part("pelvis"), comfortable("block", "right_hand",
-                                                               "right_shoulder")) == []  # fmt: skip
+    assert (
+        position_of(w, Var(0), part("pelvis"), comfortable("block", "right_hand", "right_shoulder"))
+        == []
+    )
 
 
 def test_squatting_brings_a_low_point_into_the_comfortable_shell_of_the_shoulder(rel):
     w = world()
     goal = np.array([0.42, 0.0, 0.75])  # straight ahead, at the height of a table top
-    answers = position_of(w, Var(0), part("pelvis"),
-                          comfortable(pos(*goal), "right_hand", "right_shoulder"))  # fmt: skip
+    answers = position_of(
+        w, Var(0), part("pelvis"), comfortable(pos(*goal), "right_hand", "right_shoulder")
+    )
     assert answers
     pelvis = w.environment.pose.point("pelvis")
     shoulder = w.environment.pose.point("right_shoulder")
@@ -67,10 +70,15 @@ def test_squatting_brings_a_low_point_into_the_comfortable_shell_of_the_shoulder
             distances.append(np.linalg.norm(goal - (at + [ahead, s[1], up])))
         assert any(lo - 1e-9 <= d <= hi + 1e-9 for d in distances)
     # A bound position is checked: the first answer holds, the standing pelvis does not.
-    assert position_of(w, answers[0][0], part("pelvis"),
-                       comfortable(pos(*goal), "right_hand", "right_shoulder"))  # fmt: skip
-    assert position_of(w, pos(*pelvis), part("pelvis"),
-                       comfortable(pos(*goal), "right_hand", "right_shoulder")) == []  # fmt: skip
+    assert position_of(
+        w, answers[0][0], part("pelvis"), comfortable(pos(*goal), "right_hand", "right_shoulder")
+    )
+    assert (
+        position_of(
+            w, pos(*pelvis), part("pelvis"), comfortable(pos(*goal), "right_hand", "right_shoulder")
+        )
+        == []
+    )
 
 
 def test_a_pivot_the_hand_does_not_move_about_is_named(rel):
@@ -87,8 +95,9 @@ def test_eyes_that_see_the_block_under_the_table_are_below_its_top(rel, as_mesh)
     env = w.environment
     block = env.scene.object("block").centre
     assert not env.sight.visible(env.pose.point("eyes"), block, ("block",))  # occluded now
-    answers = position_of(w, Var(0), part("eyes"), Struct("within-view-of",
-                                                          ("block", part("eyes"))))  # fmt: skip
+    answers = position_of(
+        w, Var(0), part("eyes"), Struct("within-view-of", ("block", part("eyes")))
+    )
     assert answers
     eyes = [np.array(values(a[0])) for a in answers]
     here = env.pose.point("eyes")
@@ -114,8 +123,9 @@ def test_the_eyes_are_placed_once_for_each_way_of_seeing(rel):
     w = world(paper_table_scene(), at=(0.3, 0.1))
     env = w.environment
     block = env.scene.object("block").centre
-    answers = position_of(w, Var(0), part("eyes"), Struct("within-view-of",
-                                                          ("block", part("eyes"))))  # fmt: skip
+    answers = position_of(
+        w, Var(0), part("eyes"), Struct("within-view-of", ("block", part("eyes")))
+    )
     eyes = [np.array(values(a[0])) for a in answers]
     sides = discover(env.scene, block, ignore=("block.body",)).sectors
     assert 2 <= len(eyes) <= 1 + len(sides)

@@ -48,11 +48,18 @@ def clutter(count: int, seed: int = 1) -> Scene:
         at = tuple(rng.uniform(-2.0, 2.0, 3))
         kind = i % 3
         if kind == 0:
-            part = box(f"o{i}", "p", tuple(rng.uniform(0.05, 0.5, 3)), at,
-                       tuple(rng.uniform(-180, 180, 3)))  # fmt: skip
+            part = box(
+                f"o{i}", "p", tuple(rng.uniform(0.05, 0.5, 3)), at, tuple(rng.uniform(-180, 180, 3))
+            )
         elif kind == 1:
-            part = cylinder(f"o{i}", "p", rng.uniform(0.03, 0.3), rng.uniform(0.05, 0.6), at,
-                            tuple(rng.uniform(-180, 180, 3)))  # fmt: skip
+            part = cylinder(
+                f"o{i}",
+                "p",
+                rng.uniform(0.03, 0.3),
+                rng.uniform(0.05, 0.6),
+                at,
+                tuple(rng.uniform(-180, 180, 3)),
+            )
         else:
             part = sphere(f"o{i}", "p", rng.uniform(0.03, 0.3), at)
         objects.append(SceneObject(f"o{i}", (part,)))

@@ -270,8 +270,11 @@ def test_an_open_mesh_has_no_inside() -> None:
 
 def test_capsule_part_dispatches_every_kind() -> None:
     A, B, r = np.array([[0.0, 0.0, 2.0]]), np.array([[0.0, 0.0, 3.0]]), np.array([0.1])
-    parts = [box("o", "b", (1, 1, 1), (0, 0, 0)), cylinder("o", "c", 0.5, 1.0, (0, 0, 0)),
-             sphere("o", "s", 0.5, (0, 0, 0))]  # fmt: skip
+    parts = [
+        box("o", "b", (1, 1, 1), (0, 0, 0)),
+        cylinder("o", "c", 0.5, 1.0, (0, 0, 0)),
+        sphere("o", "s", 0.5, (0, 0, 0)),
+    ]
     parts.append(mesh_part("o", "m", trimesh.creation.box(extents=(1, 1, 1))))
     for part in parts:
         assert capsule_part(A, B, r, part)[0][0] == pytest.approx(1.4, abs=1e-9)

@@ -114,13 +114,16 @@ def test_the_comfortable_band_at_a_height():
     assert region.horizontal_band(0.0) is None  # the floor is beyond the standing shell
 
 
-@pytest.mark.parametrize(("facing", "point", "inside"), [
-    (0.0, (0.0, 3.0, 1.0), True),  # exactly on the frontal plane
-    (0.0, (0.3, 0.0, 0.0), True),
-    (0.0, (-0.01, 0.0, 1.0), False),  # just behind
-    (180.0, (-0.3, 0.0, 1.0), True),  # facing −x, −x is in front
-    (180.0, (0.3, 0.0, 1.0), False),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("facing", "point", "inside"),
+    [
+        (0.0, (0.0, 3.0, 1.0), True),  # exactly on the frontal plane
+        (0.0, (0.3, 0.0, 0.0), True),
+        (0.0, (-0.01, 0.0, 1.0), False),  # just behind
+        (180.0, (-0.3, 0.0, 1.0), True),  # facing −x, −x is in front
+        (180.0, (0.3, 0.0, 1.0), False),
+    ],
+)
 def test_the_frontal_half_space_follows_the_facing(facing, point, inside):
     pose = standing(facing_deg=facing)
     assert reach.in_frontal_half_space(pose, np.array(point)) is inside

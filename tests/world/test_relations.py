@@ -104,9 +104,12 @@ def test_a_point_on_a_face_is_seen_from_its_side_only(rel):
 def test_the_block_under_the_table_is_hidden_by_the_top(rel):
     w = world()
     assert not holds(rel.within_view_of(w, "block", part("eyes")))
-    moved = Scene((paper_table_scene().objects[0],
-                   SceneObject("block", (box("block", "body", (0.06, 0.06, 0.06),
-                                             (1.3, -0.8, 0.03)),))))  # fmt: skip
+    moved = Scene(
+        (
+            paper_table_scene().objects[0],
+            SceneObject("block", (box("block", "body", (0.06, 0.06, 0.06), (1.3, -0.8, 0.03)),)),
+        )
+    )
     assert holds(rel.within_view_of(world(moved), "block", part("eyes")))
 
 
@@ -139,8 +142,9 @@ def test_comfortable_reach_as_the_body_stands(rel):
     w = world()
     shoulder = w.environment.pose.point("left_shoulder")
     arm = reach.arm_length(BODY, "left_hand")
-    assert holds(rel.within_comfortable_reach(w, pos(*(shoulder + [0.75 * arm, 0, 0])),
-                                              part("left_hand")))  # fmt: skip
+    assert holds(
+        rel.within_comfortable_reach(w, pos(*(shoulder + [0.75 * arm, 0, 0])), part("left_hand"))
+    )
     # The block on the floor is out of the comfortable region of the standing figure.
     assert not holds(rel.within_comfortable_reach(w, "block", part("left_hand")))
     with pytest.raises(RelationError, match=r"argument 2 \(Part\) must be one of the parts"):
@@ -209,8 +213,9 @@ def test_the_functions_of_rule_1(rel):
     specs = {s.name: s.implementation for s in rel.SPECS if s.kind == "function"}
     assert values(specs["ground-of"](w, part("pelvis"))) == pytest.approx([0.0, 0.0, 0.0])
     # Rule 1's objective: the forward axis against the ground direction to the goal.
-    term = Struct("direction-of", (Struct("ground-of", (part("pelvis"),)),
-                                   Struct("ground-of", ("block",))))  # fmt: skip
+    term = Struct(
+        "direction-of", (Struct("ground-of", (part("pelvis"),)), Struct("ground-of", ("block",)))
+    )
     cosine = specs["parallel"](w, Struct("forward-axis-of", (part("pelvis"),)), term)
     assert cosine == pytest.approx(0.1 / np.hypot(1.0, 0.1))  # facing +y, the block near +x
     assert specs["distance"](w, pos(0, 0, 0), pos(3, 4, 0)) == pytest.approx(5.0)
@@ -235,8 +240,10 @@ def test_a_direction_between_equal_points_is_no_answer_not_an_error(rel):
     # A goal straight over the pelvis: its ground point is the pelvis's, so there is no
     # direction to turn to (the rules' facing and turning both ask turn-angle with it).
     w = world(at=(0.0, 0.0))
-    overhead = Struct("direction-of", (Struct("ground-of", (part("pelvis"),)),
-                                       Struct("ground-of", (pos(0.0, 0.0, 2.0),))))  # fmt: skip
+    overhead = Struct(
+        "direction-of",
+        (Struct("ground-of", (part("pelvis"),)), Struct("ground-of", (pos(0.0, 0.0, 2.0),))),
+    )
     assert implementation(rel, "turn-angle")(w, "ag", overhead, Var(0)) == []
     facing = Struct("facing", ("ag", overhead))
     assert POSITION_OF.implementation(w, Var(0), part("left_foot"), facing) == []
@@ -253,8 +260,10 @@ def test_vertical_reach_says_how_far_above_the_highest_reach_a_goal_is(rel):
     assert holds(vertical(w, pos(0.5, 0.0, top - 0.01), part("right_hand")))
     assert vertical(w, pos(0.5, 0.0, 3.0), part("right_hand")) == []
     why = vertical.why_not(w, pos(0.5, 0.0, 3.0), part("right_hand"))
-    assert why == (f"the position [0.500, 0.000, 3.000] at 3.000 m is above the right hand's "
-                   f"highest reach, {top:.3f} m on tiptoe ({3.0 - top:.3f} m short)")  # fmt: skip
+    assert why == (
+        f"the position [0.500, 0.000, 3.000] at 3.000 m is above the right hand's "
+        f"highest reach, {top:.3f} m on tiptoe ({3.0 - top:.3f} m short)"
+    )
     # Below the floor no hand reaches either; an object is named by its goal position.
     assert vertical(w, pos(0.5, 0.0, -0.2), part("right_hand")) == []
     assert "is below the floor" in vertical.why_not(w, pos(0.5, 0.0, -0.2), part("right_hand"))

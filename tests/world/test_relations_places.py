@@ -73,10 +73,13 @@ def test_in_front_of_the_agent_and_of_the_table_as_the_agent_sees_it(rel):
     assert not holds(rel.in_front_of(behind, pos(0.3, 0.0, 1.0), "table"))
 
 
-@pytest.mark.parametrize(("facing", "left", "right"), [
-    (0.0, (0.0, 1.0, 1.0), (0.0, -1.0, 1.0)),  # facing +x, +y is on the left
-    (180.0, (0.0, -1.0, 1.0), (0.0, 1.0, 1.0)),  # facing −x, +y is on the right
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("facing", "left", "right"),
+    [
+        (0.0, (0.0, 1.0, 1.0), (0.0, -1.0, 1.0)),  # facing +x, +y is on the left
+        (180.0, (0.0, -1.0, 1.0), (0.0, 1.0, 1.0)),  # facing −x, +y is on the right
+    ],
+)
 def test_left_and_right_of_the_agent_follow_its_facing(rel, facing, left, right):
     w = world(facing=facing)
     assert holds(rel.left_of(w, pos(*left), "ag"))

@@ -160,8 +160,9 @@ position = [2.0, 0.0, 0.0]
 
 
 def test_agent_standing_pose_follows_position_and_facing(tmp_path):
-    path = write_task(tmp_path, '[task]\ngoal = "a"\n[agent]\nposition = [-1.0, 2.0]\n'
-                      "facing = 90\n")  # fmt: skip
+    path = write_task(
+        tmp_path, '[task]\ngoal = "a"\n[agent]\nposition = [-1.0, 2.0]\nfacing = 90\n'
+    )
     agent = load_task(path).agent
     neutral = agent.body()
     from posplan.body.kinematics import Pose

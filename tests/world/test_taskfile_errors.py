@@ -74,121 +74,218 @@ def test_goal_error_keeps_the_parsers_hint():
 
 # -- one mistake at a time in the paper's task ----------------------------------------------
 
-# fmt: off
 EDITS = [
     # (text in paper_table.toml, replacement, the message after "task.toml: ")
-    ('goal = "pick-up(agent, block)"', "rules2 = []",
-     "[task]: unknown field 'rules2'; did you mean 'rules'?"),
-    ('goal = "pick-up(agent, block)" ', "",
-     "[task]: goal is missing; write the task's goal in the rule language, e.g. goal = "
-     '"pick-up(agent, block)"'),
-    ('goal = "pick-up(agent, block)"', 'goal = "  "',
-     '[task]: goal is empty; write e.g. goal = "pick-up(agent, block)"'),
-    ('goal = "pick-up(agent, block)"', "goal = 3",
-     "[task]: goal must be a string, got 3"),
-    ('goal = "pick-up(agent, block)"', 'goal = "p(X) :- q(X)"',
-     "[task]: goal 'p(X) :- q(X)' does not parse: at 1:1: a goal is one term, not a rule"),
-    ('rules = ["paper_table.rules"]', 'rules = ["nope.rules"]',
-     "[task]: rules[0] 'nope.rules': no such file (looked for {folder}/nope.rules)"),
-    ('rules = ["paper_table.rules"]', 'rules = "paper_table.rules"',
-     "[task]: rules must be a list of file names, got 'paper_table.rules'"),
-    ('rules = ["paper_table.rules"]', 'solver = "scipy_ik"',
-     "[task]: unknown solver 'scipy_ik'; did you mean 'scipy-ik'? (`posplan solvers` lists "
-     "them: {solvers})"),
-    ('rules = ["paper_table.rules"]', "seed = -1",
-     "[task]: seed must be a non-negative integer, got -1"),
-    ('rules = ["paper_table.rules"]', "seed = true",
-     "[task]: seed must be a non-negative integer, got true"),
-    ("stature = 1.75", "statur = 1.75",
-     "[agent]: unknown field 'statur'; did you mean 'stature'?"),
-    ("mass = 75.0 ", 'mass = "heavy" ',
-     "[agent]: mass must be a number [kg], got 'heavy'"),
-    ("stature = 1.75 ", "stature = nan ",
-     "[agent]: stature: expected a finite number, got nan"),
-    ("stature = 1.75 ", "stature = 3 ",
-     "[agent]: stature: expected metres between 0.5 and 2.6, got 3"),
-    ("mass = 75.0 ", "mass = 5.0 ",
-     "[agent]: mass: expected kilograms between 10 and 400, got 5"),
-    ('sex = "male"', 'sex = "m"',
-     "[agent]: sex: expected 'male' or 'female', got 'm'"),
-    ('sex = "male"', "percentile = 100",
-     "[agent]: percentile: expected a value between 0 and 100, got 100"),
-    ('name = "agent"', 'name = "Agent"',
-     "[agent]: name 'Agent' is not a name of the rule language: start with a lowercase "
-     "letter, then letters, digits, '_' or single '-' between words"),
-    ("position = [0.0, 0.0] ", "position = [0.0, 0.0, 0.0] ",
-     "[agent]: position must be a list of 2 numbers [m], got [0.0, 0.0, 0.0]"),
-    ("position = [0.0, 0.0] ", 'position = [0.0, "x"] ',
-     "[agent]: position[1] must be a number [m], got 'x'"),
-    ("facing = 0.0 ", "facing = -inf ",
-     "[agent]: facing must be a finite number [deg], got -inf"),
-    ("profiles = []", 'profiles = ["weak-waist", "weak-waist"]',
-     "[agent]: profiles[1] 'weak-waist' is listed twice"),
-    ("profiles = []", 'profiles = "weak-waist"',
-     "[agent]: profiles must be a list of profile names, got 'weak-waist'"),
-    ('kind = "furniture"', 'knid = "furniture"',
-     "object 'table': unknown field 'knid'; did you mean 'kind'?"),
-    ("movable = true ", 'movable = "yes" ',
-     "object 'block': movable must be true or false, got 'yes'"),
-    ("yaw = 0.0 ", "yaw = nan ",
-     "object 'table': yaw must be a finite number [deg], got nan"),
-    ("position = [1.0, 0.0, 0.0] ", "position = [1.0, 0.0] ",
-     "object 'table': position must be a list of 3 numbers [m], got [1.0, 0.0]"),
-    ('name = "table"', 'name = "Big table"',
-     "object 'Big table': name 'Big table' is not a name of the rule language: start with a "
-     "lowercase letter, then letters, digits, '_' or single '-' between words"),
-    ('name = "table"\n', "",
-     "object #1: name is missing; every object needs a name"),
-    ('name = "block"', 'name = "table"',
-     "object #2: name 'table' is already used by object #1"),
-    ('name = "block"', 'name = "agent"',
-     "object #2: name 'agent' is the agent's name"),
-    ('  name = "top"', '  name = "top"\n  colour = "red"',
-     "object 'table', part 'top': unknown field 'colour'; expected one of 'name', 'box', "
-     "'cylinder', 'sphere', 'mesh', 'scale', 'at', 'rpy'"),
-    ("{ radius = 0.03, height = 0.71 }   # axis", "{ radus = 0.03, height = 0.71 }   # axis",
-     "object 'table', part 'leg1': unknown field 'cylinder.radus'; did you mean "
-     "'cylinder.radius'?"),
-    ("{ radius = 0.03, height = 0.71 }   # axis", "{ radius = -0.03, height = 0.71 }   # axis",
-     "object 'table', part 'leg1': cylinder.radius must be positive, got -0.03"),
-    ("{ radius = 0.03, height = 0.71 }   # axis", "{ radius = 0.03 }   # axis",
-     "object 'table', part 'leg1': cylinder.height is missing; write e.g. cylinder = { "
-     "radius = 0.03, height = 0.71 }"),
-    ("{ radius = 0.03, height = 0.71 }   # axis", "[0.03, 0.71]   # axis",
-     "object 'table', part 'leg1': cylinder must be a table such as { radius = 0.03, height "
-     "= 0.71 }, got [0.03, 0.71]"),
-    ("box = [1.2, 0.8, 0.04] ", "box = [1.2, 0.8, 0] ",
-     "object 'table', part 'top': box[2] must be positive, got 0"),
-    ("box = [1.2, 0.8, 0.04] ", "box = [1.2, 0.8] ",
-     "object 'table', part 'top': box must be a list of 3 numbers [m], got [1.2, 0.8]"),
-    ("box = [1.2, 0.8, 0.04] ", "sphere = { radius = 0.0 } ",
-     "object 'table', part 'top': sphere.radius must be positive, got 0.0"),
-    ("at = [0.0, 0.0, 0.73] ", "at = [0.0, inf, 0.73] ",
-     "object 'table', part 'top': at[1] must be a finite number [m], got inf"),
-    ("at = [0.0, 0.0, 0.73] ", "rpy = [0.0, 0.0] ",
-     "object 'table', part 'top': rpy must be a list of 3 numbers [deg], got [0.0, 0.0]"),
-    ("  box = [1.2, 0.8, 0.04] ", "  sphere = { radius = 0.1 }\n  box = [1.2, 0.8, 0.04] ",
-     "object 'table', part 'top': two shapes (box and sphere); a part has one, make another "
-     "part for the other"),
-    ("  box = [1.2, 0.8, 0.04] ", "  #",
-     "object 'table', part 'top': no shape; give one of box, cylinder, sphere or mesh"),
-    ('  name = "top"\n', "",
-     "object 'table', part #1: name is missing; every part needs a name"),
-    ('name = "leg2"', 'name = "leg1"',
-     "object 'table', part #3: name 'leg1' is already used by part #2"),
-    ("  box = [0.06, 0.06, 0.06]", "  box = [0.06, 0.06, 0.06]\n  scale = 2",
-     "object 'block', part 'body': scale applies to a mesh part only"),
-    ("position = [0.0, 0.0] ", "position = [0.3, 0.0] ",
-     "[agent]: position [0.3, 0.0] stands inside object 'table': its part 'top' is 0.100 m "
-     "from the agent's vertical axis, inside the standing figure's 0.25 m footprint"),
-    ("position = [1.0, 0.1, 0.0]", "position = [1.0, 0.1, 0.685]",
-     "object 'block', part 'body': interpenetrates object 'table', part 'top' by 35.0 mm; "
-     "objects may touch (within 1 mm) but not overlap"),
-    ("position = [1.0, 0.1, 0.0]", "position = [1.57, 0.35, 0.0]",
-     "object 'block', part 'body': interpenetrates object 'table', part 'leg1' by 40.0 mm; "
-     "objects may touch (within 1 mm) but not overlap"),
+    (
+        'goal = "pick-up(agent, block)"',
+        "rules2 = []",
+        "[task]: unknown field 'rules2'; did you mean 'rules'?",
+    ),
+    (
+        'goal = "pick-up(agent, block)" ',
+        "",
+        "[task]: goal is missing; write the task's goal in the rule language, e.g. goal = "
+        '"pick-up(agent, block)"',
+    ),
+    (
+        'goal = "pick-up(agent, block)"',
+        'goal = "  "',
+        '[task]: goal is empty; write e.g. goal = "pick-up(agent, block)"',
+    ),
+    ('goal = "pick-up(agent, block)"', "goal = 3", "[task]: goal must be a string, got 3"),
+    (
+        'goal = "pick-up(agent, block)"',
+        'goal = "p(X) :- q(X)"',
+        "[task]: goal 'p(X) :- q(X)' does not parse: at 1:1: a goal is one term, not a rule",
+    ),
+    (
+        'rules = ["paper_table.rules"]',
+        'rules = ["nope.rules"]',
+        "[task]: rules[0] 'nope.rules': no such file (looked for {folder}/nope.rules)",
+    ),
+    (
+        'rules = ["paper_table.rules"]',
+        'rules = "paper_table.rules"',
+        "[task]: rules must be a list of file names, got 'paper_table.rules'",
+    ),
+    (
+        'rules = ["paper_table.rules"]',
+        'solver = "scipy_ik"',
+        "[task]: unknown solver 'scipy_ik'; did you mean 'scipy-ik'? (`posplan solvers` lists "
+        "them: {solvers})",
+    ),
+    (
+        'rules = ["paper_table.rules"]',
+        "seed = -1",
+        "[task]: seed must be a non-negative integer, got -1",
+    ),
+    (
+        'rules = ["paper_table.rules"]',
+        "seed = true",
+        "[task]: seed must be a non-negative integer, got true",
+    ),
+    ("stature = 1.75", "statur = 1.75", "[agent]: unknown field 'statur'; did you mean 'stature'?"),
+    ("mass = 75.0 ", 'mass = "heavy" ', "[agent]: mass must be a number [kg], got 'heavy'"),
+    ("stature = 1.75 ", "stature = nan ", "[agent]: stature: expected a finite number, got nan"),
+    (
+        "stature = 1.75 ",
+        "stature = 3 ",
+        "[agent]: stature: expected metres between 0.5 and 2.6, got 3",
+    ),
+    ("mass = 75.0 ", "mass = 5.0 ", "[agent]: mass: expected kilograms between 10 and 400, got 5"),
+    ('sex = "male"', 'sex = "m"', "[agent]: sex: expected 'male' or 'female', got 'm'"),
+    (
+        'sex = "male"',
+        "percentile = 100",
+        "[agent]: percentile: expected a value between 0 and 100, got 100",
+    ),
+    (
+        'name = "agent"',
+        'name = "Agent"',
+        "[agent]: name 'Agent' is not a name of the rule language: start with a lowercase "
+        "letter, then letters, digits, '_' or single '-' between words",
+    ),
+    (
+        "position = [0.0, 0.0] ",
+        "position = [0.0, 0.0, 0.0] ",
+        "[agent]: position must be a list of 2 numbers [m], got [0.0, 0.0, 0.0]",
+    ),
+    (
+        "position = [0.0, 0.0] ",
+        'position = [0.0, "x"] ',
+        "[agent]: position[1] must be a number [m], got 'x'",
+    ),
+    ("facing = 0.0 ", "facing = -inf ", "[agent]: facing must be a finite number [deg], got -inf"),
+    (
+        "profiles = []",
+        'profiles = ["weak-waist", "weak-waist"]',
+        "[agent]: profiles[1] 'weak-waist' is listed twice",
+    ),
+    (
+        "profiles = []",
+        'profiles = "weak-waist"',
+        "[agent]: profiles must be a list of profile names, got 'weak-waist'",
+    ),
+    (
+        'kind = "furniture"',
+        'knid = "furniture"',
+        "object 'table': unknown field 'knid'; did you mean 'kind'?",
+    ),
+    (
+        "movable = true ",
+        'movable = "yes" ',
+        "object 'block': movable must be true or false, got 'yes'",
+    ),
+    ("yaw = 0.0 ", "yaw = nan ", "object 'table': yaw must be a finite number [deg], got nan"),
+    (
+        "position = [1.0, 0.0, 0.0] ",
+        "position = [1.0, 0.0] ",
+        "object 'table': position must be a list of 3 numbers [m], got [1.0, 0.0]",
+    ),
+    (
+        'name = "table"',
+        'name = "Big table"',
+        "object 'Big table': name 'Big table' is not a name of the rule language: start with a "
+        "lowercase letter, then letters, digits, '_' or single '-' between words",
+    ),
+    ('name = "table"\n', "", "object #1: name is missing; every object needs a name"),
+    ('name = "block"', 'name = "table"', "object #2: name 'table' is already used by object #1"),
+    ('name = "block"', 'name = "agent"', "object #2: name 'agent' is the agent's name"),
+    (
+        '  name = "top"',
+        '  name = "top"\n  colour = "red"',
+        "object 'table', part 'top': unknown field 'colour'; expected one of 'name', 'box', "
+        "'cylinder', 'sphere', 'mesh', 'scale', 'at', 'rpy'",
+    ),
+    (
+        "{ radius = 0.03, height = 0.71 }   # axis",
+        "{ radus = 0.03, height = 0.71 }   # axis",
+        "object 'table', part 'leg1': unknown field 'cylinder.radus'; did you mean "
+        "'cylinder.radius'?",
+    ),
+    (
+        "{ radius = 0.03, height = 0.71 }   # axis",
+        "{ radius = -0.03, height = 0.71 }   # axis",
+        "object 'table', part 'leg1': cylinder.radius must be positive, got -0.03",
+    ),
+    (
+        "{ radius = 0.03, height = 0.71 }   # axis",
+        "{ radius = 0.03 }   # axis",
+        "object 'table', part 'leg1': cylinder.height is missing; write e.g. cylinder = { "
+        "radius = 0.03, height = 0.71 }",
+    ),
+    (
+        "{ radius = 0.03, height = 0.71 }   # axis",
+        "[0.03, 0.71]   # axis",
+        "object 'table', part 'leg1': cylinder must be a table such as { radius = 0.03, height "
+        "= 0.71 }, got [0.03, 0.71]",
+    ),
+    (
+        "box = [1.2, 0.8, 0.04] ",
+        "box = [1.2, 0.8, 0] ",
+        "object 'table', part 'top': box[2] must be positive, got 0",
+    ),
+    (
+        "box = [1.2, 0.8, 0.04] ",
+        "box = [1.2, 0.8] ",
+        "object 'table', part 'top': box must be a list of 3 numbers [m], got [1.2, 0.8]",
+    ),
+    (
+        "box = [1.2, 0.8, 0.04] ",
+        "sphere = { radius = 0.0 } ",
+        "object 'table', part 'top': sphere.radius must be positive, got 0.0",
+    ),
+    (
+        "at = [0.0, 0.0, 0.73] ",
+        "at = [0.0, inf, 0.73] ",
+        "object 'table', part 'top': at[1] must be a finite number [m], got inf",
+    ),
+    (
+        "at = [0.0, 0.0, 0.73] ",
+        "rpy = [0.0, 0.0] ",
+        "object 'table', part 'top': rpy must be a list of 3 numbers [deg], got [0.0, 0.0]",
+    ),
+    (
+        "  box = [1.2, 0.8, 0.04] ",
+        "  sphere = { radius = 0.1 }\n  box = [1.2, 0.8, 0.04] ",
+        "object 'table', part 'top': two shapes (box and sphere); a part has one, make another "
+        "part for the other",
+    ),
+    (
+        "  box = [1.2, 0.8, 0.04] ",
+        "  #",
+        "object 'table', part 'top': no shape; give one of box, cylinder, sphere or mesh",
+    ),
+    ('  name = "top"\n', "", "object 'table', part #1: name is missing; every part needs a name"),
+    (
+        'name = "leg2"',
+        'name = "leg1"',
+        "object 'table', part #3: name 'leg1' is already used by part #2",
+    ),
+    (
+        "  box = [0.06, 0.06, 0.06]",
+        "  box = [0.06, 0.06, 0.06]\n  scale = 2",
+        "object 'block', part 'body': scale applies to a mesh part only",
+    ),
+    (
+        "position = [0.0, 0.0] ",
+        "position = [0.3, 0.0] ",
+        "[agent]: position [0.3, 0.0] stands inside object 'table': its part 'top' is 0.100 m "
+        "from the agent's vertical axis, inside the standing figure's 0.25 m footprint",
+    ),
+    (
+        "position = [1.0, 0.1, 0.0]",
+        "position = [1.0, 0.1, 0.685]",
+        "object 'block', part 'body': interpenetrates object 'table', part 'top' by 35.0 mm; "
+        "objects may touch (within 1 mm) but not overlap",
+    ),
+    (
+        "position = [1.0, 0.1, 0.0]",
+        "position = [1.57, 0.35, 0.0]",
+        "object 'block', part 'body': interpenetrates object 'table', part 'leg1' by 40.0 mm; "
+        "objects may touch (within 1 mm) but not overlap",
+    ),
 ]
-# fmt: on
 
 
 @pytest.mark.parametrize(("old", "new", "message"), EDITS, ids=[e[1][:30] for e in EDITS])
@@ -219,8 +316,10 @@ def test_unknown_top_level_table(tmp_path):
 
 def test_object_written_as_a_single_table(tmp_path):
     path = write_task(tmp_path, '[task]\ngoal = "a"\n[object]\nname = "x"\n')
-    assert str(error_of(path)) == f"{path}: object must be an array of tables: write " \
-        "[[object]], not [object]"  # fmt: skip
+    assert (
+        str(error_of(path)) == f"{path}: object must be an array of tables: write "
+        "[[object]], not [object]"
+    )
 
 
 def test_object_without_parts(tmp_path):
@@ -251,8 +350,10 @@ def test_mesh_trimesh_cannot_read(tmp_path):
     (tmp_path / "crate.glb").write_bytes(b"xxxx")
     path = mesh_task(tmp_path, "crate.glb")
     error = error_of(path)
-    assert str(error) == f"{path}: object 'crate', part 'body': mesh 'crate.glb' cannot be read " \
-        "by trimesh: incorrect header on GLB file"  # fmt: skip
+    assert (
+        str(error) == f"{path}: object 'crate', part 'body': mesh 'crate.glb' cannot be read "
+        "by trimesh: incorrect header on GLB file"
+    )
     assert error.__cause__ is not None  # the translated trimesh exception rides along
 
 
@@ -269,20 +370,26 @@ def test_mesh_format_trimesh_does_not_know(tmp_path):
 def test_mesh_without_triangles(tmp_path):
     (tmp_path / "crate.obj").write_text("# nothing but a comment\nv 0 0 0\n")
     path = mesh_task(tmp_path, "crate.obj")
-    assert str(error_of(path)) == f"{path}: object 'crate', part 'body': mesh 'crate.obj' holds " \
-        "no triangles"  # fmt: skip
+    assert (
+        str(error_of(path)) == f"{path}: object 'crate', part 'body': mesh 'crate.obj' holds "
+        "no triangles"
+    )
 
 
 def test_mesh_that_is_a_folder(tmp_path):
     (tmp_path / "crate.obj").mkdir()
     path = mesh_task(tmp_path, "crate.obj")
-    assert str(error_of(path)) == f"{path}: object 'crate', part 'body': mesh file 'crate.obj' " \
-        f"is a folder (looked for {tmp_path / 'crate.obj'})"  # fmt: skip
+    assert (
+        str(error_of(path)) == f"{path}: object 'crate', part 'body': mesh file 'crate.obj' "
+        f"is a folder (looked for {tmp_path / 'crate.obj'})"
+    )
 
 
 def test_mesh_scale_must_be_positive(tmp_path):
     trimesh.creation.box().export(tmp_path / "crate.stl")
     text = mesh_task(tmp_path, "crate.stl").read_text() + "  scale = [1, -1, 1]\n"
     path = write_task(tmp_path, text)
-    assert str(error_of(path)) == f"{path}: object 'crate', part 'body': scale[1] must be " \
-        "positive, got -1"  # fmt: skip
+    assert (
+        str(error_of(path)) == f"{path}: object 'crate', part 'body': scale[1] must be "
+        "positive, got -1"
+    )

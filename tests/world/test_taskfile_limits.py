@@ -15,42 +15,77 @@ from posplan.world.taskfile import load_task
 
 HUGE = "1" + "0" * 400  # a 401-digit integer: float() of it overflows
 
-# fmt: off
 EDITS = [
-    ("stature = 1.75 ", f"stature = {HUGE} ",
-     "[agent]: stature must be a finite number [m], got an integer of about 401 digits"),
-    ("mass = 75.0 ", f"mass = -{HUGE} ",
-     "[agent]: mass must be a finite number [kg], got an integer of about 401 digits"),
-    ("position = [0.0, 0.0] ", f"position = [{HUGE}, 0.0] ",
-     "[agent]: position[0] must be a finite number [m], got an integer of about 401 digits"),
-    ("position = [0.0, 0.0] ", "position = [1e200, 0.0] ",
-     "[agent]: position[0] must be within ±1000 m, got 1e+200"),
-    ("facing = 0.0 ", "facing = 1e308 ",
-     "[agent]: facing must be within ±360 deg, got 1e+308"),
-    ("position = [1.0, 0.0, 0.0] ", "position = [1.0, 1e308, 0.0] ",
-     "object 'table': position[1] must be within ±1000 m, got 1e+308"),
-    ("yaw = 0.0 ", "yaw = -1e200 ",
-     "object 'table': yaw must be within ±360 deg, got -1e+200"),
-    ("box = [1.2, 0.8, 0.04] ", "box = [1e200, 0.8, 0.04] ",
-     "object 'table', part 'top': box[0] must be between 0.001 and 100 m, got 1e+200"),
-    ("box = [1.2, 0.8, 0.04] ", "box = [1.2, 0.8, 0.0001] ",
-     "object 'table', part 'top': box[2] must be between 0.001 and 100 m, got 0.0001"),
-    ("{ radius = 0.03, height = 0.71 }   # axis", "{ radius = 0.03, height = 1e308 }   # axis",
-     "object 'table', part 'leg1': cylinder.height must be between 0.001 and 100 m, got 1e+308"),
-    ("at = [0.0, 0.0, 0.73] ", "at = [0.0, 0.0, 1e200] ",
-     "object 'table', part 'top': at[2] must be within ±1000 m, got 1e+200"),
-    ("at = [0.0, 0.0, 0.73] ", "at = [0.0, 0.0, 999.99] ",
-     "object 'table', part 'top': reaches 1000.01 m from the origin; the scene must lie within "
-     "±1000 m on every axis"),
-    ("at = [0.0, 0.0, 0.73] ", "rpy = [0.0, 0.0, 1e200] ",
-     "object 'table', part 'top': rpy[2] must be within ±360 deg, got 1e+200"),
-    ('rules = ["paper_table.rules"]', "seed = 4294967296",
-     "[task]: seed must be at most 4294967295, got 4294967296"),
-    ('rules = ["paper_table.rules"]', 'rules = ["/etc/hostname"]',
-     "[task]: rules[0] '/etc/hostname' is outside the task's folder and the search path; "
-     "pass its folder with --path /etc to allow it"),
+    (
+        "stature = 1.75 ",
+        f"stature = {HUGE} ",
+        "[agent]: stature must be a finite number [m], got an integer of about 401 digits",
+    ),
+    (
+        "mass = 75.0 ",
+        f"mass = -{HUGE} ",
+        "[agent]: mass must be a finite number [kg], got an integer of about 401 digits",
+    ),
+    (
+        "position = [0.0, 0.0] ",
+        f"position = [{HUGE}, 0.0] ",
+        "[agent]: position[0] must be a finite number [m], got an integer of about 401 digits",
+    ),
+    (
+        "position = [0.0, 0.0] ",
+        "position = [1e200, 0.0] ",
+        "[agent]: position[0] must be within ±1000 m, got 1e+200",
+    ),
+    ("facing = 0.0 ", "facing = 1e308 ", "[agent]: facing must be within ±360 deg, got 1e+308"),
+    (
+        "position = [1.0, 0.0, 0.0] ",
+        "position = [1.0, 1e308, 0.0] ",
+        "object 'table': position[1] must be within ±1000 m, got 1e+308",
+    ),
+    ("yaw = 0.0 ", "yaw = -1e200 ", "object 'table': yaw must be within ±360 deg, got -1e+200"),
+    (
+        "box = [1.2, 0.8, 0.04] ",
+        "box = [1e200, 0.8, 0.04] ",
+        "object 'table', part 'top': box[0] must be between 0.001 and 100 m, got 1e+200",
+    ),
+    (
+        "box = [1.2, 0.8, 0.04] ",
+        "box = [1.2, 0.8, 0.0001] ",
+        "object 'table', part 'top': box[2] must be between 0.001 and 100 m, got 0.0001",
+    ),
+    (
+        "{ radius = 0.03, height = 0.71 }   # axis",
+        "{ radius = 0.03, height = 1e308 }   # axis",
+        "object 'table', part 'leg1': cylinder.height must be between 0.001 and 100 m, got 1e+308",
+    ),
+    (
+        "at = [0.0, 0.0, 0.73] ",
+        "at = [0.0, 0.0, 1e200] ",
+        "object 'table', part 'top': at[2] must be within ±1000 m, got 1e+200",
+    ),
+    (
+        "at = [0.0, 0.0, 0.73] ",
+        "at = [0.0, 0.0, 999.99] ",
+        "object 'table', part 'top': reaches 1000.01 m from the origin; the scene must lie within "
+        "±1000 m on every axis",
+    ),
+    (
+        "at = [0.0, 0.0, 0.73] ",
+        "rpy = [0.0, 0.0, 1e200] ",
+        "object 'table', part 'top': rpy[2] must be within ±360 deg, got 1e+200",
+    ),
+    (
+        'rules = ["paper_table.rules"]',
+        "seed = 4294967296",
+        "[task]: seed must be at most 4294967295, got 4294967296",
+    ),
+    (
+        'rules = ["paper_table.rules"]',
+        'rules = ["/etc/hostname"]',
+        "[task]: rules[0] '/etc/hostname' is outside the task's folder and the search path; "
+        "pass its folder with --path /etc to allow it",
+    ),
 ]
-# fmt: on
 
 
 @pytest.mark.parametrize(("old", "new", "message"), EDITS, ids=[e[1][:30] for e in EDITS])

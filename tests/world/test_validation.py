@@ -63,8 +63,13 @@ def block_at(z: float, kind: str = "box") -> SceneObject:
 @pytest.mark.parametrize("kind", ["box", "mesh"])
 def test_touching_is_allowed_overlap_is_not(as_mesh, kind):
     table = paper_table_scene(as_mesh).objects[0]
-    for sunk, expected in ((0.0, None), (0.0009, None), (-0.01, None), (0.0011, 0.0011),
-                           (0.005, 0.005)):  # fmt: skip
+    for sunk, expected in (
+        (0.0, None),
+        (0.0009, None),
+        (-0.01, None),
+        (0.0011, 0.0011),
+        (0.005, 0.005),
+    ):
         found = first_overlap(Scene((table, block_at(0.75 - sunk, kind))))
         if expected is None:
             assert found is None, sunk
@@ -96,8 +101,16 @@ def test_a_rod_through_a_board_crosses_without_a_vertex_inside():
 
 def u_shape() -> trimesh.Trimesh:
     """A U, 0.3 m tall: two arms (x 0–0.1 and 0.3–0.4) joined at y 0–0.1; not convex."""
-    outline = [(0, 0), (0.4, 0), (0.4, 0.5), (0.3, 0.5), (0.3, 0.1), (0.1, 0.1), (0.1, 0.5),
-               (0, 0.5)]  # fmt: skip
+    outline = [
+        (0, 0),
+        (0.4, 0),
+        (0.4, 0.5),
+        (0.3, 0.5),
+        (0.3, 0.1),
+        (0.1, 0.1),
+        (0.1, 0.5),
+        (0, 0.5),
+    ]
     faces = [(0, 1, 4), (1, 2, 4), (2, 3, 4), (0, 4, 5), (0, 5, 6), (0, 6, 7)]
     mesh = trimesh.creation.extrude_triangulation(np.array(outline, float), np.array(faces), 0.3)
     assert mesh.is_watertight and not mesh.is_convex
