@@ -26,7 +26,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from posplan.compiler.terms import CONS, NIL, PART, Str, Struct, Term, Var, list_items
-from posplan.dsl.spelling import atom_text, quoted
+from posplan.dsl.spelling import atom_text, needs_quotes, quoted
 
 #: Characters that make up a symbol atom (``+``, ``=..``, ``\==``), written bare by writeq.
 SYMBOL_CHARS = frozenset("#$&*+-./:<=>?@^~\\")
@@ -51,7 +51,9 @@ def _plain_word(name: str) -> bool:
 
 
 def _word_tail(name: str) -> bool:
-    return all(c.isalnum() or c == "_" for c in name)
+    # Letters, decimal digits and underscores continue a word in SWI-Prolog; other numeric
+    # characters (``½``, ``²``) end it, so an atom holding one is quoted.
+    return all(c.isalpha() or c.isdecimal() or c == "_" for c in name)
 
 
 def prolog_needs_quotes(name: str, portable: bool = False) -> bool:
@@ -68,7 +70,9 @@ def prolog_needs_quotes(name: str, portable: bool = False) -> bool:
         return False
     if name[0].isalpha() and name[0].islower() and _word_tail(name):
         return False
-    return name == "." or not all(c in SYMBOL_CHARS for c in name)
+    # `/*` would open a comment; elsewhere in a symbol atom it is read as part of it.
+    symbols = name != "." and not name.startswith("/*") and all(c in SYMBOL_CHARS for c in name)
+    return not symbols
 
 
 def prolog_quoted(text: str, mark: str) -> str:
@@ -336,4 +340,7 @@ def _path_ends(t: Struct, notation: _Notation) -> bool:
     """
     if notation.report:
         return True
-    return all(isinstance(a, Var) or (isinstance(a, str) and atom_text(a) == a) for a in t.args)
+    return all(
+        isinstance(a, Var) or (isinstance(a, str) and a != NIL and not needs_quotes(a))
+        for a in t.args
+    )
