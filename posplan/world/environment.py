@@ -1,9 +1,10 @@
 """What the spatial relations look at (paper Table 5, §3.2; DESIGN.md §9): the scene, the
 agent's figure and its current posture.
 
-An :class:`Environment` is given to the planner's world (``World(environment=...)``); the
-relations of :mod:`posplan.world.relations` reach it as ``world.environment``, with the
-figure where the plan has put it (:func:`posplan.world.planned.environment_of`). The posture
+An :class:`Environment` is given to the planner's world
+(``SimulatedWorld(environment=...)``); the relations of :mod:`posplan.world.relations` reach
+it as ``world.environment``, with the figure where the plan has put it
+(:func:`posplan.world.planned.environment_of`). The posture
 ``q`` is the figure's posture parameters, its root at the agent's ground position and facing
 (``Hips.x``, ``Hips.y`` [m], ``Hips.yaw`` [rad]). The scene's collision geometry is built on
 first use and shared by every environment :meth:`Environment.moved` derives, since the scene
