@@ -5,11 +5,17 @@ add an import or a declaration, and any predicate name the language reads can be
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 import posplan.compiler.imports as imports
 from posplan.cli.main import main
 from posplan.compiler.compile import compile_text
+from posplan.compiler.json_io import program_from_json, program_to_json
+from posplan.compiler.terms import Struct, Var
+from posplan.dsl import spelling
+from posplan.engine import query
 from posplan.engine.engine import Engine
 from posplan.engine.query import compile_goal
 from posplan.errors import SourceError
@@ -118,3 +124,41 @@ def test_goal_positions_are_the_goal_own(write, capsys):
     assert code == 2
     assert err.startswith("<goal>:2:3: error: unknown predicate `q/1`")
     assert "    2 |   q(X)" in err
+
+
+def renamed(program_json: dict, old: str, new: str) -> dict:
+    """A program's JSON with the predicate ``old`` called ``new`` everywhere (keys, heads,
+    calls): a program no rule file wrote, as another tool may hand one over.
+    """
+    text = json.dumps(program_json).replace(f'"{old}', '"' + json.dumps(new)[1:-1])
+    return json.loads(text)
+
+
+# NUL, a carriage return (which reading a file turns into a line break), a line separator,
+# quotes, a backslash and a keyword: if the goal were compiled by writing the program's
+# predicates back into rule text, one slip of that writer and this program could not be
+# queried at all.
+ODD_NAME = "\x00 not\r\n'\"\\\u2028"
+
+
+def test_a_program_from_json_with_a_name_no_rule_file_holds_as_is_is_queried(monkeypatch):
+    parsed: list[str] = []
+    real = query.parse_source
+    monkeypatch.setattr(query, "parse_source", lambda s: parsed.append(s.text) or real(s))
+    compiled = compile_text("no prelude.\nask(X) :- callee(X), \\+ callee(2).\ncallee(1).\n")
+    program = program_from_json(renamed(program_to_json(compiled), "callee", ODD_NAME))
+    assert f"{ODD_NAME}/1" in program.index
+    engine = Engine(program)
+    assert list(engine.solve_text("ask(X)")) == [{"X": "1"}]
+    clause = compile_goal(program, "ask(X)").clause
+    assert [lit.term for lit in clause.body] == [Struct("ask", (Var(0),))]
+    # the only text read is the goal's own: no predicate of the program was written out
+    assert parsed and all("ask(X)" in text and "not" not in text for text in parsed)
+
+
+def test_a_program_from_json_is_queried_by_a_name_only_quotes_can_spell():
+    name = "é\n'\"\\ not"
+    compiled = compile_text("no prelude.\ncallee(1).\ncallee(2).\n")
+    program = program_from_json(renamed(program_to_json(compiled), "callee", name))
+    goal = f"{spelling.atom_text(name, functor=True)}(X), X > 1"
+    assert list(Engine(program).solve_text(goal)) == [{"X": "2"}]
