@@ -51,11 +51,11 @@ def test_prolog_knowledge_base_is_entirely_pure():
 
 def test_the_tool_shed_plans_as_its_readme_says():
     from posplan.planner.plan import Planner
-    from posplan.planner.world import World
+    from posplan.planner.simulated_world import SimulatedWorld
 
     folder = EXAMPLES / "tool_shed"
     program = compile_rules([folder / "shed.rules"], use_cache=False)
-    world = World.from_text((folder / "shed.world").read_text(encoding="utf-8"))
+    world = SimulatedWorld.from_text((folder / "shed.world").read_text(encoding="utf-8"))
     chart = Planner(program, world).plan_task("fetch-and-close(ag, T)").chart
     assert [(str(e.primitive), e.start, e.end) for e in chart] == [
         ("fetch", 0.0, 2.0),

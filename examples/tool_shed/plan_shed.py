@@ -15,14 +15,16 @@ from posplan.compiler import compile_rules
 from posplan.compiler.writer import pretty
 from posplan.errors import PosplanError
 from posplan.planner.plan import Planner
-from posplan.planner.world import World
+from posplan.planner.simulated_world import SimulatedWorld
 
 HERE = Path(__file__).resolve().parent
 
 
 def main(task: str) -> int:
     program = compile_rules([HERE / "shed.rules"])
-    world = World.from_text((HERE / "shed.world").read_text(encoding="utf-8"), "shed.world")
+    world = SimulatedWorld.from_text(
+        (HERE / "shed.world").read_text(encoding="utf-8"), "shed.world"
+    )
     try:
         result = Planner(program, world).plan_task(task)
     except PosplanError as exc:

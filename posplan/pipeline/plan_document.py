@@ -185,8 +185,9 @@ def _posture(raw: Mapping[str, Any], i: int) -> dict[str, Any]:
     try:
         time, params, points = raw["time"], raw["posture"], raw["points"]
     except (KeyError, TypeError) as e:
-        raise PlanDocumentError(f"plan.json: {where}: a key posture needs `time`, "
-                                f"`posture` and `points`, missing {e}") from None  # fmt: skip
+        raise PlanDocumentError(
+            f"plan.json: {where}: a key posture needs `time`, `posture` and `points`, missing {e}"
+        ) from None
     out = {
         "time": _finite(time, f"{where}.time"),
         "posture": {str(k): _finite(v, f"{where}.posture.{k}") for k, v in params.items()},

@@ -26,14 +26,16 @@ from posplan.body import Pose
 from posplan.compiler.compile import compile_rules
 from posplan.compiler.imports import stdlib_dir
 from posplan.compiler.program import Program
+from posplan.compiler.terms import Term
 from posplan.compiler.writer import pretty
 from posplan.errors import UsageError
 from posplan.pipeline.task_goal import check_above_floor, check_goal
 from posplan.planner.budget import BudgetSpent
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
 from posplan.planner.records import Explanation, Failure, PlanResult
-from posplan.planner.world import World
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.solvers.backend import Positioner
+from posplan.solvers.discrete.modes import mode_penalties
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement
 from posplan.solvers.discrete.search import target_object
 from posplan.solvers.discrete.viewing import view_posture
@@ -44,9 +46,15 @@ from posplan.world.taskfile import Task
 from posplan.world.validation import TaskError
 
 #: The control points a key posture reports (DESIGN.md §10), by the figure's point names.
-KEY_POINTS = {"pelvis": "pelvis", "head": "head", "eyes": "eyes", "left_hand": "left_hand",
-              "right_hand": "right_hand", "left_foot": "left_foot",
-              "right_foot": "right_foot"}  # fmt: skip
+KEY_POINTS = {
+    "pelvis": "pelvis",
+    "head": "head",
+    "eyes": "eyes",
+    "left_hand": "left_hand",
+    "right_hand": "right_hand",
+    "left_foot": "left_foot",
+    "right_foot": "right_foot",
+}
 #: The positioner used when neither the task file nor the caller names one.
 DEFAULT_SOLVER = "scipy-ik"
 #: The environment variables that set the planning budgets (:class:`PlanBudgets`).
@@ -104,8 +112,11 @@ class TaskPlan:
         return self.result is not None
 
     def stats(self) -> dict[str, Any]:
-        return {"backtracks": self.backtracks, "solves": self.solves,
-                "seconds": round(self.seconds, 6)}  # fmt: skip
+        return {
+            "backtracks": self.backtracks,
+            "solves": self.solves,
+            "seconds": round(self.seconds, 6),
+        }
 
 
 def task_program(task: Task) -> Program:
@@ -135,19 +146,27 @@ def plan_task(
     for name in task.agent.profiles:
         if name not in program.profiles:
             known = ", ".join(sorted(program.profiles)) or "none"
-            raise TaskError(task.path, f"profiles: unknown profile `{name}`", entry="[agent]",
-                            field="profiles", hint=f"the rules define: {known}")  # fmt: skip
+            raise TaskError(
+                task.path,
+                f"profiles: unknown profile `{name}`",
+                entry="[agent]",
+                field="profiles",
+                hint=f"the rules define: {known}",
+            )
     check_goal(task, program)
     check_above_floor(task)
     register_placing_relations()  # the relations the plan's world answers, after any reset
     env = Environment.from_task(task)
-    profile = "weak-waist" if "weak-waist" in task.agent.profiles else None
-    search = PlacementSearch(solver or task.solver or DEFAULT_SOLVER,
-                             seed=seed if seed is not None else task.seed,
-                             profile=profile, progress=progress)  # fmt: skip
+    search = PlacementSearch(
+        solver or task.solver or DEFAULT_SOLVER,
+        seed=seed if seed is not None else task.seed,
+        penalties=mode_penalties(program, task.agent.profiles),
+        progress=progress,
+    )
     budgets = budgets or budgets_from_environment()
-    planner = Planner(program, World(environment=env), [search], budgets,
-                      profiles=task.agent.profiles)  # fmt: skip
+    planner = Planner(
+        program, SimulatedWorld(environment=env), [search], budgets, profiles=task.agent.profiles
+    )
     started = time.perf_counter()
     result: PlanResult | None = None
     explanation: Explanation | None = None
@@ -158,8 +177,16 @@ def plan_task(
     except BudgetSpent as spent:
         explanation = _out_of_budget(spent, planner.steps)
     seconds = time.perf_counter() - started
-    out = TaskPlan(task, program, result, explanation, seconds=seconds, steps=planner.steps,
-                   backtracks=planner.backtracks, solves=search.solves)  # fmt: skip
+    out = TaskPlan(
+        task,
+        program,
+        result,
+        explanation,
+        seconds=seconds,
+        steps=planner.steps,
+        backtracks=planner.backtracks,
+        solves=search.solves,
+    )
     if result is not None:
         out.keyframes = key_postures(env, result, search.positioner)
     return out
@@ -194,8 +221,9 @@ def _out_of_budget(spent: BudgetSpent, steps: int) -> Explanation:
     return Explanation(Failure(0, spent.goal, reason, cause=cause), steps)
 
 
-def key_postures(env: Environment, result: PlanResult,
-                 positioner: Positioner | None = None) -> list[KeyPosture]:  # fmt: skip
+def key_postures(
+    env: Environment, result: PlanResult, positioner: Positioner | None = None
+) -> list[KeyPosture]:
     """The start, each viewing posture (the eyes moved and turned at what they look at,
     when ``positioner`` finds one) at the end of the turn, and each placement at the end of
     the motion of the hand it placed.
@@ -223,8 +251,15 @@ def _viewing(env: Environment, result: PlanResult, positioner: Positioner) -> li
         a = entry.action
         if entry.primitive != "move" or not pretty(a.args[2]).endswith(".eyes"):
             continue
-        turn = next((e for e in chart[k + 1:] if e.primitive == "orient"
-                     and pretty(e.action.args[2]).startswith("view-vector-of(")), None)  # fmt: skip
+        turn = next(
+            (
+                e
+                for e in chart[k + 1 :]
+                if e.primitive == "orient"
+                and pretty(e.action.args[2]).startswith("view-vector-of(")
+            ),
+            None,
+        )
         eyes, target = _point(a.args[3]), _point(turn.action.args[3].args[1]) if turn else None
         if eyes is None or target is None:
             continue
@@ -235,7 +270,7 @@ def _viewing(env: Environment, result: PlanResult, positioner: Positioner) -> li
     return out
 
 
-def _point(term: Any) -> np.ndarray | None:
+def _point(term: Term) -> np.ndarray | None:
     """A position term [x, y, z] as an array, or None."""
     values = number_list(term)
     return np.array(values) if values is not None and len(values) == 3 else None
@@ -253,6 +288,6 @@ def _hand_motion_end(result: PlanResult, placed: PlannedPlacement) -> float | No
     return None
 
 
-def _near(term: Any, point: tuple[float, float, float]) -> bool:
+def _near(term: Term, point: tuple[float, float, float]) -> bool:
     p = _point(term)
     return p is not None and bool(np.allclose(p, point, atol=1e-6))

@@ -20,12 +20,13 @@ from posplan.compiler.writer import pretty
 from posplan.engine.arith import EvalError, evaluate
 from posplan.engine.runtime import Ref, build, deref, resolve
 from posplan.planner.asking import ask, holds
+from posplan.planner.simulated_world import fact_key
 from posplan.planner.solver import variables_of
+from posplan.planner.state import Action, Goal
 from posplan.planner.temporal import Difference
-from posplan.planner.world import fact_key
 
 if TYPE_CHECKING:
-    from posplan.planner.search import Goal, SearchState
+    from posplan.planner.search import SearchState
 
 #: How many rounds of forward chaining the deduction rules may take (they are Horn rules
 #: over a finite world, so a fixpoint comes much sooner; this guards against mistakes).
@@ -62,7 +63,6 @@ def step_action(state: SearchState, goal: Goal, rest) -> Iterator[None]:
         state.fail(goal, f"{prim.name} takes {duration:g} s, but {state.stn.conflict(fixed)}")
         state.restore(mark)
         return
-    from posplan.planner.state import Action
 
     node = state.open(goal, "action")
     action = Action(act, prim.name, start, end, goal.origin, node)
@@ -131,8 +131,6 @@ def _achieve_again(prot, action):
     """A retracted condition is achieved again between the action's end and the end of
     its protected interval.
     """
-    from posplan.planner.state import Goal
-
     goal = prot.goal
     agent = prot.agent if prot.agent is not None else Ref()
     interval = ("[|]", action.end, ("[|]", prot.end, "[]"))
@@ -168,7 +166,6 @@ def apply_effects(state: SearchState, action, prim) -> None:
 
 
 def _goal_of(action):
-    from posplan.planner.state import Goal
 
     return Goal("action", action.term, False, action.origin, action.node, action.node.depth)
 

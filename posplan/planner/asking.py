@@ -15,10 +15,11 @@ from posplan.compiler.terms import Var
 from posplan.engine.arith import compare_numbers, evaluate
 from posplan.engine.engine import EngineError
 from posplan.engine.runtime import Ref, build, compare, deref, resolve
-from posplan.planner.world import fact_key
+from posplan.planner.simulated_world import fact_key
+from posplan.planner.state import Goal
 
 if TYPE_CHECKING:
-    from posplan.planner.search import Goal, SearchState
+    from posplan.planner.search import SearchState
 
 COMPARISONS = frozenset({"<", "=<", ">", ">=", "=:=", "=\\="})
 ORDER = {"==": 0, "\\==": 0, "@<": -1, "@>": 1, "@=<": -1, "@>=": 1}

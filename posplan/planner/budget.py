@@ -8,12 +8,7 @@ into an explanation that says how to raise the budget.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from posplan.planner.state import PlanningError
-
-if TYPE_CHECKING:
-    from posplan.planner.search import Goal, SearchState
 
 #: What each budget counts, for messages.
 UNITS = {"steps": "steps", "depth": "levels of the goal tree", "seconds": "s"}
@@ -30,10 +25,3 @@ class BudgetSpent(PlanningError):
     def __init__(self, message: str, kind: str, limit: float, budget: str, goal: str) -> None:
         super().__init__(message)
         self.kind, self.limit, self.budget, self.goal = kind, limit, budget, goal
-
-
-def spent(state: SearchState, kind: str, limit: float, goal: Goal) -> BudgetSpent:
-    """The error for ``kind`` run out at ``goal``, naming the goal and the rule stack."""
-    budget = f"the planning {kind} budget ({limit:g} {UNITS[kind]})"
-    error = state.error(goal, f"{budget} ran out")
-    return BudgetSpent(str(error), kind, limit, budget, state.goal_text(goal))

@@ -19,11 +19,12 @@ from typing import TYPE_CHECKING, Any
 
 from posplan.compiler.writer import pretty
 from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.planner.simulated_world import fact_key
 from posplan.planner.solver import Constraint, ConstraintGroup, Unsatisfiable
-from posplan.planner.world import fact_key
+from posplan.planner.state import Goal
 
 if TYPE_CHECKING:
-    from posplan.planner.search import Goal, SearchState
+    from posplan.planner.search import SearchState
 
 
 #: The kinds of goal that can bind or constrain a variable: while one of them mentions a
@@ -127,8 +128,9 @@ def solve_group(state: SearchState, group: list, queue) -> Iterator[None]:
     for deferred, _ in group:
         agent = resolve(deferred.agent, names) if deferred.agent is not None else None
         interval = resolve(deferred.interval, names) if deferred.interval is not None else None
-        constraints.append(Constraint(resolve(deferred.term, names), agent, interval,
-                                      deferred.goal.origin))  # fmt: skip
+        constraints.append(
+            Constraint(resolve(deferred.term, names), agent, interval, deferred.goal.origin)
+        )
     refs: dict[int, Ref] = {}
     for deferred, _ in group:
         refs_in(deferred.term, refs)
@@ -167,8 +169,10 @@ def solve_group(state: SearchState, group: list, queue) -> Iterator[None]:
     else:
         # What failed after the candidates was recorded where it failed; this group only
         # passes the reason on (so that it does not hide the failure that explains it).
-        state.last_reason = (f"every candidate of {solver.name} for {cgroup} failed later "
-                             f"({candidates} tried; last: {state.last_reason})")  # fmt: skip
+        state.last_reason = (
+            f"every candidate of {solver.name} for {cgroup} failed later "
+            f"({candidates} tried; last: {state.last_reason})"
+        )
 
 
 def _labels(state: SearchState, slots: dict[int, Ref]) -> tuple[str, ...]:

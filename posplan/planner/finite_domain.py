@@ -25,7 +25,7 @@ from posplan.planner.solver import ConstraintGroup, Solution, Unsatisfiable, var
 from posplan.plugins import PluginSpec, register_plugin
 
 if TYPE_CHECKING:
-    from posplan.planner.world import World
+    from posplan.planner.simulated_world import SimulatedWorld
 
 #: name -> (parameter count) of the constraints this solver understands.
 CONSTRAINTS = {"fd-in": 3, "fd-member": 2, "fd-sum": 3, "fd-less": 2, "fd-differ": 2, "fd-eq": 2}
@@ -62,7 +62,7 @@ class FiniteDomainSolver:
             for c in group.constraints
         )
 
-    def solve(self, group: ConstraintGroup, world: World) -> Iterator[Solution]:
+    def solve(self, group: ConstraintGroup, world: SimulatedWorld) -> Iterator[Solution]:
         self.calls.append(group)
         terms = [c.term for c in group.constraints]
         domains = self._domains(terms, group)
@@ -97,8 +97,9 @@ class FiniteDomainSolver:
             raise Unsatisfiable(f"{names} has no domain: add fd-in or fd-member for it")
         return domains
 
-    def _search(self, domains: dict[int, list[Term]], checks: list[Term],
-                bound: dict[int, Term]) -> Iterator[Solution]:  # fmt: skip
+    def _search(
+        self, domains: dict[int, list[Term]], checks: list[Term], bound: dict[int, Term]
+    ) -> Iterator[Solution]:
         free = [v for v in domains if v not in bound and v >= 0]
         if domains.get(-1) == []:
             return
@@ -116,16 +117,20 @@ class FiniteDomainSolver:
                 yield from self._search(domains, checks, bound)
             del bound[var]
 
-    def _forward(self, domains: dict[int, list[Term]], checks: list[Term],
-                 bound: dict[int, Term]) -> bool:  # fmt: skip
+    def _forward(
+        self, domains: dict[int, list[Term]], checks: list[Term], bound: dict[int, Term]
+    ) -> bool:
         """Every unbound variable keeps a value consistent with each check that it is
         the last unbound variable of.
         """
         for var, values in domains.items():
             if var in bound or var < 0:
                 continue
-            own = [c for c in checks if var in variables_of(c)
-                   and variables_of(c) - set(bound) == {var}]  # fmt: skip
+            own = [
+                c
+                for c in checks
+                if var in variables_of(c) and variables_of(c) - set(bound) == {var}
+            ]
             if own and not any(
                 all(_holds(c, {**bound, var: v}) is not False for c in own) for v in values
             ):

@@ -29,11 +29,12 @@ from posplan.planner import actions, constraints, reduce
 from posplan.planner.asking import builtin, holds
 from posplan.planner.records import PlanResult
 from posplan.planner.search import SearchState
+from posplan.planner.simulated_world import SimulatedWorld, fact_key
+from posplan.planner.snapshot import snapshot
 from posplan.planner.solver import ConstraintSolver
 from posplan.planner.state import Goal, PlanBudgets, PlanFailed, PlanningError
 from posplan.planner.temporal import Difference
 from posplan.planner.timing import OrderingError, ordering
-from posplan.planner.world import World, fact_key
 
 __all__ = ["Goal", "PlanBudgets", "PlanFailed", "Planner", "PlanningError"]
 
@@ -47,7 +48,7 @@ class Planner(SearchState):
     def __init__(
         self,
         program: Program,
-        world: World | None = None,
+        world: SimulatedWorld | None = None,
         solvers: Sequence[ConstraintSolver] = (),
         budgets: PlanBudgets | None = None,
         profiles: Sequence[str] = (),
@@ -57,7 +58,7 @@ class Planner(SearchState):
         budgets = budgets or PlanBudgets()
         engine = Engine(program, budgets.engine_budgets())
         self.running = False
-        super().__init__(program, engine, world or World(), list(solvers), budgets)
+        super().__init__(program, engine, world or SimulatedWorld(), list(solvers), budgets)
 
     # --- entry points --------------------------------------------------------------------
 
@@ -120,7 +121,7 @@ class Planner(SearchState):
         frames = depth_allowed(3 * self.budgets.steps + 100)
         try:
             for _ in self.plan(queue):
-                yield self.snapshot()
+                yield snapshot(self)
         except RecursionError:
             message = (
                 f"the plan nests deeper than this thread allows ({frames} frames, "

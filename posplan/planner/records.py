@@ -91,8 +91,12 @@ class ChartEntry:
     origin: Origin | None
 
     def to_json(self) -> dict[str, object]:
-        return {"action": pretty(self.action), "primitive": self.primitive,
-                "start": self.start, "end": self.end}  # fmt: skip
+        return {
+            "action": pretty(self.action),
+            "primitive": self.primitive,
+            "start": self.start,
+            "end": self.end,
+        }
 
 
 @dataclass(frozen=True)
@@ -134,7 +138,7 @@ class PlanResult:
                     "restored_by": list(p.restored_by),
                 }
                 for p in self.protections
-            ],  # fmt: skip
+            ],
             "constraints": [{"solver": s, "group": g, "values": v} for s, g, v, _ in self.solved],
             "retracted": list(self.retracted),
             "world": [pretty(f) for f in self.facts],
@@ -173,10 +177,14 @@ class Failure:
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, object]:
-        return {"goal": self.goal, "reason": self.reason,
-                "origin": str(self.origin) if self.origin else None,
-                "alternatives": [{"alternative": a, "reason": r} for a, r in self.alternatives],
-                "constraint_group": self.group, "context": list(self.context)}  # fmt: skip
+        return {
+            "goal": self.goal,
+            "reason": self.reason,
+            "origin": str(self.origin) if self.origin else None,
+            "alternatives": [{"alternative": a, "reason": r} for a, r in self.alternatives],
+            "constraint_group": self.group,
+            "context": list(self.context),
+        }
 
 
 @dataclass(frozen=True)

@@ -17,10 +17,11 @@ from typing import TYPE_CHECKING, Any
 from posplan.engine.runtime import Ref, build, deref
 from posplan.planner import constraints
 from posplan.planner.asking import ask, holds
-from posplan.planner.world import fact_key
+from posplan.planner.simulated_world import fact_key
+from posplan.planner.state import Goal, runtime_first_key
 
 if TYPE_CHECKING:
-    from posplan.planner.search import Goal, SearchState
+    from posplan.planner.search import SearchState
 
 
 def step_goal(state: SearchState, goal: Goal, rest) -> Iterator[None]:
@@ -58,8 +59,9 @@ def step_condition(state: SearchState, goal: Goal, rest) -> Iterator[None]:
     yield from _reduce(state, goal, rest, agent, inner, (at, at), None, (Ref(), at))
 
 
-def _reduce(state: SearchState, goal: Goal, rest, agent, inner, times, achieve_term,
-            rule_times=None) -> Iterator[None]:  # fmt: skip
+def _reduce(
+    state: SearchState, goal: Goal, rest, agent, inner, times, achieve_term, rule_times=None
+) -> Iterator[None]:
     alternatives: list[tuple[str, str]] = []
     # 2.3: the condition already holds in the world; protect it.
     held = False
@@ -105,8 +107,7 @@ def _reduce(state: SearchState, goal: Goal, rest, agent, inner, times, achieve_t
         # Protection holds "achieved goal conditions") if the world shows it holds.
         end = state.interval_items(deref(call)[3])
         done = _follow_up("achieved", (inner, end[1] if end else times[1]), goal, node, agent)
-        queue = state.push_body(clause.body, frame, node, (done, rest), agent,
-                                clause.var_names)  # fmt: skip
+        queue = state.push_body(clause.body, frame, node, (done, rest), agent, clause.var_names)
         state.last_reason = None
         yield from state.plan(queue)
         alternatives.append((name, state.why()))
@@ -120,8 +121,6 @@ def _reduce(state: SearchState, goal: Goal, rest, agent, inner, times, achieve_t
 
 def _follow_up(kind: str, term: Any, goal: Goal, parent, agent) -> Goal:
     """A goal the planner adds after ``goal`` (the protection of what a rule achieved)."""
-    from posplan.planner.state import Goal
-
     return Goal(kind, term, False, goal.origin, parent, goal.depth, agent)
 
 
@@ -177,8 +176,6 @@ def step_achieved(state: SearchState, goal: Goal, rest) -> Iterator[None]:
 
 def goal_key_of(inner: Any) -> tuple[str, str | None]:
     """The index key of an achieve goal's condition, and its first-argument key."""
-    from posplan.planner.state import runtime_first_key
-
     inner = deref(inner)
     if type(inner) is tuple:
         return f"achieve:{inner[0]}/{len(inner) - 1}", runtime_first_key(inner)

@@ -12,21 +12,20 @@ import time
 from typing import Any
 
 from posplan.compiler.lower import ClauseScope
-from posplan.compiler.program import Literal, Program
-from posplan.compiler.terms import Struct, Term, Var, indicator, slots_of
+from posplan.compiler.program import Program
+from posplan.compiler.terms import Struct, Term
 from posplan.compiler.writer import pretty
 from posplan.dsl.parser import parse_goal
 from posplan.engine.engine import Engine
 from posplan.engine.runtime import Ref, build, deref, resolve
-from posplan.planner.budget import BudgetSpent, spent
+from posplan.planner.budget import UNITS, BudgetSpent
+from posplan.planner.fluents import changed_fluents, functional_fluents
 from posplan.planner.records import (
-    ChartEntry,
     Explanation,
     Failure,
     GoalNode,
-    PlanResult,
-    ProtectionRecord,
 )
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.planner.solver import variables_of
 from posplan.planner.state import (
     Action,
@@ -36,15 +35,20 @@ from posplan.planner.state import (
     Protected,
 )
 from posplan.planner.temporal import ORIGIN, Difference, SimpleTemporalNetwork
-from posplan.planner.timing import TIME, Clock, OrderingError, is_time
-from posplan.planner.world import World
+from posplan.planner.timing import Clock, OrderingError, is_time
 
 
 class SearchState:
     """The planner's state; :class:`~posplan.planner.plan.Planner` adds the steps."""
 
-    def __init__(self, program: Program, engine: Engine, world: World, solvers: list,
-                 budgets: PlanBudgets) -> None:  # fmt: skip
+    def __init__(
+        self,
+        program: Program,
+        engine: Engine,
+        world: SimulatedWorld,
+        solvers: list,
+        budgets: PlanBudgets,
+    ) -> None:
         self.program = program
         self.engine = engine
         self.trail = engine.trail
@@ -55,8 +59,7 @@ class SearchState:
         self.deadline = 0.0
         # What actions and deductions change: a goal about one of these that no rule
         # achieves is a failure, not a constraint to defer.
-        self.fluents = {indicator(e.fluent) for p in program.primitives.values()
-                        for e in p.effects} | {c.key for c in program.deductions}  # fmt: skip
+        self.fluents = changed_fluents(program)
         self.functional = functional_fluents(program)
         self.reset()
 
@@ -91,16 +94,24 @@ class SearchState:
     # --- undo -------------------------------------------------------------------------
 
     def save(self) -> tuple:
-        return (len(self.trail), self.world.mark(), self.stn.mark(), self.protections,
-                self.actions, self.constraints, self.solved, self.retracted,
-                len(self._node_log), len(self._node_changes))  # fmt: skip
+        return (
+            len(self.trail),
+            self.world.mark(),
+            self.stn.mark(),
+            self.protections,
+            self.actions,
+            self.constraints,
+            self.solved,
+            self.retracted,
+            len(self._node_log),
+            len(self._node_changes),
+        )
 
     def restore(self, mark: tuple) -> None:
         self.undo_to(mark[0])
         self.world.undo(mark[1])
         self.stn.undo(mark[2])
-        (self.protections, self.actions, self.constraints, self.solved,
-         self.retracted) = mark[3:8]  # fmt: skip
+        (self.protections, self.actions, self.constraints, self.solved, self.retracted) = mark[3:8]
         changes = self._node_changes
         while len(changes) > mark[9]:
             node, what, old = changes.pop()
@@ -231,7 +242,10 @@ class SearchState:
             raise self.budget_error("seconds", self.budgets.seconds, goal)
 
     def budget_error(self, kind: str, limit: float, goal: Goal) -> BudgetSpent:
-        return spent(self, kind, limit, goal)
+        """The error for ``kind`` run out at ``goal``, naming the goal and the rule stack."""
+        budget = f"the planning {kind} budget ({limit:g} {UNITS[kind]})"
+        error = self.error(goal, f"{budget} ran out")
+        return BudgetSpent(str(error), kind, limit, budget, self.goal_text(goal))
 
     def error(self, goal: Goal, message: str) -> PlanningError:
         """A planning error naming the goal and the rules above it, innermost first."""
@@ -254,16 +268,21 @@ class SearchState:
 
     # --- goals -----------------------------------------------------------------------------
 
-    def push_body(self, body, frame: list, parent: GoalNode, rest, agent,
-                  var_names=()) -> tuple | None:  # fmt: skip
+    def push_body(
+        self, body, frame: list, parent: GoalNode, rest, agent, var_names=()
+    ) -> tuple | None:
         """Cons the body's literals, in order, onto ``rest`` (the rest is shared, not
         copied); remember the rule's names for its variables, for reports.
         """
         depth = parent.depth + 1
         queue = rest
         for lit in reversed(body):
-            queue = (Goal(lit.kind, build(lit.term, frame), lit.negated, lit.origin, parent,
-                          depth, agent), queue)  # fmt: skip
+            queue = (
+                Goal(
+                    lit.kind, build(lit.term, frame), lit.negated, lit.origin, parent, depth, agent
+                ),
+                queue,
+            )
         for ref, name in zip(frame, var_names):
             if type(ref) is Ref and name != "_":
                 self.var_names[id(ref)] = (ref, name)
@@ -332,72 +351,3 @@ class SearchState:
         if is_time(x) and is_time(y):
             return self.stn.add(Difference(x[1], y[1], lo=0.0, hi=0.0))
         return False
-
-    # --- results -------------------------------------------------------------------------------
-
-    def snapshot(self) -> PlanResult:
-        """The current plan with every term resolved and every time in seconds."""
-        times = self.stn.earliest()
-        at = lambda p: times.get(deref(p)[1], 0.0)  # noqa: E731
-        chart = sorted(
-            (ChartEntry(resolve(a.term), a.primitive, at(a.start), at(a.end), a.origin)
-             for a in self.actions),
-            key=lambda e: (e.start, e.end),
-        )  # fmt: skip
-        protections = tuple(
-            ProtectionRecord(resolve(p.fluent), at(p.start), at(p.end), p.restored_by)
-            for p in self.protections
-        )
-        return PlanResult(
-            {name: resolve(value) for name, value in self.bindings_of},
-            _resolved_tree(self.root, times),
-            tuple(chart),
-            protections,
-            self.solved,
-            self.retracted,
-            self.steps,
-            tuple(self.world.all_facts()),
-        )
-
-
-def _resolved_tree(node: GoalNode, times: dict) -> GoalNode:
-    """A copy of the tree with terms resolved and time points replaced by seconds."""
-    term = _timed(resolve(node.term), times)
-    out = GoalNode(node.kind, term, node.origin, node.depth, node.how, node.rule,
-                   node.negated, [], list(node.notes))  # fmt: skip
-    out.children = [_resolved_tree(c, times) for c in node.children]
-    return out
-
-
-def _timed(t: Term, times: dict) -> Term:
-    if isinstance(t, Struct):
-        if t.name == TIME and len(t.args) == 1:
-            return times.get(t.args[0], 0.0)
-        return Struct(t.name, tuple(_timed(a, times) for a in t.args))
-    return t
-
-
-Literal  # noqa: B018 (imported for type hints)
-
-
-def functional_fluents(program: Program) -> set[str]:
-    """Fluents that hold of one value at a time: a primitive that initiates
-    ``f(A, B, New)`` and terminates ``f(A, B, _Old)`` (the prelude's motions, for
-    ``positioned-at``) says so; a deduction that concludes a new value then replaces the old.
-    """
-    out: set[str] = set()
-    for prim in program.primitives.values():
-        used = slots_of(prim.pattern)
-        for end in prim.effects:
-            fluent = end.fluent
-            if end.kind != "terminates" or not isinstance(fluent, Struct) or not fluent.args:
-                continue
-            last = fluent.args[-1]
-            if not isinstance(last, Var) or last.slot in used:
-                continue
-            for start in prim.effects:
-                f = start.fluent
-                same_place = isinstance(f, Struct) and f.name == fluent.name
-                if start.kind == "initiates" and same_place and f.args[:-1] == fluent.args[:-1]:
-                    out.add(indicator(fluent))
-    return out

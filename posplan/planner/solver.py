@@ -20,7 +20,7 @@ from posplan.compiler.terms import Term, slots_of
 from posplan.errors import PosplanError
 
 if TYPE_CHECKING:
-    from posplan.planner.world import World
+    from posplan.planner.simulated_world import SimulatedWorld
 
 
 @dataclass(frozen=True)
@@ -82,7 +82,7 @@ class ConstraintSolver(Protocol):
         """Whether this solver understands every constraint of ``group``."""
         ...
 
-    def solve(self, group: ConstraintGroup, world: World) -> Iterator[Solution]:
+    def solve(self, group: ConstraintGroup, world: SimulatedWorld) -> Iterator[Solution]:
         """Candidate values for the group's variables, best first. It may raise
         :class:`Unsatisfiable` to say why there are no (more) candidates.
         """

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 from posplan.body import build_body
 from posplan.compiler.terms import PART, Struct, list_items, make_list
-from posplan.planner.world import World
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.world.environment import Environment
 from posplan.world.scene import Scene, SceneObject, box, paper_table_scene
 
 BODY = build_body()
 
 
-def world(scene: Scene | None = None, at=(0.0, 0.0), facing: float = 0.0) -> World:
+def world(scene: Scene | None = None, at=(0.0, 0.0), facing: float = 0.0) -> SimulatedWorld:
     env = Environment.standing(scene or paper_table_scene(), BODY, "ag", at, facing)
-    return World(environment=env)
+    return SimulatedWorld(environment=env)
 
 
 def part(name) -> Struct:

@@ -22,7 +22,7 @@ from posplan.motion.chart import (
 )
 from posplan.planner.plan import Planner
 from posplan.planner.records import ChartEntry
-from posplan.planner.world import World
+from posplan.planner.simulated_world import SimulatedWorld
 
 SHED = Path(__file__).resolve().parents[2] / "examples" / "tool_shed"
 SVG = "{http://www.w3.org/2000/svg}"
@@ -52,7 +52,9 @@ HAND_MADE = (
 @pytest.fixture(scope="module")
 def shed_result():
     program = compile_rules([SHED / "shed.rules"], use_cache=False)
-    world = World.from_text((SHED / "shed.world").read_text(encoding="utf-8"), "shed.world")
+    world = SimulatedWorld.from_text(
+        (SHED / "shed.world").read_text(encoding="utf-8"), "shed.world"
+    )
     return Planner(program, world).plan_task("fetch-and-close(ag, T)")
 
 

@@ -12,8 +12,8 @@ import posplan.planner.finite_domain as fd
 from posplan.compiler.compile import compile_rules, compile_text
 from posplan.compiler.writer import pretty
 from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.planner.state import PlanningError
-from posplan.planner.world import World
 from posplan.plugins import plugins
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "planning"
@@ -46,7 +46,7 @@ def rules_used(result) -> list[str]:
 
 
 def test_a_protection_broken_by_a_later_action_is_restored_by_an_ordering():
-    world = World.from_text("door-open. tool(hammer). tool(saw).")
+    world = SimulatedWorld.from_text("door-open. tool(hammer). tool(saw).")
     result = Planner(program("tools"), world).plan_task("fetch-and-close(ag, T)")
     assert result.bindings["T"] == "hammer"
     # Closing the door would break `door-open`, protected at the end of the fetch: the
@@ -61,7 +61,7 @@ def test_a_protection_broken_by_a_later_action_is_restored_by_an_ordering():
 
 
 def test_a_protection_that_cannot_be_restored_is_retracted_and_achieved_again():
-    world = World.from_text("door-open. tool(hammer).")
+    world = SimulatedWorld.from_text("door-open. tool(hammer).")
     result = Planner(program("tools"), world).plan_task("close-first(ag, T)")
     assert result.retracted == ("door-open (by close-door(ag))",)
     # What stays protected: door-open as achieved again, and the fetched tool.
@@ -80,7 +80,7 @@ def test_retraction_without_a_way_back_fails_with_an_explanation():
     rules = SHED.read_text().replace("rule open_door:", "rule open_door_never:\n    ?never,")
     rules += "\nrelation never.\n"
     prog = compile_text(rules, "tools-no-opening.rules", use_cache=False)
-    world = World.from_text("door-open. tool(hammer).")
+    world = SimulatedWorld.from_text("door-open. tool(hammer).")
     with pytest.raises(PlanFailed) as caught:
         Planner(prog, world).plan_task("close-first(ag, T)")
     text = caught.value.render()
@@ -97,7 +97,9 @@ def test_effects_with_conditions_and_terminations_change_the_world():
         "tools-give.rules",
         use_cache=False,
     )
-    result = Planner(prog, World.from_text("door-open. tool(saw).")).plan_task("give(ag, saw, bo)")
+    result = Planner(prog, SimulatedWorld.from_text("door-open. tool(saw).")).plan_task(
+        "give(ag, saw, bo)"
+    )
     facts = {pretty(f) for f in result.facts}
     assert "has(bo, saw)" in facts  # initiated: ag had the saw when handing it over
     assert "has(ag, saw)" not in facts  # terminated
@@ -108,7 +110,7 @@ def test_effects_with_conditions_and_terminations_change_the_world():
 
 
 def test_inconsistent_orderings_are_pruned_and_explained():
-    world = World.from_text("door-open. tool(hammer).")
+    world = SimulatedWorld.from_text("door-open. tool(hammer).")
     with pytest.raises(PlanFailed) as caught:
         Planner(program("tools"), world).plan_task("impossible(ag, T)")
     failure = caught.value.explanation.failure
@@ -150,20 +152,20 @@ def test_an_inconsistent_alternative_is_pruned_and_the_next_one_used():
     ],
 )
 def test_alternatives_are_tried_in_comfort_order(target, profiles, expected):
-    world = World.from_text("reachable-from(shoulder, cup).")
+    world = SimulatedWorld.from_text("reachable-from(shoulder, cup).")
     result = Planner(program("comfort"), world, profiles=profiles).plan_task(f"touch(ag, {target})")
     assert rules_used(result) == [expected]
 
 
 def test_backtracking_enumerates_the_alternatives_in_comfort_order():
-    planner = Planner(program("comfort"), World())
+    planner = Planner(program("comfort"), SimulatedWorld())
     used = [rules_used(r) for r in planner.solutions_for_task("touch(ag, box)")]
     assert used == [["bend"], ["squat"]]
 
 
 def test_a_goal_nothing_achieves_lists_every_alternative_and_why():
     with pytest.raises(PlanFailed) as caught:
-        Planner(program("comfort"), World()).plan_task("touch(ag, moon)")
+        Planner(program("comfort"), SimulatedWorld()).plan_task("touch(ag, moon)")
     failure = caught.value.explanation.failure
     names = [name for name, _ in failure.alternatives]
     assert names == ["stretch", "bend", "squat"]
@@ -191,15 +193,18 @@ def test_the_same_motion_serves_two_goals():
 
 def test_deferred_constraints_are_solved_together_and_retried_when_later_steps_fail():
     solver = fd.FiniteDomainSolver()
-    result = Planner(program("pairs"), World.from_text("target(10)."), [solver]).plan_task(
+    result = Planner(program("pairs"), SimulatedWorld.from_text("target(10)."), [solver]).plan_task(
         "choose(ag, X, Y)"
     )
     # One group of four constraints, handed over once the query had bound Z to 10.
     assert len(solver.calls) == 1
     (group,) = solver.calls
     assert [pretty(c.term) for c in group.constraints] == [
-        "fd-sum(_A, _B, 10)", "fd-in(_A, 0, 9)", "fd-in(_B, 0, 9)", "fd-less(_A, _B)",
-    ]  # fmt: skip
+        "fd-sum(_A, _B, 10)",
+        "fd-in(_A, 0, 9)",
+        "fd-in(_B, 0, 9)",
+        "fd-less(_A, _B)",
+    ]
     # X = 1 and X = 2 make the wait shorter than 3 s: the planner asked for more candidates.
     assert result.bindings == {"X": 3, "Y": 7}
     assert result.solved == (("finite-domain", str(group), {"X": "3", "Y": "7"}, None),)
@@ -209,7 +214,7 @@ def test_deferred_constraints_are_solved_together_and_retried_when_later_steps_f
 def test_a_group_no_solver_can_satisfy_is_named_in_the_explanation():
     with pytest.raises(PlanFailed) as caught:
         Planner(
-            program("pairs"), World.from_text("target(30)."), [fd.FiniteDomainSolver()]
+            program("pairs"), SimulatedWorld.from_text("target(30)."), [fd.FiniteDomainSolver()]
         ).plan_task("choose(ag, X, Y)")
     failure = caught.value.explanation.failure
     assert failure.group is not None and "fd-sum(_A, _B, 30)" in failure.group
@@ -218,7 +223,9 @@ def test_a_group_no_solver_can_satisfy_is_named_in_the_explanation():
 
 def test_a_constraint_without_a_solver_is_explained():
     with pytest.raises(PlanFailed) as caught:
-        Planner(program("pairs"), World.from_text("target(10).")).plan_task("choose(ag, X, Y)")
+        Planner(program("pairs"), SimulatedWorld.from_text("target(10).")).plan_task(
+            "choose(ag, X, Y)"
+        )
     assert "no solver accepts" in caught.value.render()
 
 
@@ -263,7 +270,7 @@ def test_negated_queries_are_negation_as_failure():
         """,
         use_cache=False,
     )
-    world = World.from_text("tool(hammer). tool(saw). broken(hammer).")
+    world = SimulatedWorld.from_text("tool(hammer). tool(saw). broken(hammer).")
     result = Planner(prog, world).plan_task("work(ag, T)")
     assert result.bindings == {"T": "saw"}
 
@@ -291,7 +298,7 @@ def test_deduction_rules_are_forward_chained_after_an_action():
 
 
 def test_a_result_is_plain_data():
-    world = World.from_text("door-open. tool(hammer).")
+    world = SimulatedWorld.from_text("door-open. tool(hammer).")
     result = Planner(program("tools"), world).plan_task("fetch-and-close(ag, T)")
     data = json.loads(json.dumps(result.to_json()))
     assert data["bindings"] == {"T": "hammer"}
@@ -307,7 +314,7 @@ def test_an_unknown_task_is_a_clear_error():
 
 
 def test_planning_leaves_the_world_and_the_trail_as_they_were():
-    world = World.from_text("door-open. tool(hammer).")
+    world = SimulatedWorld.from_text("door-open. tool(hammer).")
     before = sorted(pretty(f) for f in world.all_facts())
     planner = Planner(program("tools"), world)
     first = planner.plan_task("close-first(ag, T)")
@@ -321,6 +328,6 @@ def test_planning_leaves_the_world_and_the_trail_as_they_were():
 def test_plan_task_is_the_pipeline_stage_in_one_call():
     from posplan.planner.plan import plan_task
 
-    world = World.from_text("door-open. tool(hammer).")
+    world = SimulatedWorld.from_text("door-open. tool(hammer).")
     result = plan_task(program("tools"), "fetch-and-close(ag, T)", world=world)
     assert chart(result) == [("fetch(ag, hammer)", 0.0, 2.0), ("close-door(ag)", 2.0, 3.0)]

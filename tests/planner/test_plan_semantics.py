@@ -11,8 +11,8 @@ import posplan.planner.finite_domain as fd
 from posplan.compiler.compile import compile_text
 from posplan.compiler.writer import pretty
 from posplan.planner.plan import PlanFailed, Planner
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.planner.state import PlanningError
-from posplan.planner.world import World
 from posplan.plugins import PluginSpec, plugins
 
 SHED = """no prelude.
@@ -38,7 +38,7 @@ def _finite_domain_constraints():
 
 def plan(text: str, task: str, world: str = "", **options):
     program = compile_text(text, "t.rules", use_cache=False)
-    return Planner(program, World.from_text(world), **options).plan_task(task)
+    return Planner(program, SimulatedWorld.from_text(world), **options).plan_task(task)
 
 
 def chart(result) -> list[tuple[str, float, float]]:
@@ -53,8 +53,10 @@ def test_prolog_builtins_in_planning_rules():
 
 
 def test_a_condition_met_by_horn_rules_keeps_their_bindings():
-    text = ("no prelude.\nrelation ok(X: term).\nq(1). q(2). s(a, 1). s(b, 3).\n"
-            "ok(X) :- q(Y), s(X, Y).\ntask c(Ag, X): holdat(ok(X), T0).\n")  # fmt: skip
+    text = (
+        "no prelude.\nrelation ok(X: term).\nq(1). q(2). s(a, 1). s(b, 3).\n"
+        "ok(X) :- q(Y), s(X, Y).\ntask c(Ag, X): holdat(ok(X), T0).\n"
+    )
     planner = Planner(compile_text(text, use_cache=False))
     assert [r.bindings["X"] for r in planner.solutions_for_task("c(ag, X)")] == ["a"]
 
@@ -95,19 +97,23 @@ def test_notes_and_orderings_of_a_failed_branch_do_not_survive_it():
 
 
 def test_checking_a_protection_binds_nothing():
-    text = ("no prelude.\nprimitive prepare(Ag) [duration = 1.0]: initiates ready(b).\n"
-            "primitive wave(Ag) [duration = 1.0]: initiates waved(Ag).\nrelation pick(X: term).\n"
-            "rule get_ready: happen(prepare(Ag), [T1, T2]) => achieve(Ag, ready(_X), [T1, T2]).\n"
-            "task t(Ag, X): achieve(Ag, ready(X), [T0, T1]), happen(wave(Ag), [T2, T3]),"
-            " ?pick(X).\n")  # fmt: skip
+    text = (
+        "no prelude.\nprimitive prepare(Ag) [duration = 1.0]: initiates ready(b).\n"
+        "primitive wave(Ag) [duration = 1.0]: initiates waved(Ag).\nrelation pick(X: term).\n"
+        "rule get_ready: happen(prepare(Ag), [T1, T2]) => achieve(Ag, ready(_X), [T1, T2]).\n"
+        "task t(Ag, X): achieve(Ag, ready(X), [T0, T1]), happen(wave(Ag), [T2, T3]),"
+        " ?pick(X).\n"
+    )
     assert plan(text, "t(ag, X)", "pick(c).").bindings == {"X": "c"}
 
 
 def test_two_motions_are_shared_only_when_they_are_the_same_motion():
-    text = ("no prelude.\nprimitive reach(Ag, Target) [duration = 1.0]: initiates busy(Ag).\n"
-            "relation cup(X: term).\nrelation box(X: term).\n"
-            "task two(Ag, A, B): happen(reach(Ag, A), [T0, T1]), happen(reach(Ag, B), [T2, T3]),"
-            " ?cup(A), ?box(B).\n")  # fmt: skip
+    text = (
+        "no prelude.\nprimitive reach(Ag, Target) [duration = 1.0]: initiates busy(Ag).\n"
+        "relation cup(X: term).\nrelation box(X: term).\n"
+        "task two(Ag, A, B): happen(reach(Ag, A), [T0, T1]), happen(reach(Ag, B), [T2, T3]),"
+        " ?cup(A), ?box(B).\n"
+    )
     result = plan(text, "two(ag, A, B)", "cup(c1). box(b1).")
     assert sorted(a for a, _, _ in chart(result)) == ["reach(ag, b1)", "reach(ag, c1)"]
 
@@ -151,11 +157,13 @@ def test_constraint_groups_are_solved_when_their_values_are_needed(task, expecte
 
 
 def test_deduced_effects_stay_and_a_moved_part_leaves_its_old_place():
-    text = ("task carry(Ag, Obj, A, B):\n"
-            "    happen(grasp(Ag, Ag.right_hand, Obj), [T0, T1]),\n"
-            "    happen(move(Ag, Ag.right_shoulder, Ag.right_hand, A), [T1, T2]),\n"
-            "    happen(release(Ag, Ag.right_hand, Obj), [T2, T3]),\n"
-            "    happen(move(Ag, Ag.right_shoulder, Ag.right_hand, B), [T3, T4]).\n")  # fmt: skip
+    text = (
+        "task carry(Ag, Obj, A, B):\n"
+        "    happen(grasp(Ag, Ag.right_hand, Obj), [T0, T1]),\n"
+        "    happen(move(Ag, Ag.right_shoulder, Ag.right_hand, A), [T1, T2]),\n"
+        "    happen(release(Ag, Ag.right_hand, Obj), [T2, T3]),\n"
+        "    happen(move(Ag, Ag.right_shoulder, Ag.right_hand, B), [T3, T4]).\n"
+    )
     world = "positioned-at(block, table). positioned-at(ag.right_hand, table)."
     result = plan(text, "carry(ag, block, shelf, home)", world)
     facts = {pretty(f) for f in result.facts}
@@ -172,35 +180,41 @@ def test_a_plugin_answer_may_leave_a_variable_open():
     text = "no prelude.\nrelation seen(P: term).\ntask u(Ag, P): ?seen(P).\n"
     echo = PluginSpec("relation", "seen", (("P", "term"),), lambda world, p: [(p,)])
     program = compile_text(text, use_cache=False)
-    result = Planner(program, World(relations={"seen/1": echo})).plan_task("u(ag, P)")
+    result = Planner(program, SimulatedWorld(relations={"seen/1": echo})).plan_task("u(ag, P)")
     assert pretty(result.bindings["P"]) == "_A"
 
 
 def test_a_non_ground_effect_is_a_clear_error():
-    text = SHED + ("primitive reach(Ag, Target) [duration = 1.0]: initiates touching(Ag, Target).\n"
-                   "task t(Ag, X): happen(reach(Ag, X), [T0, T1]).\n")  # fmt: skip
+    text = SHED + (
+        "primitive reach(Ag, Target) [duration = 1.0]: initiates touching(Ag, Target).\n"
+        "task t(Ag, X): happen(reach(Ag, X), [T0, T1]).\n"
+    )
     with pytest.raises(PlanningError, match="the effect touching.ag, _A. of reach is not ground"):
         plan(text, "t(ag, X)")
 
 
 def test_a_looping_horn_query_is_a_planning_error_with_the_rule_stack():
-    text = ("no prelude.\nloop(X) :- loop(X).\n"
-            "rule via_loop: ?loop(Ag) => achieve(Ag, spun(Ag), [T1, T2]).\n"
-            "task t(Ag): achieve(Ag, spun(Ag), [T0, T1]).\n")  # fmt: skip
+    text = (
+        "no prelude.\nloop(X) :- loop(X).\n"
+        "rule via_loop: ?loop(Ag) => achieve(Ag, spun(Ag), [T1, T2]).\n"
+        "task t(Ag): achieve(Ag, spun(Ag), [T0, T1]).\n"
+    )
     with pytest.raises(PlanningError) as caught:
         plan(text, "t(ag)")
     assert "budget" in str(caught.value) and "rule stack: via_loop" in str(caught.value)
 
 
 def test_the_explanation_follows_the_branch_that_got_furthest():
-    text = ("no prelude.\nprimitive reach(Ag, Pivot) [duration = 1.0]: initiates touching(Ag).\n"
-            "relation never.\nrelation flexible(Ag: term).\n"
-            "rule stretch [comfort = 1]: achieve(Ag, loose(Ag), [T1, T1])\n"
-            "    => achieve(Ag, touching(Ag), [T1, T2]).\n"
-            "rule warm_up: ?flexible(Ag) => achieve(Ag, loose(Ag), [T1, T2]).\n"
-            "rule bend [comfort = 2]: happen(reach(Ag, waist), [T1, T2])\n"
-            "    => achieve(Ag, touching(Ag), [T1, T2]).\n"
-            "task t(Ag): achieve(Ag, touching(Ag), [T0, T1]), ?never.\n")  # fmt: skip
+    text = (
+        "no prelude.\nprimitive reach(Ag, Pivot) [duration = 1.0]: initiates touching(Ag).\n"
+        "relation never.\nrelation flexible(Ag: term).\n"
+        "rule stretch [comfort = 1]: achieve(Ag, loose(Ag), [T1, T1])\n"
+        "    => achieve(Ag, touching(Ag), [T1, T2]).\n"
+        "rule warm_up: ?flexible(Ag) => achieve(Ag, loose(Ag), [T1, T2]).\n"
+        "rule bend [comfort = 2]: happen(reach(Ag, waist), [T1, T2])\n"
+        "    => achieve(Ag, touching(Ag), [T1, T2]).\n"
+        "task t(Ag): achieve(Ag, touching(Ag), [T0, T1]), ?never.\n"
+    )
     with pytest.raises(PlanFailed) as caught:
         plan(text, "t(ag)")
     assert "?never has no answer in the world" in caught.value.render()

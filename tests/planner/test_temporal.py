@@ -334,9 +334,12 @@ ops = st.lists(
 )
 # The same examples on every run, no example database: steady and quick.
 STEADY = settings(
-    max_examples=300, deadline=None, derandomize=True, database=None,
+    max_examples=300,
+    deadline=None,
+    derandomize=True,
+    database=None,
     suppress_health_check=[HealthCheck.too_slow],
-)  # fmt: skip
+)
 
 
 def assert_matches(net: SimpleTemporalNetwork, n: int, constraints) -> None:

@@ -14,8 +14,8 @@ from posplan.compiler.terms import PART, Struct
 from posplan.pipeline.plan_document import PlanDocumentError, check_plan_document, plan_document
 from posplan.planner.plan import Planner
 from posplan.planner.records import ChartEntry, Explanation, GoalNode, PlanResult
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.planner.state import PlanFailed
-from posplan.planner.world import World
 from posplan.schemas import PLAN_SCHEMA_ID, plan_schema
 from posplan.world.taskfile import load_task
 
@@ -33,7 +33,7 @@ def validator() -> jsonschema.Draft202012Validator:
 def shed():
     program = compile_rules([SHED / "shed.rules"])
     text = (SHED / "shed.world").read_text(encoding="utf-8")
-    return program, lambda: World.from_text(text, "shed.world")
+    return program, lambda: SimulatedWorld.from_text(text, "shed.world")
 
 
 @pytest.fixture(scope="module")

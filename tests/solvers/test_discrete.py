@@ -9,7 +9,10 @@ import pytest
 
 from posplan.body import build_body
 from posplan.body.balance import balance_of, sole_corners
+from posplan.compiler.compile import compile_rules
+from posplan.compiler.imports import stdlib_dir
 from posplan.solvers.discrete import NoPlacementError, place_for_reach
+from posplan.solvers.discrete.modes import mode_penalties, preferred_stages, stages
 from posplan.world.environment import Environment
 from posplan.world.scene import Scene, SceneObject, box
 from posplan.world.taskfile import load_task
@@ -17,6 +20,10 @@ from posplan.world.taskfile import load_task
 TASK = Path(__file__).parents[1] / "data" / "tasks" / "paper_table.toml"
 BODY = build_body()
 BLOCK = np.array([1.0, 0.1, 0.03])  # the block's centre in the task file [m]
+#: The standard profiles and the reaching alternatives they adjust.
+PROFILES = compile_rules([stdlib_dir() / "profiles.rules"])
+#: What the standard weak-waist profile does to the search's modes, read from the rules.
+WEAK_WAIST = mode_penalties(PROFILES, ["weak-waist"])
 
 
 def paper_env() -> Environment:
@@ -98,7 +105,7 @@ def _flexions(placement) -> tuple[float, float]:
 def test_on_open_floor_the_figure_bends_and_weak_waist_squats() -> None:
     goal = (0.6, 0.0, 0.03)
     bend = next(place_for_reach(open_floor_env(), goal))
-    squat = next(place_for_reach(open_floor_env(), goal, profile="weak-waist"))
+    squat = next(place_for_reach(open_floor_env(), goal, penalties=WEAK_WAIST))
     for p in (bend, squat):
         assert np.linalg.norm(p.pose().point("right_hand") - np.array(goal)) <= 0.01
         assert balance_of(p.pose()).balanced
@@ -111,6 +118,23 @@ def test_on_open_floor_the_figure_bends_and_weak_waist_squats() -> None:
     assert knee_s > 1.0 and squat.pelvis_height < bend.pelvis_height - 0.3
 
 
+def test_what_a_profile_does_to_the_search_is_read_from_the_rules() -> None:
+    # weak-waist raises bend_at_pelvis by 10 and squat_and_bend by 2 (profiles.rules), and
+    # the reaching alternatives name their modes (posture = ...).
+    assert WEAK_WAIST == {"stretch": 0.0, "bend": 10.0, "squat": 0.0, "squat-and-bend": 2.0}
+    assert mode_penalties(PROFILES) == dict.fromkeys(WEAK_WAIST, 0.0)
+    low = np.array([0.6, 0.0, 0.03])
+    free = stages(BODY, low, None, "squat-and-bend")
+    assert [s[0] for s in free] == ["bend", "squat and bend", "squat and bend", "bend"]
+    # Where the search is free, the squat with the torso held comes first; a chosen mode
+    # that holds something keeps its own stages.
+    squat = ("squat", 2.0, 0.15, False, ("torso",))
+    assert preferred_stages(WEAK_WAIST) == [squat]
+    assert stages(BODY, low, WEAK_WAIST, "squat-and-bend") == [squat, *free]
+    assert stages(BODY, low, WEAK_WAIST) == [squat, *stages(BODY, low)]
+    assert stages(BODY, low, WEAK_WAIST, "bend") == stages(BODY, low, None, "bend")
+
+
 def test_a_goal_above_the_reach_fails_naming_reach() -> None:
     shelf = SceneObject("shelf", (box("shelf", "board", (0.4, 0.3, 0.02), (0.6, 0.0, 2.5)),))
     cup = SceneObject("cup", (box("cup", "body", (0.06, 0.06, 0.1), (0.6, 0.0, 2.56)),))
@@ -121,8 +145,10 @@ def test_a_goal_above_the_reach_fails_naming_reach() -> None:
 
 def test_a_goal_deep_under_a_big_top_fails_naming_horizontal_reach() -> None:
     top = box("table", "top", (3.0, 3.0, 0.04), (2.0, 0.0, 0.73))
-    legs = [box("table", f"leg{k}", (0.06, 0.06, 0.71), (2.0 + sx * 1.45, sy * 1.45, 0.355))
-            for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)))]  # fmt: skip
+    legs = [
+        box("table", f"leg{k}", (0.06, 0.06, 0.71), (2.0 + sx * 1.45, sy * 1.45, 0.355))
+        for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1)))
+    ]
     block = SceneObject("block", (box("block", "body", (0.06, 0.06, 0.06), (2.0, 0.0, 0.03)),))
     env = Environment.standing(Scene((SceneObject("table", (top, *legs)), block)), BODY)
     with pytest.raises(NoPlacementError, match=r"horizontal reach: .*m under table\.top"):
@@ -133,8 +159,8 @@ def test_bad_input_is_named() -> None:
     env = open_floor_env()
     with pytest.raises(NoPlacementError, match="goal must be three finite numbers"):
         next(place_for_reach(env, (0.6, float("nan"), 0.03)))
-    with pytest.raises(NoPlacementError, match="unknown profile 'lazy'"):
-        next(place_for_reach(env, (0.6, 0.0, 0.03), profile="lazy"))
+    with pytest.raises(NoPlacementError, match="unknown mode 'lazy'; known: stretch, bend"):
+        next(place_for_reach(env, (0.6, 0.0, 0.03), penalties={"lazy": 1.0}))
     with pytest.raises(NoPlacementError, match="hand must be one of"):
         next(place_for_reach(env, (0.6, 0.0, 0.03), hand="head"))
 
@@ -150,7 +176,7 @@ def test_the_planner_can_backtrack_into_the_next_placement() -> None:
 
 @pytest.mark.slow
 def test_weak_waist_squats_first_and_bends_only_where_a_squat_cannot_reach() -> None:
-    placement = next(place_for_reach(paper_env(), BLOCK, profile="weak-waist"))
+    placement = next(place_for_reach(paper_env(), BLOCK, penalties=WEAK_WAIST))
     assert any("from a squat seed" in r for r in placement.rejected)
     assert placement.seed == "squat and bend"
     assert np.linalg.norm(placement.pose().point("right_hand") - BLOCK) <= 0.01

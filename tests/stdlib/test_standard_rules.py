@@ -22,8 +22,8 @@ from posplan.compiler.terms import Struct
 from posplan.compiler.writer import pretty
 from posplan.engine.runtime import build
 from posplan.planner.plan import PlanFailed, Planner
+from posplan.planner.simulated_world import SimulatedWorld
 from posplan.planner.solver import Unsatisfiable
-from posplan.planner.world import World
 from posplan.plugins import PluginSpec
 
 STDLIB = stdlib_dir()
@@ -80,9 +80,16 @@ def order(program) -> list[str]:
 
 def test_the_task_goals_and_planning_goals_exist(program):
     assert {"pick-up/2", "pick-up/3", "reach/2", "look-at/2"} <= set(program.tasks)
-    for key in ("positioned-at/2", "within-horizontal-reach/2", "within-view-of/2",
-                "aligned/2", "picked-up/2", "upper-body-supported/1", "pelvis-lowered-during/2",
-                "foot-placed/2"):  # fmt: skip
+    for key in (
+        "positioned-at/2",
+        "within-horizontal-reach/2",
+        "within-view-of/2",
+        "aligned/2",
+        "picked-up/2",
+        "upper-body-supported/1",
+        "pelvis-lowered-during/2",
+        "foot-placed/2",
+    ):
         assert f"achieve:{key}" in program.index, key
 
 
@@ -108,7 +115,7 @@ def relation(name: str, arity: int, fn) -> PluginSpec:
     return PluginSpec("relation", name, tuple((f"A{i}", None) for i in range(arity)), fn)
 
 
-def make_world(occluded=(), angle=0.2, comfortable=False, extra="") -> World:
+def make_world(occluded=(), angle=0.2, comfortable=False, extra="") -> SimulatedWorld:
     occluded = set(occluded)
 
     def within_view_of(world, pos, viewer):
@@ -132,9 +139,11 @@ def make_world(occluded=(), angle=0.2, comfortable=False, extra="") -> World:
         relations["within-comfortable-reach/2"] = relation(
             "within-comfortable-reach", 2, lambda w, p, h: pretty(h) == "ag.right_hand"
         )
-    facts = ("goal-position-of(block, spot). preferred-hand(ag, spot, right_hand). "
-             "positioned-at(ag.pelvis, home). " + extra)  # fmt: skip
-    return World.from_text(facts, relations=relations)
+    facts = (
+        "goal-position-of(block, spot). preferred-hand(ag, spot, right_hand). "
+        "positioned-at(ag.pelvis, home). " + extra
+    )
+    return SimulatedWorld.from_text(facts, relations=relations)
 
 
 class ReachChecker:
@@ -161,8 +170,7 @@ class ReachChecker:
 
 
 def plan(program, task, world=None, solver=None, profiles=()):
-    planner = Planner(program, world or make_world(), [solver or ReachChecker()],
-                      profiles=profiles)  # fmt: skip
+    planner = Planner(program, world or make_world(), [solver or ReachChecker()], profiles=profiles)
     return planner.plan_task(task)
 
 
@@ -244,8 +252,9 @@ def test_with_a_weak_waist_squatting_and_stepping_are_tried_before_bending(progr
     solver = ReachChecker(out_of_reach=["right_shoulder"])
     result = plan(program, "pick-up(ag, block)", solver=solver, profiles=["weak-waist"])
     # The hand reaches about the pelvis, with the knees bent: bending alone is not taken.
-    assert not any(n.rule is not None and n.rule_name == "bend_at_pelvis"
-                   for n in result.tree.walk())  # fmt: skip
+    assert not any(
+        n.rule is not None and n.rule_name == "bend_at_pelvis" for n in result.tree.walk()
+    )
     tried = [n for n in node_of(result, "squat_and_bend").notes if n.startswith("tried first")]
     assert [t.split()[2] for t in tried] == ["stretch_arm", "squat", "step_closer"]
 
@@ -283,5 +292,8 @@ def test_no_plan_when_no_pivot_reaches(program):
         plan(program, "reach(ag, block)", solver=solver)
     message = str(caught.value)
     # The deepest failure is a lowering alternative's reach, about the shoulder or the pelvis.
-    assert re.search(r"within-comfortable-reach\(spot, ag.right_hand, "
-                     r"ag.(pelvis|right_shoulder)\) is out of reach", message)  # fmt: skip
+    assert re.search(
+        r"within-comfortable-reach\(spot, ag.right_hand, "
+        r"ag.(pelvis|right_shoulder)\) is out of reach",
+        message,
+    )

@@ -130,8 +130,9 @@ def depth_under(
     return max(min(exits), 0.0), key
 
 
-def crouched(body: Body, q: np.ndarray, knee_rad: float, torso_rad: float,
-             arm_rad: float = 0.0) -> np.ndarray:  # fmt: skip
+def crouched(
+    body: Body, q: np.ndarray, knee_rad: float, torso_rad: float, arm_rad: float = 0.0
+) -> np.ndarray:
     """A seed posture from ``q`` with the knees bent ``knee_rad`` (the ankles and hips
     sharing the bend so that the feet stay flat), the torso flexed ``torso_rad`` and both
     arms raised forward ``arm_rad`` [rad], the root moved so that the soles stay where they
@@ -163,5 +164,6 @@ def fixed_candidate(pose: Pose, at: tuple[float, float], goal: np.ndarray) -> Gr
     d = goal[:2] - np.asarray(at, dtype=float)
     facing = degrees(atan2(d[1], d[0])) if hypot(*d) > 1e-9 else 0.0
     walk = float(hypot(at[0] - start[0], at[1] - start[1]))
-    return GroundCandidate((float(at[0]), float(at[1])), facing, (facing + 180.0) % 360.0,
-                           walk, 0, 0)  # fmt: skip
+    return GroundCandidate(
+        (float(at[0]), float(at[1])), facing, (facing + 180.0) % 360.0, walk, 0, 0
+    )

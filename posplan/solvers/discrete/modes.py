@@ -12,21 +12,33 @@ bend) is what the positioner computes:
 - ``squat``: the whole body about the toes, the torso held in its comfortable flexion;
 - ``squat-and-bend``: the whole body, free.
 
-Angles are radians.
+Each rule of the reaching alternatives names the mode that computes its posture in its
+metadata (``posture = squat``). What an agent's profiles do to the search is read from the
+program, never from a profile's name: :func:`mode_penalties` gives, for each mode, how much
+the profiles raised the comfort cost of its rules (paper §2.2 rule 6, §4). Where the search
+is free (no mode, or ``squat-and-bend``), it first tries each held posture (bend, squat) that
+the profiles penalise less than the free one, the least penalised first: an agent whose
+bending is made dearer (``weak-waist``) squats with the torso held before it bends.
+
+Angles are radians; penalties are in comfort-cost units.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 
 from posplan.body import Body
+from posplan.compiler.program import Program
 
 #: Seeds for a goal below half the pelvis's standing height: (name, knee flexion, torso
 #: flexion) [rad]. The figure bends first (§2.2 rule 6), then squats and bends.
 LOW_SEEDS = (("bend", 0.3, 1.2), ("squat and bend", 1.6, 0.6))
-#: A squat with the torso held in its comfortable range: what ``weak-waist`` tries first
-#: ("bending avoided as much as possible": where a squat cannot reach, it bends).
-WEAK_WAIST_SEED = ("squat", 2.0, 0.15)
+#: A deep squat, tried with the torso held in its comfortable range: the squat mode's first
+#: seed, and what the free search tries first for an agent whose bending the profiles make
+#: dearer than squatting ("bending avoided as much as possible", §4).
+DEEP_SQUAT_SEED = ("squat", 2.0, 0.15)
 STANDING_SEED = ("standing", 0.0, 0.0)
 #: The largest knee flexion of a bend at the pelvis [rad] (20°): the knees unlocked, not bent.
 KNEES_STRAIGHT = 0.35
@@ -36,12 +48,21 @@ KNEES_STRAIGHT = 0.35
 HIP_STRAIGHT_LEG = 1.40
 #: The reaching alternatives the search can be restricted to, in reaching.rules' order.
 MODES = ("stretch", "bend", "squat", "squat-and-bend")
+#: The mode in which nothing is held: the search's postures when no mode is chosen.
+FREE_MODE = "squat-and-bend"
+#: The rule metadata that names the mode computing a reaching alternative's posture.
+POSTURE_KEY = "posture"
+
+#: A seed posture: (name, knee flexion [rad], torso flexion [rad]).
+Seed = tuple[str, float, float]
+#: A stage of the search: a seed, whether the head's clearance is kept, the held joints.
+Stage = tuple[str, float, float, bool, tuple[str, ...]]
 
 #: mode -> (the seeds, what is held).
-_MODE_SEEDS: dict[str, tuple[tuple[tuple[str, float, float], ...], tuple[str, ...]]] = {
+_MODE_SEEDS: dict[str, tuple[tuple[Seed, ...], tuple[str, ...]]] = {
     "stretch": ((STANDING_SEED,), ()),
     "bend": ((LOW_SEEDS[0],), ("knees",)),
-    "squat": ((WEAK_WAIST_SEED, ("squat", 1.2, 0.1)), ("torso",)),
+    "squat": ((DEEP_SQUAT_SEED, ("squat", 1.2, 0.1)), ("torso",)),
     "squat-and-bend": (LOW_SEEDS, ()),
 }
 
@@ -53,11 +74,45 @@ def pivot_of(mode: str | None, hand: str) -> str:
     return f"{hand.split('_')[0]}_shoulder" if mode == "stretch" else "toes"
 
 
-def stages(body: Body, goal: np.ndarray, profile: str | None, mode: str | None = None):
+def mode_penalties(program: Program, profiles: Sequence[str] = ()) -> dict[str, float]:
+    """How much the agent's ``profiles`` raise the comfort cost of each mode of
+    :data:`MODES`: for each, the least rise among the rules of ``program`` whose metadata
+    names it (``posture = squat``); 0 for a mode no rule names. A negative value is a mode
+    the profiles make cheaper. Raises :class:`~posplan.errors.UsageError` for a profile the
+    program does not define.
+    """
+    adjusted = program.with_profiles(tuple(profiles)) if profiles else program
+    rises: dict[str, list[float]] = {}
+    # apply_profiles keeps the clauses in their order: the two programs pair up.
+    for declared, clause in zip(program.clauses, adjusted.clauses, strict=True):
+        mode = dict(declared.meta).get(POSTURE_KEY)
+        if mode in MODES:
+            rises.setdefault(str(mode), []).append(clause.comfort - declared.comfort)
+    return {mode: min(rises.get(mode, [0.0])) for mode in MODES}
+
+
+def preferred_stages(penalties: Mapping[str, float]) -> list[Stage]:
+    """The held postures (bend, squat) the free search tries first: those ``penalties``
+    (:func:`mode_penalties`) raise less than the free mode's, the least raised first, each
+    from its mode's first seed and without the head's clearance.
+    """
+    free = penalties.get(FREE_MODE, 0.0)
+    held = [m for m in MODES if _MODE_SEEDS[m][1] and penalties.get(m, 0.0) < free]
+    held.sort(key=lambda m: penalties.get(m, 0.0))  # a stable sort: ties in MODES' order
+    return [(*_MODE_SEEDS[m][0][0], False, _MODE_SEEDS[m][1]) for m in held]
+
+
+def stages(
+    body: Body,
+    goal: np.ndarray,
+    penalties: Mapping[str, float] | None = None,
+    mode: str | None = None,
+) -> list[Stage]:
     """(seed name, knee [rad], torso [rad], head guarded, held joints) in the order the
     search tries them: each seed first without the head's clearance, then with it, the most
     lowered first (the positioner keeps the head out while it squats and bends, figure 6).
-    ``weak-waist`` puts its squat, the torso held, before all of them.
+    Where the search is free (no ``mode``, or :data:`FREE_MODE`), the held postures the
+    profiles' ``penalties`` prefer come before all of them (:func:`preferred_stages`).
     """
     if mode is not None:
         seeds, held = _MODE_SEEDS[mode]
@@ -68,8 +123,8 @@ def stages(body: Body, goal: np.ndarray, profile: str | None, mode: str | None =
         seeds = LOW_SEEDS if goal[2] < 0.5 * pelvis else (STANDING_SEED,)
         held = ()
     out = [(*s, False, held) for s in seeds] + [(*s, True, held) for s in reversed(seeds)]
-    if profile == "weak-waist" and mode in (None, "squat-and-bend"):
-        out.insert(0, (*WEAK_WAIST_SEED, False, ("torso",)))
+    if mode in (None, FREE_MODE):
+        out[:0] = preferred_stages(penalties or {})
     return out
 
 

@@ -20,9 +20,9 @@ lowered as little as needed), so an objective is met by the placement that was t
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -48,11 +48,19 @@ from posplan.world.planned import environment_of, placed_at
 from posplan.world.reach import vertical_shortfall
 
 if TYPE_CHECKING:
-    from posplan.planner.world import World
+    from posplan.planner.simulated_world import SimulatedWorld
 
 #: The constraints this solver understands, as ``name/arity``.
-HANDLED = frozenset({"within-comfortable-reach/3", "balanced/1", "both-feet-on-ground/1",
-                     "collision-free/1", "maximum/1", "minimum/1"})  # fmt: skip
+HANDLED = frozenset(
+    {
+        "within-comfortable-reach/3",
+        "balanced/1",
+        "both-feet-on-ground/1",
+        "collision-free/1",
+        "maximum/1",
+        "minimum/1",
+    }
+)
 #: How far below its standing height [m] the plan must have put the pelvis for a reach to
 #: count as lowered (a squat rather than a stretch or a bend).
 LOWERED = 0.03
@@ -67,8 +75,7 @@ ON_GROUND = 5e-3
 #: placement the search takes converges in well under 30 from the seeds of
 #: :mod:`~posplan.solvers.discrete.modes`; a whole-figure problem with the head's clearance
 #: costs about 1.6 ms an evaluation, so each failing descent of 30 costs about 0.1 s.)
-PLANNING_OPTIONS = {"scipy-ik": {"restarts": 1, "polish": False, "seed": 0,
-                                 "max_iterations": 30}}  # fmt: skip
+PLANNING_OPTIONS = {"scipy-ik": {"restarts": 1, "polish": False, "seed": 0, "max_iterations": 30}}
 #: The run-time fact that marks the plan's latest placement (``$placed(Agent, Index)``); the
 #: ``$`` keeps it out of any rule's reach.
 PLACED = "$placed"
@@ -110,8 +117,9 @@ class PlacementSearch:
     :class:`~posplan.planner.solver.ConstraintSolver`.
 
     ``positioner`` a registry name (``posplan solvers``); ``seed`` its random seed;
-    ``profile`` the agent's profile the search knows (``weak-waist``: a squat with the torso
-    held is tried first when squatting and bending);
+    ``penalties`` how much the agent's profiles raise the comfort cost of each reaching mode
+    (:func:`~posplan.solvers.discrete.modes.mode_penalties`: a held posture they penalise
+    less than the free one is tried first when squatting and bending);
     ``per_constraint`` how many placements one constraint may offer the planner;
     ``max_candidates`` the positioner calls one search may make; ``progress`` a callable
     given a line of text as each search starts and ends.
@@ -124,7 +132,7 @@ class PlacementSearch:
         positioner: str = "scipy-ik",
         *,
         seed: int | None = None,
-        profile: str | None = None,
+        penalties: Mapping[str, float] | None = None,
         per_constraint: int = 2,
         max_candidates: int = 24,
         progress: Callable[[str], None] | None = None,
@@ -133,7 +141,7 @@ class PlacementSearch:
         if seed is not None and "seed" in options:
             options["seed"] = seed
         self.positioner = _Counting(make_positioner(positioner, **options))
-        self.profile = profile
+        self.penalties = dict(penalties or {})
         self.per_constraint = per_constraint
         self.max_candidates = max_candidates
         self.progress = progress or (lambda _line: None)
@@ -150,7 +158,7 @@ class PlacementSearch:
     def accepts(self, group: ConstraintGroup) -> bool:
         return not group.variables and all(indicator(c.term) in HANDLED for c in group.constraints)
 
-    def solve(self, group: ConstraintGroup, world: World) -> Iterator[Solution]:
+    def solve(self, group: ConstraintGroup, world: SimulatedWorld) -> Iterator[Solution]:
         env = environment_of(world, "the discrete search")
         reach = [c for c in group.constraints if indicator(c.term) == "within-comfortable-reach/3"]
         for c in group.constraints:
@@ -166,7 +174,7 @@ class PlacementSearch:
         (constraint,) = reach  # ground constraints come one to a group
         yield from self._place(world, env, constraint.term)
 
-    def _place(self, world: World, env: Environment, term: Struct) -> Iterator[Solution]:
+    def _place(self, world: SimulatedWorld, env: Environment, term: Struct) -> Iterator[Solution]:
         goal_t, hand_t, pivot_t = term.args
         goal = position(env, Param("within-comfortable-reach", "Position", 1), goal_t)
         hand, pivot = _part(hand_t), _part(pivot_t)
@@ -189,16 +197,22 @@ class PlacementSearch:
                 raise Unsatisfiable(self._failed[k])
         self.searches += 1
         self.progress(f"placing the body for {text} ({mode} at {point_text(at)})")
-        search = place_for_reach(env, goal, hand, positioner=self.positioner, mode=mode, at=at,
-                                 max_candidates=self.max_candidates,
-                                 profile=self.profile)  # fmt: skip
+        search = place_for_reach(
+            env,
+            goal,
+            hand,
+            positioner=self.positioner,
+            mode=mode,
+            at=at,
+            max_candidates=self.max_candidates,
+            penalties=self.penalties,
+        )
         registry: list[PlannedPlacement] = world.environment._shared.setdefault("placements", [])
         taken = 0
         try:
             for found in search:
                 target = target_object(env, goal)
-                planned = PlannedPlacement(text, mode, hand, tuple(map(float, goal)), found,
-                                           target)  # fmt: skip
+                planned = PlannedPlacement(text, mode, hand, tuple(map(float, goal)), found, target)
                 registry.append(planned)
                 fact = (PLACED, env.agent, len(registry) - 1)
                 world.add(fact)
@@ -216,10 +230,10 @@ class PlacementSearch:
             raise Unsatisfiable(str(e)) from None
 
 
-def current_placement(world: Any, env: Environment) -> PlannedPlacement | None:
+def current_placement(world: SimulatedWorld, env: Environment) -> PlannedPlacement | None:
     """The plan's latest placement, if it still stands where the plan has the pelvis."""
     registry = world.environment._shared.get("placements", [])
-    marks = [f[2] for f in world.facts(f"{PLACED}/2")] if hasattr(world, "facts") else []
+    marks = [f[2] for f in world.facts(f"{PLACED}/2")]
     if not marks:
         return None
     planned = registry[max(marks)]
@@ -228,7 +242,7 @@ def current_placement(world: Any, env: Environment) -> PlannedPlacement | None:
     return planned
 
 
-def _check(world: Any, env: Environment, term: Struct) -> None:
+def _check(world: SimulatedWorld, env: Environment, term: Struct) -> None:
     """Check a constraint against the posture the plan has reached; raise Unsatisfiable."""
     key = indicator(term)
     if key in ("maximum/1", "minimum/1"):
@@ -239,20 +253,25 @@ def _check(world: Any, env: Environment, term: Struct) -> None:
     if key == "balanced/1":
         b = balance_of(pose)
         if b.margin < -BALANCE_SLACK:
-            raise Unsatisfiable(f"balanced: the centre of mass of {what} is {-b.margin:.3f} m "
-                                "outside the support polygon")  # fmt: skip
+            raise Unsatisfiable(
+                f"balanced: the centre of mass of {what} is {-b.margin:.3f} m "
+                "outside the support polygon"
+            )
     elif key == "both-feet-on-ground/1":
         for side in ("left", "right"):
             height = float(np.max(np.abs(sole_corners(pose, side)[:, 2])))
             if height > ON_GROUND:
-                raise Unsatisfiable(f"both-feet-on-ground: the {side} sole of {what} is "
-                                    f"{height:.3f} m off the ground")  # fmt: skip
+                raise Unsatisfiable(
+                    f"both-feet-on-ground: the {side} sole of {what} is "
+                    f"{height:.3f} m off the ground"
+                )
     elif key == "collision-free/1":
         ignore = (planned.target,) if planned is not None and planned.target else ()
         hits = env.geometry.colliding_parts(pose, margin=0.0, ignore=ignore)
         if hits:
-            raise Unsatisfiable(f"{pretty(term)}: the {hits[0].segment} of {what} is in "
-                                f"{hits[0].part}")  # fmt: skip
+            raise Unsatisfiable(
+                f"{pretty(term)}: the {hits[0].segment} of {what} is in {hits[0].part}"
+            )
 
 
 def _describe(p: PlannedPlacement) -> str:

@@ -20,14 +20,16 @@ Each posture the positioner returns is checked against the whole figure's capsul
 so that a planner can take the first placement and come back for the next when a later step
 fails. Lengths are metres, angles degrees unless named ``_rad``.
 
-Profiles: ``weak-waist`` ("bending avoided as much as possible", §2.2) keeps the torso's
-flexion within its comfortable range and seeds a squat, so the figure lowers the pelvis
-instead of bending.
+Profiles: the agent's profiles reach the search as penalties on its modes, read from the
+rules (:func:`~posplan.solvers.discrete.modes.mode_penalties`): an agent whose bending the
+profiles make dearer than squatting ("bending avoided as much as possible", §4) first tries
+a squat with the torso's flexion held within its comfortable range, so the figure lowers the
+pelvis instead of bending.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -80,9 +82,15 @@ HAND_TOLERANCE = 5e-3
 #: tries other seeds and candidates (a fixed random seed keeps it deterministic).
 SEARCH_OPTIONS = {"scipy-ik": {"restarts": 4, "polish": False, "seed": 0}}
 #: Segments whose collision turns the body rather than lowering it (figures 4–5).
-UPPER_BODY = ("trunk_", "neck", "head", "left_clavicle", "right_clavicle", "left_upper_arm",
-              "right_upper_arm")  # fmt: skip
-PROFILES = (None, "weak-waist")
+UPPER_BODY = (
+    "trunk_",
+    "neck",
+    "head",
+    "left_clavicle",
+    "right_clavicle",
+    "left_upper_arm",
+    "right_upper_arm",
+)
 
 
 class NoPlacementError(PosplanError):
@@ -126,7 +134,7 @@ def place_for_reach(
     *,
     positioner: str | Positioner = "scipy-ik",
     discovery: Discovery | None = None,
-    profile: str | None = None,
+    penalties: Mapping[str, float] | None = None,
     target: str | None = None,
     max_candidates: int = 40,
     mode: str | None = None,
@@ -135,7 +143,9 @@ def place_for_reach(
     """Yield body placements that bring ``hand`` to ``goal`` (3,) [m], best first.
 
     ``positioner`` is a registry name or an instance; ``discovery`` the goal's collision
-    discovery (computed here when None); ``profile`` None or ``"weak-waist"``; ``target`` the
+    discovery (computed here when None); ``penalties`` how much the agent's profiles raise
+    the comfort cost of each mode (:func:`~posplan.solvers.discrete.modes.mode_penalties`;
+    none: no profile); ``target`` the
     object the hand goes to (left out of every collision test; found from the goal point when
     None); ``max_candidates`` bounds the positioner calls. ``mode`` restricts the search to
     one reaching alternative of reaching.rules (:data:`MODES`: the pivot the hand moves
@@ -154,8 +164,12 @@ def place_for_reach(
         raise NoPlacementError(
             f"place_for_reach: hand must be one of {', '.join(HANDS)}, got {hand!r}"
         )
-    if profile not in PROFILES:
-        raise NoPlacementError(f"place_for_reach: unknown profile {profile!r}; known: weak-waist")
+    unknown = sorted(set(penalties or {}) - set(MODES))
+    if unknown:
+        raise NoPlacementError(
+            f"place_for_reach: a penalty for the unknown mode {unknown[0]!r}; "
+            f"known: {', '.join(MODES)}"
+        )
     if mode is not None and mode not in MODES:
         raise NoPlacementError(f"place_for_reach: unknown mode {mode!r}; known: {', '.join(MODES)}")
     body, scene = env.body, env.scene
@@ -163,8 +177,9 @@ def place_for_reach(
     ignore = (target,) if target else ()
     if discovery is None:
         prefer = env.ground_position - g[:2]
-        discovery = discover(scene, g, ignore=ignore,
-                             prefer=prefer if np.hypot(*prefer) > 1e-6 else None)  # fmt: skip
+        discovery = discover(
+            scene, g, ignore=ignore, prefer=prefer if np.hypot(*prefer) > 1e-6 else None
+        )
     solver = (
         make_positioner(positioner, **SEARCH_OPTIONS.get(positioner, {}))
         if isinstance(positioner, str)
@@ -203,7 +218,7 @@ def place_for_reach(
             rejected.append(f"standing at {_at(cand)} the {hits[0].segment} is in {hits[0].part}")
             continue
         reach_only = False
-        for seed_name, knee, torso, guarded, held in stages(body, g, profile, mode):
+        for seed_name, knee, torso, guarded, held in stages(body, g, penalties, mode):
             # In a mode the planner chose, an unguarded seed is tried facing the goal only:
             # when the head collides, the guarded stages turn the body (figures 4–5).
             turns = TURNS_DEG if guarded or mode is None else TURNS_DEG[:1]
@@ -249,8 +264,9 @@ def place_for_reach(
                         break
                     continue
                 found = True
-                yield _answer(cand, answer, pose, facing, discovered, tries - 1, rejected,
-                              seed_name)  # fmt: skip
+                yield _answer(
+                    cand, answer, pose, facing, discovered, tries - 1, rejected, seed_name
+                )
                 rejected = list(rejected) + [f"{where}: taken before"]
         if tries >= max_candidates:
             rejected.append(f"stopped after {max_candidates} positioner calls")
@@ -280,8 +296,12 @@ def head_clearance(env: Environment, ignore: tuple[str, ...]) -> list[Clearance]
     """The head and the shoulders kept clear of the scene (their capsules' radii)."""
     radius = {c.name: c.radius for c in capsules(env.body)}
     names = ("head", "neck", "left_shoulder", "right_shoulder")
-    radii = (head_radius_of(env.body), radius["neck"], radius["left_clavicle"],
-             radius["right_clavicle"])  # fmt: skip
+    radii = (
+        head_radius_of(env.body),
+        radius["neck"],
+        radius["left_clavicle"],
+        radius["right_clavicle"],
+    )
     # Only parts near the head matter to a one-sided clearance: a short cut-off keeps the
     # broad phase from handing the far ones to the exact distance.
     field = env.geometry.point_distance_field(ignore=ignore, cutoff=HEAD_CUTOFF)

@@ -58,9 +58,15 @@ def view_posture(
     to_target = t[:2] - env.ground_position
     facing = float(np.degrees(np.arctan2(to_target[1], to_target[0])))
     base = env.moved(tuple(env.ground_position), facing)
-    goals = [PointGoal("eyes", tuple(map(float, e)), pivot="toes", tolerance=EYE_TOLERANCE),
-             VectorGoal("view_vector", tuple(map(float, d / np.linalg.norm(d))), pivot="toes",
-                        tolerance=VIEW_TOLERANCE)]  # fmt: skip
+    goals = [
+        PointGoal("eyes", tuple(map(float, e)), pivot="toes", tolerance=EYE_TOLERANCE),
+        VectorGoal(
+            "view_vector",
+            tuple(map(float, d / np.linalg.norm(d))),
+            pivot="toes",
+            tolerance=VIEW_TOLERANCE,
+        ),
+    ]
     constraints = [FeetFixed(), Balance(), JointLimits(), *head_clearance(env, ignore)]
     for knee, torso in VIEW_SEEDS:
         seed = crouched(env.body, base.q, knee, torso) if knee or torso else base.q

@@ -5,7 +5,7 @@ The world holds ground fluents (the initial state, then what actions initiate an
 deduction rules conclude from their effects, each with the time point of the action that
 made it true) and answers the relations that Python plug-ins implement
 (:mod:`posplan.plugins`: the spatial relations of Table 5 come with the scene). Every
-change is logged, so the planner can return to a :meth:`World.mark` when it backtracks.
+change is logged, so the planner can return to a :meth:`SimulatedWorld.mark` when it backtracks.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def fact_key(t: Any) -> str:
     return f"{t}/0"
 
 
-class World:
+class SimulatedWorld:
     """Ground fluents and plug-in relations, with an undo log.
 
     ``facts`` are compiled ground terms (``holding(ag, right_hand, block)``); ``relations``
@@ -63,7 +63,7 @@ class World:
         self._log.clear()  # the initial state is not undone
 
     @classmethod
-    def from_text(cls, text: str, path: str = "<world>", **options: Any) -> World:
+    def from_text(cls, text: str, path: str = "<world>", **options: Any) -> SimulatedWorld:
         """A world whose facts are written as Prolog facts: ``on(a, b). clear(a).``"""
         rule_file = parse_text(text, path)
         facts: list[Term] = []

@@ -1,0 +1,106 @@
+"""Agent profiles reach the posture search through the rules (paper §2.2 rule 6, §4).
+
+A profile written in a task's own rules file changes the discrete search as the standard
+``weak-waist`` does: the search reads how much the profiles raise each reaching mode's
+comfort cost from the program (``posture = ...`` on the reaching alternatives), never a
+profile's name.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from posplan.pipeline.plan_task import TaskPlan, plan_task, task_program
+from posplan.solvers.discrete.modes import KNEES_STRAIGHT, mode_penalties, stages
+from posplan.world.environment import Environment
+from posplan.world.taskfile import load_task
+
+FLOOR = Path(__file__).resolve().parents[2] / "examples" / "floor_object" / "task.toml"
+#: Two profiles the standard rules do not define, in the task's own rules file.
+AGENTS = """\
+import reaching.
+profile stiff-back [doc = "bending avoided, as with a weak waist"]:
+    bending + 10,
+    squat_and_bend = 5.
+profile bad-knees [doc = "squatting avoided"]: squatting + 10.
+"""
+
+
+@pytest.fixture(scope="module")
+def task_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("agents")
+    (folder / "agents.rules").write_text(AGENTS, encoding="utf-8")
+    text = FLOOR.read_text(encoding="utf-8").replace(
+        "[task]\n", '[task]\nrules = ["agents.rules"]\n', 1
+    )
+    for name in ("stiff-back", "bad-knees", "weak-waist", ""):
+        profiles = f'profiles = ["{name}"]' if name else "profiles = []"
+        (folder / f"{name or 'none'}.toml").write_text(
+            text.replace("profiles = []", profiles), encoding="utf-8"
+        )
+    return folder
+
+
+_PLANS: dict[str, TaskPlan] = {}
+
+
+def planned(task_dir: Path, name: str) -> TaskPlan:
+    if name not in _PLANS:
+        _PLANS[name] = plan_task(load_task(task_dir / f"{name}.toml"))
+    plan = _PLANS[name]
+    assert plan.ok, plan.explanation and plan.explanation.render()
+    return plan
+
+
+def flexions(plan: TaskPlan) -> tuple[float, float]:
+    """(torso flexion, right knee flexion) [rad] of the final key posture."""
+    pose = plan.keyframes[-1].pose
+    i = pose.body.param_index
+    return float(pose.q[i["torso.flexion"]]), float(pose.q[i["RightLeg.flexion"]])
+
+
+def test_the_search_reads_a_new_profile_from_the_tasks_rules(task_dir: Path) -> None:
+    program = task_program(load_task(task_dir / "stiff-back.toml"))
+    stiff = mode_penalties(program, ["stiff-back"])
+    assert stiff == {"stretch": 0.0, "bend": 10.0, "squat": 0.0, "squat-and-bend": 2.0}
+    knees = mode_penalties(program, ["bad-knees"])
+    assert knees == {"stretch": 0.0, "bend": 0.0, "squat": 10.0, "squat-and-bend": 10.0}
+    # Where the search is free, it first tries the held posture the profile prefers.
+    body = Environment.from_task(load_task(FLOOR)).body
+    goal = np.array([1.0, 0.0, 0.075])
+    free = stages(body, goal, None, "squat-and-bend")
+    assert stages(body, goal, stiff, "squat-and-bend") == [
+        ("squat", 2.0, 0.15, False, ("torso",)),
+        *free,
+    ]
+    assert stages(body, goal, knees, "squat-and-bend")[0] == ("bend", 0.3, 1.2, False, ("knees",))
+    assert stages(body, goal, knees, "bend") == stages(body, goal, None, "bend")
+
+
+def test_a_profile_the_task_defines_makes_the_agent_squat_with_the_torso_held(
+    task_dir: Path,
+) -> None:
+    none, stiff = planned(task_dir, "none"), planned(task_dir, "stiff-back")
+    assert none.keyframes[-1].placement.mode == "bend"
+    placed = stiff.keyframes[-1].placement
+    # The rule order puts squatting and bending before bending; the search then starts from
+    # the squat with the torso held, as for weak-waist (which the search never names).
+    assert placed.mode == "squat-and-bend" and placed.placement.seed == "squat"
+    body = stiff.keyframes[-1].pose.body
+    torso, knee = flexions(stiff)
+    assert torso <= body.comfort_upper[body.param_index["torso.flexion"]] + 1e-6
+    assert knee > np.radians(45) and flexions(none)[1] < np.radians(20)
+    weak = planned(task_dir, "weak-waist").keyframes[-1]
+    assert np.allclose(weak.pose.q, stiff.keyframes[-1].pose.q)
+
+
+def test_bad_knees_bends_where_a_weak_waist_squats(task_dir: Path) -> None:
+    knees, weak = planned(task_dir, "bad-knees"), planned(task_dir, "weak-waist")
+    assert knees.keyframes[-1].placement.mode == "bend"
+    assert weak.keyframes[-1].placement.mode == "squat-and-bend"
+    torso, knee = flexions(knees)
+    assert knee <= KNEES_STRAIGHT + 1e-6 < flexions(weak)[1]
+    assert torso > flexions(weak)[0]
