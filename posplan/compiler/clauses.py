@@ -65,9 +65,11 @@ def find_swaps(nodes: list[ast.Term], table: SymbolTable, scope: ClauseScope, bo
             (i, j)
             for i in range(len(want))
             for j in range(i + 1, len(want))
-            if want[i] != want[j] and None not in (want[i], want[j])
-            and have[i] == want[j] and have[j] == want[i]
-        ]  # fmt: skip
+            if want[i] != want[j]
+            and None not in (want[i], want[j])
+            and have[i] == want[j]
+            and have[j] == want[i]
+        ]
         if not pairs:
             continue
         declared = ", ".join(f"{p.name}: {p.type}" for p in sig.params)
@@ -133,18 +135,24 @@ def warn_singletons(occurrences: list[ast.Var], body: BodyCompiler) -> set[str]:
 
 
 def warn_unrelated_times(
-    head_nodes: list[ast.Term], literals: list[tuple[ast.Literal, list[ast.Term]]],
-    times: set[str], singles: set[str], body: BodyCompiler,
-) -> None:  # fmt: skip
+    head_nodes: list[ast.Term],
+    literals: list[tuple[ast.Literal, list[ast.Term]]],
+    times: set[str],
+    singles: set[str],
+    body: BodyCompiler,
+) -> None:
     """Warn about time variables that no interval or ordering connects to the head's.
 
     ``head_nodes`` are the head's subterms, ``literals`` each body literal with its own.
     """
     head_times = [
-        v.name for t in head_nodes if isinstance(t, ast.Compound)
-        and t.functor in ("achieve", "happen") and len(t.args) in (2, 3)
+        v.name
+        for t in head_nodes
+        if isinstance(t, ast.Compound)
+        and t.functor in ("achieve", "happen")
+        and len(t.args) in (2, 3)
         for v in interval_vars(t.args[-1])
-    ]  # fmt: skip
+    ]
     if not head_times:
         return
     parent = {name: name for name in times}
@@ -189,40 +197,56 @@ def rule_meta(clause: ast.Clause, body: BodyCompiler) -> tuple[float, tuple[str,
             if isinstance(item.value, ast.Number):
                 comfort = float(item.value.value)
             else:
-                body.rep.error("bad-comfort", "`comfort` is a number (lower is preferred)",
-                               item.value.span, hint="write e.g. `comfort = 2`; the "
-                               "default is 0")  # fmt: skip
+                body.rep.error(
+                    "bad-comfort",
+                    "`comfort` is a number (lower is preferred)",
+                    item.value.span,
+                    hint="write e.g. `comfort = 2`; the default is 0",
+                )
         elif item.key == "tags":
             if isinstance(item.value, ast.ListTerm) and all(
                 isinstance(t, ast.Atom) for t in item.value.items
             ):
                 tags = tuple(t.name for t in item.value.items)
             else:
-                body.rep.error("bad-tags", "`tags` is a list of words: `tags = [bending]`",
-                               item.value.span)  # fmt: skip
+                body.rep.error(
+                    "bad-tags", "`tags` is a list of words: `tags = [bending]`", item.value.span
+                )
         elif item.key not in RULE_META_KEYS:
             # Free-form metadata is kept; only a near miss of a known key is worth a word.
             hint = did_you_mean(item.key, RULE_META_KEYS)
             if hint:
-                body.rep.warning("unknown-meta", f"unknown rule property `{item.key}`",
-                                 item.span, hint=hint)  # fmt: skip
+                body.rep.warning(
+                    "unknown-meta", f"unknown rule property `{item.key}`", item.span, hint=hint
+                )
     return comfort, tags
 
 
 def compile_clause(
-    clause: ast.Clause, clause_id: int, table: SymbolTable, body: BodyCompiler,
+    clause: ast.Clause,
+    clause_id: int,
+    table: SymbolTable,
+    body: BodyCompiler,
     style: str | None = None,
-) -> Clause | None:  # fmt: skip
+) -> Clause | None:
     """Compile one clause; None if it has errors (they are reported)."""
     rep = body.rep
     head_ind = indicator_of(clause.head)
     if head_ind in BUILTINS or head_ind in ("holdat/2", "happen/2"):
-        rep.error("redefined-builtin", f"`{head_ind}` is built in and cannot be redefined",
-                  clause.head.span, hint="give your predicate another name")  # fmt: skip
+        rep.error(
+            "redefined-builtin",
+            f"`{head_ind}` is built in and cannot be redefined",
+            clause.head.span,
+            hint="give your predicate another name",
+        )
         return None
     if head_ind.startswith("$") and style != "auxiliary":
-        rep.error("reserved-name", f"`{head_ind}`: names that begin with `$` are posplan's own",
-                  clause.head.span, hint="give the predicate a name without `$`")  # fmt: skip
+        rep.error(
+            "reserved-name",
+            f"`{head_ind}`: names that begin with `$` are posplan's own",
+            clause.head.span,
+            hint="give the predicate a name without `$`",
+        )
         return None
     # One walk over the clause's terms serves every check below.
     head_nodes = walk(clause.head)
@@ -235,9 +259,10 @@ def compile_clause(
     body.check_part_nodes(all_nodes)
     warn_misspelt_functions(all_nodes, table, body)
     head = scope.term(clause.head)
-    times = time_variables_in(head_nodes + [
-        n for lit, nodes in per_literal if isinstance(lit, (ast.Call, ast.Query)) for n in nodes
-    ])  # fmt: skip
+    times = time_variables_in(
+        head_nodes
+        + [n for lit, nodes in per_literal if isinstance(lit, (ast.Call, ast.Query)) for n in nodes]
+    )
     literals: list[Literal] = []
     ok = True
     body.parts_checked = True

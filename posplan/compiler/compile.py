@@ -59,10 +59,12 @@ def _plugin_signatures(table: SymbolTable) -> None:
     """
     for key, spec in plugins.items():
         if key not in table.signatures:
-            params = tuple(Param(n.lstrip("-+"), t, _PLUGIN_MODES.get(n[:1], "any"))
-                           for n, t in spec.params)  # fmt: skip
-            table.signatures[key] = Signature(spec.kind, spec.name, params, (),
-                                              Origin("<plugin>", 0, 0))  # fmt: skip
+            params = tuple(
+                Param(n.lstrip("-+"), t, _PLUGIN_MODES.get(n[:1], "any")) for n, t in spec.params
+            )
+            table.signatures[key] = Signature(
+                spec.kind, spec.name, params, (), Origin("<plugin>", 0, 0)
+            )
 
 
 class _Linker:
@@ -110,8 +112,12 @@ class _Linker:
         key = f"{task.name}/{_arity(task.pattern)}"
         earlier = self.tasks.get(key)
         if earlier is not None:
-            self.rep.error("duplicate-task", f"task `{key}` is already defined at {earlier.origin}",
-                           item.subject.span, hint="give each task its own name")  # fmt: skip
+            self.rep.error(
+                "duplicate-task",
+                f"task `{key}` is already defined at {earlier.origin}",
+                item.subject.span,
+                hint="give each task its own name",
+            )
             return
         self.tasks[key] = task
 

@@ -22,20 +22,31 @@ def compile_primitive(decl: ast.Declaration, body: BodyCompiler) -> Primitive | 
     pattern = scope.term(decl.subject)
     if isinstance(decl.subject, ast.Compound):
         # The parameters were read in pass 1; here they are plain variables of the pattern.
-        pattern = scope.term(ast.Compound(decl.subject.functor, tuple(
-            a.term if isinstance(a, ast.Typed) else a for a in decl.subject.args
-        )))  # fmt: skip
+        pattern = scope.term(
+            ast.Compound(
+                decl.subject.functor,
+                tuple(a.term if isinstance(a, ast.Typed) else a for a in decl.subject.args),
+            )
+        )
     for item in decl.meta:
         body.check_parts(item.value)  # `part = Ag.right_hand` names a declared part
         if item.key == "duration" and not (
             isinstance(item.value, (ast.Number, ast.Var)) and _non_negative(item.value)
         ):
-            rep.error("bad-duration", "`duration` is a number of seconds, at least 0",
-                      item.value.span, hint="write e.g. `duration = 0.5`")  # fmt: skip
+            rep.error(
+                "bad-duration",
+                "`duration` is a number of seconds, at least 0",
+                item.value.span,
+                hint="write e.g. `duration = 0.5`",
+            )
         elif item.key not in PRIMITIVE_PROPERTIES:
-            rep.warning("unknown-meta", f"unknown primitive property `{item.key}`", item.span,
-                        hint=did_you_mean(item.key, PRIMITIVE_PROPERTIES)
-                        or "known: " + ", ".join(PRIMITIVE_PROPERTIES))  # fmt: skip
+            rep.warning(
+                "unknown-meta",
+                f"unknown primitive property `{item.key}`",
+                item.span,
+                hint=did_you_mean(item.key, PRIMITIVE_PROPERTIES)
+                or "known: " + ", ".join(PRIMITIVE_PROPERTIES),
+            )
     effects: list[Effect] = []
     for lit in decl.body:
         if not isinstance(lit, ast.Property) or lit.key not in ("initiates", "terminates"):
@@ -50,8 +61,11 @@ def compile_primitive(decl: ast.Declaration, body: BodyCompiler) -> Primitive | 
         times = time_variables(list(lit.conditions), None)
         conds = [body.literal(c, scope, times) for c in lit.conditions]
         if not isinstance(lit.value, (ast.Atom, ast.Compound)):
-            rep.error("bad-effect", "an effect is a condition term such as `holding(Ag, Obj)`",
-                      lit.value.span)  # fmt: skip
+            rep.error(
+                "bad-effect",
+                "an effect is a condition term such as `holding(Ag, Obj)`",
+                lit.value.span,
+            )
             continue
         if None in conds:
             continue
@@ -90,8 +104,9 @@ def compile_deduction(
 ) -> Clause | None:
     if not isinstance(decl.subject, ast.Atom):
         return None  # reported in pass 1 (bad-deduction)
-    clause = ast.Clause(decl.head, decl.body, "deduction", name=decl.subject.name,
-                        meta=decl.meta, span=decl.span)  # fmt: skip
+    clause = ast.Clause(
+        decl.head, decl.body, "deduction", name=decl.subject.name, meta=decl.meta, span=decl.span
+    )
     return compile_clause(clause, clause_id, table, body, style="deduction")
 
 
@@ -119,8 +134,9 @@ def compile_profile(decl: ast.Declaration, table: SymbolTable, body: BodyCompile
             )
             continue
         adjustments.append(Adjustment(target, op, amount))
-    return Profile(decl.subject.name, tuple(adjustments), meta_pairs(decl.meta),
-                   rep.origin(decl.span))  # fmt: skip
+    return Profile(
+        decl.subject.name, tuple(adjustments), meta_pairs(decl.meta), rep.origin(decl.span)
+    )
 
 
 def _adjustment(lit: ast.Literal):
@@ -152,5 +168,6 @@ def compile_task(decl: ast.Declaration, body: BodyCompiler) -> Task | None:
         return None
     name = decl.subject.functor if isinstance(decl.subject, ast.Compound) else decl.subject.name
     meta = meta_pairs(decl.meta, scope)
-    return Task(name, pattern, tuple(literals), tuple(scope.names), meta,
-                body.rep.origin(decl.span))  # fmt: skip
+    return Task(
+        name, pattern, tuple(literals), tuple(scope.names), meta, body.rep.origin(decl.span)
+    )

@@ -65,8 +65,12 @@ def read_params(subject: ast.Term, rep: Reporter) -> tuple[Param, ...] | None:
             )
             return None
         if arg.name != "_" and any(p.name == arg.name for p in params):
-            rep.error("duplicate-parameter", f"the parameter `{arg.name}` is named twice",
-                      arg.span, hint="give each parameter its own name")  # fmt: skip
+            rep.error(
+                "duplicate-parameter",
+                f"the parameter `{arg.name}` is named twice",
+                arg.span,
+                hint="give each parameter its own name",
+            )
             return None
         params.append(Param(arg.name, type_name, mode))
     return tuple(params)
@@ -184,12 +188,15 @@ def _check_shape(item: ast.Clause | ast.Declaration, rep: Reporter) -> None:
     seen: set[str] = set()
     for m in item.meta:
         if m.key in seen:
-            rep.error("duplicate-meta", f"`{m.key}` is given twice", m.span,
-                      hint="keep one value")  # fmt: skip
+            rep.error("duplicate-meta", f"`{m.key}` is given twice", m.span, hint="keep one value")
         seen.add(m.key)
     if isinstance(item, ast.Declaration) and item.keyword in _BODILESS and item.body:
-        rep.error("unexpected-body", f"a `{item.keyword}` declaration has no body",
-                  item.body[0].span, hint="end the declaration before the `:`")  # fmt: skip
+        rep.error(
+            "unexpected-body",
+            f"a `{item.keyword}` declaration has no body",
+            item.body[0].span,
+            hint="end the declaration before the `:`",
+        )
 
 
 def declare(item: ast.Item, table: SymbolTable, rep: Reporter) -> None:
@@ -209,8 +216,11 @@ def declare(item: ast.Item, table: SymbolTable, rep: Reporter) -> None:
         declare_primitive(item, table, rep)
     elif kw == "part":
         if not isinstance(item.subject, ast.Atom):
-            rep.error("bad-part", "a part declaration names one part: `part left_hand.`",
-                      item.subject.span)  # fmt: skip
+            rep.error(
+                "bad-part",
+                "a part declaration names one part: `part left_hand.`",
+                item.subject.span,
+            )
             return
         table.parts.setdefault(item.subject.name, meta_pairs(item.meta))
         table.part_origins.setdefault(item.subject.name, rep.origin(item.span))
@@ -226,13 +236,19 @@ def declare(item: ast.Item, table: SymbolTable, rep: Reporter) -> None:
         table.deduction_heads.setdefault(key, rep.origin(item.span))
     elif kw == "profile":
         if not isinstance(item.subject, ast.Atom):
-            rep.error("bad-profile", "a profile is named by a word: `profile weak-waist: ...`",
-                      item.subject.span)  # fmt: skip
+            rep.error(
+                "bad-profile",
+                "a profile is named by a word: `profile weak-waist: ...`",
+                item.subject.span,
+            )
             return
         if item.subject.name in table.profiles:
-            rep.error("duplicate-profile",
-                      f"profile `{item.subject.name}` is already defined at "
-                      f"{table.profiles[item.subject.name]}", item.subject.span)  # fmt: skip
+            rep.error(
+                "duplicate-profile",
+                f"profile `{item.subject.name}` is already defined at "
+                f"{table.profiles[item.subject.name]}",
+                item.subject.span,
+            )
             return
         table.profiles[item.subject.name] = rep.origin(item.span)
     elif kw == "task":

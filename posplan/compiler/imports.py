@@ -103,8 +103,12 @@ class Loader:
                 self._import(item, path, source)
             elif isinstance(item, ast.Declaration) and item.keyword == "no":
                 if not _is_no_prelude(item):
-                    self._error(source, item.subject.span, "bad-option",
-                                "the only `no` declaration is `no prelude.`")  # fmt: skip
+                    self._error(
+                        source,
+                        item.subject.span,
+                        "bad-option",
+                        "the only `no` declaration is `no prelude.`",
+                    )
         self._stack.pop()
         self._done.add(resolved)
         stdlib = source.path.startswith(STDLIB_LABEL)
@@ -117,17 +121,26 @@ class Loader:
         elif isinstance(subject, ast.String):
             wanted = subject.value
         else:
-            self._error(source, subject.span, "bad-import",
-                        'import a library by name (`import reach.`) or a file by path '
-                        '(`import "my/rules.rules".`)')  # fmt: skip
+            self._error(
+                source,
+                subject.span,
+                "bad-import",
+                "import a library by name (`import reach.`) or a file by path "
+                '(`import "my/rules.rules".`)',
+            )
             return
         found = self._resolve(wanted, importer.parent)
         if found is None:
             places = self._places(wanted, importer.parent)
             where = ", ".join(_place_name(p) for p in places)
             hint = _import_hint(wanted, places, isinstance(subject, ast.String))
-            self._error(source, subject.span, "missing-import",
-                        f"cannot find `{wanted}` to import; looked in {where}", hint)  # fmt: skip
+            self._error(
+                source,
+                subject.span,
+                "missing-import",
+                f"cannot find `{wanted}` to import; looked in {where}",
+                hint,
+            )
             return
         if not is_inside(found, self.allowed):
             message = (
@@ -140,8 +153,10 @@ class Loader:
         resolved = found.resolve()
         if resolved in self._stack:
             cycle = self._stack[self._stack.index(resolved) :] + [resolved]
-            names = " → ".join(display_name(p) if p.is_relative_to(stdlib_dir().resolve())
-                               else p.name for p in cycle)  # fmt: skip
+            names = " → ".join(
+                display_name(p) if p.is_relative_to(stdlib_dir().resolve()) else p.name
+                for p in cycle
+            )
             hint = "move what both files need into a third file that both import"
             self._error(source, subject.span, "import-cycle", f"import cycle: {names}", hint)
             return
@@ -168,8 +183,9 @@ class Loader:
             return [folder]
         return [stdlib_dir(), *self.search_path, folder]
 
-    def _error(self, source: Source, span: ast.Span, code: str, message: str,
-               hint: str | None = None) -> None:  # fmt: skip
+    def _error(
+        self, source: Source, span: ast.Span, code: str, message: str, hint: str | None = None
+    ) -> None:
         self.diagnostics.append(source.diagnostic("error", code, message, span, hint=hint))
 
 

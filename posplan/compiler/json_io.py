@@ -59,17 +59,29 @@ def _meta(pairs: tuple[tuple[str, Term], ...]) -> list[Any]:
 
 
 def _literal(lit: Literal) -> dict[str, Any]:
-    return {"kind": lit.kind, "term": term_to_json(lit.term), "negated": lit.negated,
-            "origin": _origin(lit.origin)}  # fmt: skip
+    return {
+        "kind": lit.kind,
+        "term": term_to_json(lit.term),
+        "negated": lit.negated,
+        "origin": _origin(lit.origin),
+    }
 
 
 def _clause(c: Clause) -> dict[str, Any]:
     return {
-        "id": c.id, "key": c.key, "name": c.name, "style": c.style,
-        "head": term_to_json(c.head), "body": [_literal(b) for b in c.body],
-        "var_names": list(c.var_names), "comfort": c.comfort, "tags": list(c.tags),
-        "meta": _meta(c.meta), "origin": _origin(c.origin), "pure": c.pure,
-    }  # fmt: skip
+        "id": c.id,
+        "key": c.key,
+        "name": c.name,
+        "style": c.style,
+        "head": term_to_json(c.head),
+        "body": [_literal(b) for b in c.body],
+        "var_names": list(c.var_names),
+        "comfort": c.comfort,
+        "tags": list(c.tags),
+        "meta": _meta(c.meta),
+        "origin": _origin(c.origin),
+        "pure": c.pure,
+    }
 
 
 def program_to_json(p: Program) -> dict[str, Any]:
@@ -87,7 +99,7 @@ def program_to_json(p: Program) -> dict[str, Any]:
                 "by_first": {f: list(ids) for f, ids in v.by_first.items()},
             }
             for k, v in p.index.items()
-        },  # fmt: skip
+        },
         "primitives": {
             k: {
                 "name": v.name,
@@ -105,7 +117,7 @@ def program_to_json(p: Program) -> dict[str, Any]:
                 "origin": _origin(v.origin),
             }
             for k, v in p.primitives.items()
-        },  # fmt: skip
+        },
         "signatures": {
             k: {
                 "kind": s.kind,
@@ -115,7 +127,7 @@ def program_to_json(p: Program) -> dict[str, Any]:
                 "origin": _origin(s.origin),
             }
             for k, s in p.signatures.items()
-        },  # fmt: skip
+        },
         "parts": {k: _meta(v) for k, v in p.parts.items()},
         "profiles": {
             k: {
@@ -125,7 +137,7 @@ def program_to_json(p: Program) -> dict[str, Any]:
                 "adjustments": [[a.target, a.op, a.amount] for a in v.adjustments],
             }
             for k, v in p.profiles.items()
-        },  # fmt: skip
+        },
         "tasks": {
             k: {
                 "name": t.name,
@@ -136,7 +148,7 @@ def program_to_json(p: Program) -> dict[str, Any]:
                 "origin": _origin(t.origin),
             }
             for k, t in p.tasks.items()
-        },  # fmt: skip
+        },
         "dynamic": sorted(p.dynamic),
     }
 

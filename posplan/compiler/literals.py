@@ -81,8 +81,10 @@ class BodyCompiler:
         self._aux_count = 0
         # Set while compiling a clause whose parts were checked in one pass beforehand.
         self.parts_checked = False
-        self._known_names = {k.rsplit("/", 1)[0].split(":")[-1] for k in
-                             self._callable | self._fluents | self._achievable}  # fmt: skip
+        self._known_names = {
+            k.rsplit("/", 1)[0].split(":")[-1]
+            for k in self._callable | self._fluents | self._achievable
+        }
         self._known_names |= {k.rsplit("/", 1)[0] for k in table.primitives}
         self._known_names |= {sig.name for sig in table.signatures.values()}
         self._hints: dict[str, str | None] = {}
@@ -137,8 +139,12 @@ class BodyCompiler:
             self.rep.error("not-callable", f"{what} is not a goal", span)
             return None
         if ind.startswith("$"):
-            self.rep.error("reserved-name", f"`{ind}`: names that begin with `$` are posplan's own",
-                           span, hint="give the predicate a name without `$`")  # fmt: skip
+            self.rep.error(
+                "reserved-name",
+                f"`{ind}`: names that begin with `$` are posplan's own",
+                span,
+                hint="give the predicate a name without `$`",
+            )
             return None
         return ind
 
@@ -172,9 +178,11 @@ class BodyCompiler:
             kind = "builtin"
             if lit.op in ORDERING_OPS:
                 names = {
-                    t.name for side in (lit.left, lit.right) for t in walk(side)
+                    t.name
+                    for side in (lit.left, lit.right)
+                    for t in walk(side)
                     if isinstance(t, ast.Var)
-                }  # fmt: skip
+                }
                 if names and names <= times:
                     kind = "ordering"
             term = Struct(lit.op, (scope.term(lit.left), scope.term(lit.right)))
@@ -234,8 +242,9 @@ class BodyCompiler:
         conj.append(t)
         return self._auxiliary(lit, conj, scope, origin)
 
-    def _auxiliary(self, lit: ast.Query, conj: list[ast.Term], scope: ClauseScope,
-                   origin) -> Literal:  # fmt: skip
+    def _auxiliary(
+        self, lit: ast.Query, conj: list[ast.Term], scope: ClauseScope, origin
+    ) -> Literal:
         """A call of a new clause ``'$negN'(Vars) :- conj``, negated as ``lit`` is."""
         names = list(
             dict.fromkeys(
@@ -347,9 +356,27 @@ def _arguments(n: int) -> str:
 
 
 def _as_literal(term: ast.Term) -> ast.Literal:
-    if isinstance(term, ast.Compound) and len(term.args) == 2 and term.functor in (
-        "=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=",
-        "@<", "@>", "@=<", "@>=",
-    ):  # fmt: skip
+    if (
+        isinstance(term, ast.Compound)
+        and len(term.args) == 2
+        and term.functor
+        in (
+            "=",
+            "\\=",
+            "==",
+            "\\==",
+            "is",
+            "<",
+            "=<",
+            ">",
+            ">=",
+            "=:=",
+            "=\\=",
+            "@<",
+            "@>",
+            "@=<",
+            "@>=",
+        )
+    ):
         return ast.Comparison(term.functor, term.args[0], term.args[1], span=term.span)
     return ast.Call(term, span=term.span)

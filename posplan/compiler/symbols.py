@@ -15,13 +15,13 @@ from posplan.compiler.terms import Term
 
 #: Prolog built-ins of the pure Horn subset, and the paper's literal forms.
 BUILTINS = frozenset(
-    {
-        "=/2", "\\=/2", "==/2", "\\==/2", "is/2",
-        "</2", "=</2", ">/2", ">=/2", "=:=/2", "=\\=/2",
-        "@</2", "@>/2", "@=</2", "@>=/2",
-        "true/0", "fail/0", "false/0", "not/1", "\\+/1",
-    }
-)  # fmt: skip
+    [
+        *("=/2", "\\=/2", "==/2", "\\==/2", "is/2"),  # unification, identity, evaluation
+        *("</2", "=</2", ">/2", ">=/2", "=:=/2", "=\\=/2"),  # arithmetic comparison
+        *("@</2", "@>/2", "@=</2", "@>=/2"),  # the standard order of terms
+        *("true/0", "fail/0", "false/0", "not/1", "\\+/1"),  # control, negation as failure
+    ]
+)
 
 #: Literal forms of the paper (§2.3) that the compiler classifies by their functor.
 PAPER_FORMS = {"achieve/3": "goal", "holdat/2": "condition", "happen/2": "action"}

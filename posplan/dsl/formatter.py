@@ -28,13 +28,17 @@ INDENT = 4
 _ATOM_MOD = re.compile(ATOM_PATTERN + " (?:mod|rem) ")
 # Binary operators and their precedence (a higher number binds more loosely), as in the
 # grammar: `+ -` over `* / // mod rem` over the right-associative `** ^`, over unary signs.
-_BINARY = {"+": 500, "-": 500, "*": 400, "/": 400, "//": 400, "mod": 400, "rem": 400,
-           "**": 200, "^": 200}  # fmt: skip
+_BINARY = (
+    dict.fromkeys(("+", "-"), 500)
+    | dict.fromkeys(("*", "/", "//", "mod", "rem"), 400)
+    | dict.fromkeys(("**", "^"), 200)
+)
 _RIGHT = frozenset({"**", "^"})
 _COMMA = frozenset({","})
 _UNARY = 100
-_COMPARE = frozenset({"=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=",
-                      "@<", "@>", "@=<", "@>="})  # fmt: skip
+_COMPARE = frozenset(
+    {"=", "\\=", "==", "\\==", "is", "<", "=<", ">", ">=", "=:=", "=\\=", "@<", "@>", "@=<", "@>="}
+)
 
 # A term's written form is a sequence of fixed text and subterms.
 Piece = Union[str, ast.Term]  # noqa: UP007 - ast.Term is itself a union
@@ -139,8 +143,10 @@ def term(t: ast.Term, plain: bool = False) -> str:
     if s[0] == "seq":
         return _flat(s[1])
     _, opening, parts, closing = s
-    texts = [("" if i == 0 else " " if p == "| " else ", ") + p + term(x)
-             for i, (p, x) in enumerate(parts)]  # fmt: skip
+    texts = [
+        ("" if i == 0 else " " if p == "| " else ", ") + p + term(x)
+        for i, (p, x) in enumerate(parts)
+    ]
     return opening + "".join(texts) + closing
 
 
@@ -367,9 +373,13 @@ def format_source(source: Source) -> str:
         try:
             text = item(it) + ("  " + " ".join(c[2] for c in after) if after else "")
         except RecursionError:  # a term nested hundreds of levels deep
-            raise SourceError([source.diagnostic(
-                "error", "too-deep", "this item nests terms too deeply to format", it.span)
-            ]) from None  # fmt: skip
+            raise SourceError(
+                [
+                    source.diagnostic(
+                        "error", "too-deep", "this item nests terms too deeply to format", it.span
+                    )
+                ]
+            ) from None
         text = "\n".join([*(c[2] for c in inner), text])  # inside comments go before it
         blocks.append((sp.line, max([sp.end_line, *(c[3] for c in after)]), text))
     blocks += [(c[0], c[3], c[2]) for c in notes]

@@ -256,8 +256,13 @@ class Tables:
                         words.setdefault(term.pattern.value, term.name)
                     keywords[name] = words
                 dispatch = _dispatch(scanner, lexer.g_regex_flags)
-                info = (scanner._mres[0].match, dispatch, lexer.ignore_types,
-                        lexer.newline_types, keywords)  # fmt: skip
+                info = (
+                    scanner._mres[0].match,
+                    dispatch,
+                    lexer.ignore_types,
+                    lexer.newline_types,
+                    keywords,
+                )
                 shared[id(lexer)] = info
             out[state] = info
         return out
@@ -273,8 +278,12 @@ def parse(tables: Tables, text: str) -> Any:
     ``primary`` is a ``unary`` ... is an ``expr``) jumps to the state the chain ends in.
     """
     start, end, lexers, actions, gotos = (
-        tables.start, tables.end, tables.lexers, tables.actions, tables.gotos
-    )  # fmt: skip
+        tables.start,
+        tables.end,
+        tables.lexers,
+        tables.actions,
+        tables.gotos,
+    )
     dropped, unit_end = tables.dropped, tables.unit_end
     states = [start]
     values: list = []

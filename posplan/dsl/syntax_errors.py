@@ -4,7 +4,9 @@ Lark reports the unexpected token and the set of terminals it would have accepte
 module names them as the rule writer sees them (`` `.` `` rather than ``END``), recognises the
 common mistakes (a clause without its full stop, an unclosed bracket or comment, Prolog's cut
 and if-then-else, an unclosed quote) and suggests the fix, in the manner of Lark's own
-``match_examples`` but keyed on the tokens around the error.
+``match_examples`` but keyed on the tokens around the error. The names of the terminals are
+in :mod:`posplan.dsl.expected_tokens`, the scanning of the raw text around an error in
+:mod:`posplan.dsl.source_scan`.
 """
 
 from __future__ import annotations
@@ -14,54 +16,10 @@ import re
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from posplan.dsl.ast import Span
+from posplan.dsl.expected_tokens import TERM_START, TERMINAL_NAMES, expected_text
 from posplan.dsl.source import Source
+from posplan.dsl.source_scan import line_col, open_brackets, previous_token_end, span_at
 from posplan.errors import Diagnostic
-
-_TERMINAL_NAMES = {
-    "COMMA": "`,`",
-    "END": "`.` (the end of the clause)",
-    "RPAR": "`)`",
-    "RSQB": "`]`",
-    "BAR": "`|`",
-    "COLON": "`:`",
-    "NECK": "`:-`",
-    "IMPLIES": "`=>`",
-    "IF": "`if`",
-    "AND": "`and`",
-    "QMARK": "`?`",
-    "NAF": "`\\+`",
-    "NOT": "`not`",
-    "SLASH": "`/`",
-    "LPAR": "`(`",
-    "LSQB": "`[`",
-    "COMPARE": "a comparison",
-    "EQUALS": "`=`",
-    "IS": "`is`",
-    "PLUS": "`+`",
-    "MINUS": "`-`",
-    "MULOP": "an operator",
-    "MOD": "`mod`",
-    "REM": "`rem`",
-    "POWOP": "`**`",
-    "PATHDOT": "`.` before a part name",
-    "VAR": "a variable",
-    "ATOM": "a name",
-    "QATOM": "a quoted name",
-    "FUNCTOR": "a compound term",
-    "INT": "a number",
-    "FLOAT": "a number",
-    "STRING": "a string",
-    "$END": "the end of the file",
-}
-# The order in which expected terminals are listed: punctuation a writer forgets first.
-_ORDER = list(_TERMINAL_NAMES)
-
-# Terms can begin with any of these; listing them one by one would only be noise.
-_TERM_START = {"VAR", "ATOM", "QATOM", "FUNCTOR", "INT", "FLOAT", "STRING", "LSQB", "LPAR"}
-# Infix operators: after a complete term almost all are possible, so they are one entry.
-_OPERATORS = {
-    "COMPARE", "EQUALS", "IS", "PLUS", "MINUS", "MULOP", "MOD", "REM", "POWOP", "SLASH",
-}  # fmt: skip
 
 _UNSUPPORTED = {
     "!": (
@@ -97,113 +55,12 @@ _DECLARATION_USAGE = {
 _CLOSER = {"(": ")", "[": "]"}
 
 
-def _expected(names: set[str]) -> str:
-    shown: list[str] = []
-    if names & _TERM_START:
-        # A term may begin with a sign, so `+` and `-` say nothing more than "a term".
-        shown.append("a term")
-        names = names - {"PLUS", "MINUS"}
-    operators = names & _OPERATORS
-    if len(operators) > 2:
-        names = names - _OPERATORS
-    if names != {"PATHDOT"}:
-        names = names - {"PATHDOT"}
-    for name in sorted(names - _TERM_START, key=lambda n: _ORDER.index(n) if n in _ORDER else 99):
-        label = _TERMINAL_NAMES.get(name)
-        if label and label not in shown:
-            shown.append(label)
-    if len(operators) > 2:
-        shown.append("an operator")
-    if not shown:
-        return ""
-    if len(shown) == 1:
-        return shown[0]
-    return ", ".join(shown[:-1]) + " or " + shown[-1]
-
-
-def _line_col(text: str, pos: int) -> tuple[int, int]:
-    line = text.count("\n", 0, pos) + 1
-    return line, pos - (text.rfind("\n", 0, pos) + 1) + 1
-
-
-def _scan(text: str, end: int) -> tuple[list[tuple[str, int]], int | None]:
-    """The brackets still open at ``end`` (each with its offset), and the offset of a
-    ``/*`` comment left open there (None if there is none). Quotes and comments are skipped,
-    so a bracket inside ``'...'`` or after ``%`` does not count.
-    """
-    stack: list[tuple[str, int]] = []
-    i = 0
-    while i < end:
-        ch = text[i]
-        if ch in "'\"":
-            close = text.find(ch, i + 1)
-            while close != -1 and text[close - 1] == "\\":
-                close = text.find(ch, close + 1)
-            newline = text.find("\n", i)
-            if close == -1 or (newline != -1 and newline < close):
-                i = newline if newline != -1 else end
-                continue
-            i = close + 1
-            continue
-        if ch in "%#":
-            newline = text.find("\n", i)
-            i = newline if newline != -1 else end
-            continue
-        if text.startswith("/*", i):
-            close = text.find("*/", i + 2)
-            if close == -1 or close >= end:
-                return stack, i
-            i = close + 2
-            continue
-        if ch in "([":
-            stack.append((ch, i))
-        elif ch in ")]" and stack:
-            stack.pop()
-        i += 1
-    return stack, None
-
-
-def _previous_token_end(text: str, pos: int) -> tuple[int, int] | None:
-    """Line and column just after the last non-blank character before ``pos``, skipping
-    comments; None when there is none.
-    """
-    i = pos - 1
-    while i >= 0:
-        line_start = text.rfind("\n", 0, i + 1) + 1
-        line = text[line_start : i + 1]
-        cut = _strip_comment(line)
-        stripped = cut.rstrip()
-        if stripped:
-            line_no = text.count("\n", 0, line_start) + 1
-            return line_no, len(stripped) + 1
-        i = line_start - 2
-    return None
-
-
-def _strip_comment(line: str) -> str:
-    quote = None
-    for k, ch in enumerate(line):
-        if quote:
-            if ch == quote:
-                quote = None
-        elif ch in "'\"":
-            quote = ch
-        elif ch in "%#":
-            return line[:k]
-    return line
-
-
-def _at(text: str, pos: int, width: int = 1) -> Span:
-    line, col = _line_col(text, pos)
-    return Span(line, col, line, col + width)
-
-
 def _open_comment(source: Source, start: int) -> Diagnostic:
     return source.diagnostic(
         "error",
         "unterminated-comment",
         "this `/*` comment is never closed",
-        _at(source.text, start, 2),
+        span_at(source.text, start, 2),
         hint="end the comment with `*/`",
     )
 
@@ -214,7 +71,7 @@ def describe_syntax_error(source: Source, exc: UnexpectedInput | UnexpectedEOF) 
     pos = getattr(exc, "pos_in_stream", None)
     if isinstance(exc, UnexpectedToken):
         pos = exc.token.start_pos if exc.token.type != "$END" else len(text)
-    stack, comment = _scan(text, len(text) if pos is None else pos)
+    stack, comment = open_brackets(text, len(text) if pos is None else pos)
     if comment is None and pos is not None:
         # The error may be the `/` of the unclosed `/*` itself, or the `*` after it.
         for start in (pos, pos - 1):
@@ -234,10 +91,10 @@ def describe_syntax_error(source: Source, exc: UnexpectedInput | UnexpectedEOF) 
             "error",
             "unclosed-bracket",
             f"this `{bracket}` is never closed: the file ends first",
-            _at(text, at),
+            span_at(text, at),
             hint=f"close it with `{_CLOSER[bracket]}`, then end the clause with `.`",
         )
-    where = _previous_token_end(text, len(text)) or (1, 1)
+    where = previous_token_end(text, len(text)) or (1, 1)
     span = Span(where[0], where[1], where[0], where[1] + 1)
     return source.diagnostic(
         "error",
@@ -257,8 +114,9 @@ def _bad_character(source: Source, exc: UnexpectedCharacters) -> Diagnostic:
         message, hint = _UNSUPPORTED[char]
         return source.diagnostic("error", "unsupported", message, span, hint=hint)
     if text.startswith("->", pos):
-        return source.diagnostic("error", "unsupported", *_IF_THEN_ELSE[:1], span,
-                                 hint=_IF_THEN_ELSE[1])  # fmt: skip
+        return source.diagnostic(
+            "error", "unsupported", *_IF_THEN_ELSE[:1], span, hint=_IF_THEN_ELSE[1]
+        )
     if char in "'\"":
         kind = "quoted name" if char == "'" else "string"
         return source.diagnostic(
@@ -278,7 +136,7 @@ def _bad_character(source: Source, exc: UnexpectedCharacters) -> Diagnostic:
             Span(exc.line, exc.column + 1, exc.line, exc.column + 1 + width),
             hint="parts are declared with names, e.g. `part right_hand.`",
         )
-    expected = _expected(set(exc.allowed or ()))
+    expected = expected_text(set(exc.allowed or ()))
     message = f"unexpected character `{char}`" if char.strip() else "unexpected character"
     if expected:
         message += f"; expected {expected}"
@@ -294,8 +152,9 @@ def _bad_token(source: Source, exc: UnexpectedToken, stack: list[tuple[str, int]
     # `->` lexes as `-` then `>`; only the second is refused.
     if tok.type == "COMPARE" and str(tok).startswith(">") and before.endswith("-"):
         where = Span(tok.line, tok.column - 1, tok.line, tok.column + 1)
-        return source.diagnostic("error", "unsupported", _IF_THEN_ELSE[0], where,
-                                 hint=_IF_THEN_ELSE[1])  # fmt: skip
+        return source.diagnostic(
+            "error", "unsupported", _IF_THEN_ELSE[0], where, hint=_IF_THEN_ELSE[1]
+        )
     if tok.type in ("RPAR", "RSQB"):
         closer = str(tok)
         if not stack:
@@ -308,7 +167,7 @@ def _bad_token(source: Source, exc: UnexpectedToken, stack: list[tuple[str, int]
             )
         bracket, at = stack[-1]
         if _CLOSER[bracket] != closer:
-            line, col = _line_col(text, at)
+            line, col = line_col(text, at)
             return source.diagnostic(
                 "error",
                 "unclosed-bracket",
@@ -318,7 +177,7 @@ def _bad_token(source: Source, exc: UnexpectedToken, stack: list[tuple[str, int]
             )
     # A clause that runs into the next one: the full stop was forgotten.
     if "END" in expected_names:
-        prev = _previous_token_end(text, tok.start_pos)
+        prev = previous_token_end(text, tok.start_pos)
         if prev is not None and prev[0] < tok.line:
             where = Span(prev[0], prev[1], prev[0], prev[1] + 1)
             return source.diagnostic(
@@ -336,7 +195,7 @@ def _bad_token(source: Source, exc: UnexpectedToken, stack: list[tuple[str, int]
             "error",
             "unclosed-bracket",
             f"this `{bracket}` is not closed: the clause ends first, at {tok.line}:{tok.column}",
-            _at(text, at),
+            span_at(text, at),
             hint=f"close it with `{_CLOSER[bracket]}` before the final `.`",
         )
     if tok.type == "PATHDOT" and before[-1:] in (")", "]", "'", '"'):
@@ -355,9 +214,9 @@ def _bad_token(source: Source, exc: UnexpectedToken, stack: list[tuple[str, int]
             span,
             hint="a part of a part cannot be named; declare the part itself with `part`",
         )
-    shown = f"`{tok}`" if str(tok) else _TERMINAL_NAMES.get(tok.type, tok.type)
+    shown = f"`{tok}`" if str(tok) else TERMINAL_NAMES.get(tok.type, tok.type)
     message = f"unexpected {shown}"
-    expected = _expected(expected_names)
+    expected = expected_text(expected_names)
     if expected:
         message += f"; expected {expected}"
     return source.diagnostic(
@@ -387,6 +246,6 @@ def _hint(text: str, tok, expected_names: set[str]) -> str | None:
         word = first.group(1)
         article = "an" if word[0] in "aeiou" else "a"
         return f"{article} `{word}` declaration reads " + _DECLARATION_USAGE[word]
-    if expected_names & {"COMMA", "END"} and tok.type in _TERM_START | {"QMARK", "NAF"}:
+    if expected_names & {"COMMA", "END"} and tok.type in TERM_START | {"QMARK", "NAF"}:
         return f"a `,` (or the `.` that ends the clause) may be missing before `{tok}`"
     return None

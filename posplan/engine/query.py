@@ -70,10 +70,18 @@ def compile_goal(program: Program, text: str) -> CompiledGoal:
         # `X = a. p(X)`: a full stop ended the goal, and the rest would be more items.
         end = item.span if item is not None else None
         line, column = (max(end.end_line - 1, 1), max(end.end_column - 1, 1)) if end else (1, 1)
-        raise SourceError([_diagnostic(
-            "goal-full-stop", "a goal is one conjunction, ended by at most one full stop",
-            goal, column, "join the goals with `,`", line,
-        )])  # fmt: skip
+        raise SourceError(
+            [
+                _diagnostic(
+                    "goal-full-stop",
+                    "a goal is one conjunction, ended by at most one full stop",
+                    goal,
+                    column,
+                    "join the goals with `,`",
+                    line,
+                )
+            ]
+        )
     main, aux, diagnostics = compile_query(program, item, source)
     errors = [d for d in diagnostics if d.severity == "error"]
     if errors or main is None:

@@ -51,8 +51,9 @@ def _split(clause: Clause, names: count) -> tuple[Clause, list[Clause]]:
             first = cut
         else:
             aux.append(cut)
-        clause = replace(clause, id=next(_ids), key=f"{name}/{len(shared)}", head=call,
-                         body=rest, name=None)  # fmt: skip
+        clause = replace(
+            clause, id=next(_ids), key=f"{name}/{len(shared)}", head=call, body=rest, name=None
+        )
     if first is None:
         return clause, []
     aux.append(clause)
