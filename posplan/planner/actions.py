@@ -16,13 +16,14 @@ from collections.abc import Iterator
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
+from posplan.compiler.program import Literal, Primitive
 from posplan.compiler.writer import pretty
 from posplan.engine.arith import EvalError, evaluate
 from posplan.engine.runtime import Ref, build, deref, resolve
 from posplan.planner.asking import ask, holds
 from posplan.planner.simulated_world import fact_key
 from posplan.planner.solver import variables_of
-from posplan.planner.state import Action, Goal
+from posplan.planner.state import Action, Goal, Protected, Queue
 from posplan.planner.temporal import Difference
 
 if TYPE_CHECKING:
@@ -33,7 +34,7 @@ if TYPE_CHECKING:
 MAX_CHAIN_ROUNDS = 100
 
 
-def step_action(state: SearchState, goal: Goal, rest) -> Iterator[None]:
+def step_action(state: SearchState, goal: Goal, rest: Queue) -> Iterator[None]:
     term = deref(goal.term)
     act = deref(term[1])
     key = fact_key(act)
@@ -81,7 +82,7 @@ def _variant(a: Any, b: Any) -> bool:
     return resolve(a, names) == resolve(b, names)
 
 
-def _duration(state: SearchState, prim, act: Any, goal: Goal) -> float:
+def _duration(state: SearchState, prim: Primitive, act: Any, goal: Goal) -> float:
     props = dict(prim.properties)
     if "duration" not in props:
         return 0.0
@@ -100,14 +101,14 @@ def _duration(state: SearchState, prim, act: Any, goal: Goal) -> float:
     return seconds
 
 
-def check_consistency(state: SearchState, action, prim) -> list:
+def check_consistency(state: SearchState, action: Action, prim: Primitive) -> list[Goal]:
     """Check-Consistency-of-Plan for a new action: apply its effects, then restore or
     retract each protection it breaks. Returns the goals to achieve again.
     """
     held = [holds(state, p.fluent) for p in state.protections]
     apply_effects(state, action, prim)
     forward_chain(state, action.end)
-    again: list = []
+    again: list[Goal] = []
     kept = []
     for prot, before in zip(state.protections, held):
         after = Difference(prot.end[1], action.start[1], lo=0.0)
@@ -127,7 +128,7 @@ def check_consistency(state: SearchState, action, prim) -> list:
     return again
 
 
-def _achieve_again(prot, action):
+def _achieve_again(prot: Protected, action: Action) -> Goal:
     """A retracted condition is achieved again between the action's end and the end of
     its protected interval.
     """
@@ -138,7 +139,7 @@ def _achieve_again(prot, action):
     return Goal("goal", term, False, goal.origin, goal.parent, goal.depth, agent)
 
 
-def apply_effects(state: SearchState, action, prim) -> None:
+def apply_effects(state: SearchState, action: Action, prim: Primitive) -> None:
     """Step 1 (direct effects): conditions are judged in the world before the action;
     then what it terminates goes, and what it initiates comes, stamped with its end.
     """
@@ -165,12 +166,11 @@ def apply_effects(state: SearchState, action, prim) -> None:
         state.world.add(build(fluent, []), action.end)
 
 
-def _goal_of(action):
-
+def _goal_of(action: Action) -> Goal:
     return Goal("action", action.term, False, action.origin, action.node, action.node.depth)
 
 
-def _condition(state: SearchState, lit, frame: list) -> bool:
+def _condition(state: SearchState, lit: Literal, frame: list[Any]) -> bool:
     term = build(lit.term, frame)
     held = holds(state, term[1] if _is_holdat(term) else term)
     return held != lit.negated

@@ -21,7 +21,7 @@ from posplan.compiler.writer import pretty
 from posplan.engine.runtime import Ref, build, deref, resolve
 from posplan.planner.simulated_world import fact_key
 from posplan.planner.solver import Constraint, ConstraintGroup, Unsatisfiable
-from posplan.planner.state import Goal
+from posplan.planner.state import Goal, Queue
 
 if TYPE_CHECKING:
     from posplan.planner.search import SearchState
@@ -56,7 +56,9 @@ def refs_in(term: Any, out: dict[int, Ref]) -> dict[int, Ref]:
     return out
 
 
-def step_defer(state: SearchState, goal: Goal, rest, how: str = "constraint") -> Iterator[None]:
+def step_defer(
+    state: SearchState, goal: Goal, rest: Queue, how: str = "constraint"
+) -> Iterator[None]:
     """Step 4: put the goal into *Constraints*; it is solved once its group is ready."""
     term = deref(goal.term)
     agent = interval = None
@@ -81,7 +83,7 @@ def deferrable(state: SearchState, term: Any) -> bool:
     return any(p.mode == "out" and type(deref(a)) is Ref for p, a in zip(sig.params, args))
 
 
-def ready_group(state: SearchState, queue) -> list | None:
+def ready_group(state: SearchState, queue: Queue) -> list | None:
     """The first group of deferred constraints (connected through shared unbound
     variables) none of whose variables any queued goal mentions; None if there is none.
     """
@@ -119,7 +121,7 @@ def ready_group(state: SearchState, queue) -> list | None:
     return None
 
 
-def solve_group(state: SearchState, group: list, queue) -> Iterator[None]:
+def solve_group(state: SearchState, group: list, queue: Queue) -> Iterator[None]:
     """Hand a ready group to the first solver that accepts it; each candidate it yields
     binds the group's variables and lets the plan go on.
     """

@@ -10,6 +10,7 @@ for it and why each failed, and the constraint group no solver could satisfy.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -74,7 +75,7 @@ class GoalNode:
         lines.extend(c.render(indent + 1) for c in self.children)
         return "\n".join(lines)
 
-    def walk(self):
+    def walk(self) -> Iterator[GoalNode]:
         yield self
         for c in self.children:
             yield from c.walk()

@@ -17,14 +17,15 @@ from typing import TYPE_CHECKING, Any
 from posplan.engine.runtime import Ref, build, deref
 from posplan.planner import constraints
 from posplan.planner.asking import ask, holds
+from posplan.planner.records import GoalNode
 from posplan.planner.simulated_world import fact_key
-from posplan.planner.state import Goal, runtime_first_key
+from posplan.planner.state import Goal, Queue, runtime_first_key
 
 if TYPE_CHECKING:
     from posplan.planner.search import SearchState
 
 
-def step_goal(state: SearchState, goal: Goal, rest) -> Iterator[None]:
+def step_goal(state: SearchState, goal: Goal, rest: Queue) -> Iterator[None]:
     """``achieve(Ag, G, [T1, T2])``, or a plain Horn goal, asked of the rules."""
     term = deref(goal.term)
     if not (type(term) is tuple and term[0] == "achieve" and len(term) == 4):
@@ -37,7 +38,7 @@ def step_goal(state: SearchState, goal: Goal, rest) -> Iterator[None]:
     yield from _reduce(state, goal, rest, agent, inner, times, term)
 
 
-def step_constraint(state: SearchState, goal: Goal, rest) -> Iterator[None]:
+def step_constraint(state: SearchState, goal: Goal, rest: Queue) -> Iterator[None]:
     """A literal the compiler found no rule for: deferred (step 4), unless it is about a
     relation of the world, which must then hold (2.3).
     """
@@ -49,7 +50,7 @@ def step_constraint(state: SearchState, goal: Goal, rest) -> Iterator[None]:
         yield from step_goal(state, goal, rest)
 
 
-def step_condition(state: SearchState, goal: Goal, rest) -> Iterator[None]:
+def step_condition(state: SearchState, goal: Goal, rest: Queue) -> Iterator[None]:
     """``holdat(F, T)``: held in the world, protected at T; or achieved by the rules that
     achieve F, over an interval ending at T.
     """
@@ -60,7 +61,14 @@ def step_condition(state: SearchState, goal: Goal, rest) -> Iterator[None]:
 
 
 def _reduce(
-    state: SearchState, goal: Goal, rest, agent, inner, times, achieve_term, rule_times=None
+    state: SearchState,
+    goal: Goal,
+    rest: Queue,
+    agent: Any,
+    inner: Any,
+    times: tuple[Any, Any],
+    achieve_term: Any,
+    rule_times: tuple[Any, Any] | None = None,
 ) -> Iterator[None]:
     alternatives: list[tuple[str, str]] = []
     # 2.3: the condition already holds in the world; protect it.
@@ -119,12 +127,12 @@ def _reduce(
         state.last_reason = f"no alternative achieves {state.text(inner)} ({tried})"
 
 
-def _follow_up(kind: str, term: Any, goal: Goal, parent, agent) -> Goal:
+def _follow_up(kind: str, term: Any, goal: Goal, parent: GoalNode, agent: Any) -> Goal:
     """A goal the planner adds after ``goal`` (the protection of what a rule achieved)."""
     return Goal(kind, term, False, goal.origin, parent, goal.depth, agent)
 
 
-def _note_rejected(state: SearchState, node, alternatives: list[tuple[str, str]]) -> None:
+def _note_rejected(state: SearchState, node: GoalNode, alternatives: list[tuple[str, str]]) -> None:
     """The alternatives tried before this one, and why they failed, on its node."""
     for name, why in alternatives:
         if why != "its head does not match":
@@ -142,7 +150,9 @@ def _is_constraint(state: SearchState, inner: Any) -> bool:
     return key not in state.fluents
 
 
-def each_answer(state: SearchState, goal: Goal, term: Any, rest) -> Generator[None, None, bool]:
+def each_answer(
+    state: SearchState, goal: Goal, term: Any, rest: Queue
+) -> Generator[None, None, bool]:
     """For each way ``term`` holds now, the rest of the plan; returns whether it held."""
     answered = False
     for _ in ask(state, term, goal):
@@ -154,12 +164,12 @@ def each_answer(state: SearchState, goal: Goal, term: Any, rest) -> Generator[No
     return answered
 
 
-def _horn_goal(state: SearchState, goal: Goal, term: Any, rest) -> Iterator[None]:
+def _horn_goal(state: SearchState, goal: Goal, term: Any, rest: Queue) -> Iterator[None]:
     if not (yield from each_answer(state, goal, term, rest)):
         state.fail(goal, f"{state.text(term)} has no solution")
 
 
-def step_achieved(state: SearchState, goal: Goal, rest) -> Iterator[None]:
+def step_achieved(state: SearchState, goal: Goal, rest: Queue) -> Iterator[None]:
     """After a rule's body: protect the condition it achieved, at the interval's end, if
     it holds (and is ground: a condition with unbound variables protects nothing).
     """

@@ -9,10 +9,11 @@ that a step replaces and :meth:`SearchState.restore` puts back.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 from posplan.compiler.lower import ClauseScope
-from posplan.compiler.program import Program
+from posplan.compiler.program import Clause, Literal, Program
 from posplan.compiler.terms import Struct, Term
 from posplan.compiler.writer import pretty
 from posplan.dsl.parser import parse_goal
@@ -26,13 +27,14 @@ from posplan.planner.records import (
     GoalNode,
 )
 from posplan.planner.simulated_world import SimulatedWorld
-from posplan.planner.solver import variables_of
+from posplan.planner.solver import ConstraintSolver, variables_of
 from posplan.planner.state import (
     Action,
     Goal,
     PlanBudgets,
     PlanningError,
     Protected,
+    Queue,
 )
 from posplan.planner.temporal import ORIGIN, Difference, SimpleTemporalNetwork
 from posplan.planner.timing import Clock, OrderingError, is_time
@@ -46,7 +48,7 @@ class SearchState:
         program: Program,
         engine: Engine,
         world: SimulatedWorld,
-        solvers: list,
+        solvers: list[ConstraintSolver],
         budgets: PlanBudgets,
     ) -> None:
         self.program = program
@@ -76,7 +78,7 @@ class SearchState:
         # Changes to nodes a later step may take back: (node, "notes" | "how", old value).
         self._node_changes: list[tuple[GoalNode, str, Any]] = []
         self.current: Goal | None = None
-        self.queue: tuple | None = None
+        self.queue: Queue = None
         self.steps = 0
         #: Failed steps the search backed out of (each recorded failure is one).
         self.backtracks = 0
@@ -139,7 +141,7 @@ class SearchState:
 
     # --- recording ------------------------------------------------------------------------
 
-    def open(self, goal: Goal, how: str, rule=None) -> GoalNode:
+    def open(self, goal: Goal, how: str, rule: Clause | None = None) -> GoalNode:
         """Add the goal's node to the tree (taken out again on backtracking)."""
         node = GoalNode(goal.kind, goal.term, goal.origin, goal.depth, how, rule, goal.negated)
         node.up = goal.parent
@@ -151,7 +153,7 @@ class SearchState:
         self,
         goal: Goal,
         reason: str,
-        alternatives=None,
+        alternatives: list[tuple[str, str]] | None = None,
         group: str | None = None,
         cause: str | None = None,
     ) -> None:
@@ -269,8 +271,14 @@ class SearchState:
     # --- goals -----------------------------------------------------------------------------
 
     def push_body(
-        self, body, frame: list, parent: GoalNode, rest, agent, var_names=()
-    ) -> tuple | None:
+        self,
+        body: Sequence[Literal],
+        frame: list[Any],
+        parent: GoalNode,
+        rest: Queue,
+        agent: Any,
+        var_names: Sequence[str] = (),
+    ) -> Queue:
         """Cons the body's literals, in order, onto ``rest`` (the rest is shared, not
         copied); remember the rule's names for its variables, for reports.
         """
@@ -310,7 +318,9 @@ class SearchState:
             return None
         return first, tail[1]
 
-    def protect(self, fluent: Any, times, goal: Goal, agent: Any, node: GoalNode) -> bool:
+    def protect(
+        self, fluent: Any, times: tuple[Any, Any], goal: Goal, agent: Any, node: GoalNode
+    ) -> bool:
         """Table 6 step 2.3: the matched condition must hold over ``times`` (time terms,
         bound to points here). A fact an action of the plan made true holds only after
         that action ends, so the protected interval is ordered after it.

@@ -6,7 +6,7 @@ search and the errors that end it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeAlias
 
 from posplan.compiler.program import Origin
 from posplan.compiler.terms import Str
@@ -64,6 +64,12 @@ class Goal:
     parent: GoalNode
     depth: int
     agent: Any = None
+
+
+#: The goal queue (*CurrGoals*): the next goal consed onto the rest, None when empty. The
+#: rest is shared, not copied, so a branch of the search that adds goals leaves its
+#: siblings' queue as it was.
+Queue: TypeAlias = "tuple[Goal, Queue] | None"
 
 
 @dataclass(slots=True)

@@ -9,6 +9,7 @@ is read as a linear expression over such points and becomes one bounded differen
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from posplan.engine.arith import EvalError, evaluate
@@ -29,7 +30,7 @@ def is_time(t: Any) -> bool:
 class Clock:
     """Allocates time points in one network, binding variables to them on the trail."""
 
-    def __init__(self, stn: SimpleTemporalNetwork, push) -> None:
+    def __init__(self, stn: SimpleTemporalNetwork, push: Callable[[Ref], None]) -> None:
         self.stn = stn
         self._push = push
         self._next = 0

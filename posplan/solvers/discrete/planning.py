@@ -149,6 +149,9 @@ class PlacementSearch:
         # (constraint, mode, ground position) -> why no placement: the same search asked
         # again (for another pelvis height of the same alternative) fails at once.
         self._failed: dict[tuple, str] = {}
+        # Every placement this search has offered; the plan's ``$placed(Agent, Index)``
+        # facts index it, so the world's undo takes a placement back with its fact.
+        self._placements: list[PlannedPlacement] = []
 
     @property
     def solves(self) -> int:
@@ -164,7 +167,7 @@ class PlacementSearch:
         for c in group.constraints:
             if c not in reach:
                 try:
-                    _check(world, env, c.term)
+                    _check(env, c.term, self.current_placement(world, env))
                 except Unsatisfiable as e:
                     self.progress(f"unmet: {e}")
                     raise
@@ -207,7 +210,7 @@ class PlacementSearch:
             max_candidates=self.max_candidates,
             penalties=self.penalties,
         )
-        registry: list[PlannedPlacement] = world.environment._shared.setdefault("placements", [])
+        registry = self._placements
         taken = 0
         try:
             for found in search:
@@ -229,25 +232,24 @@ class PlacementSearch:
                 self._failed[out_of_reach] = str(e)
             raise Unsatisfiable(str(e)) from None
 
-
-def current_placement(world: SimulatedWorld, env: Environment) -> PlannedPlacement | None:
-    """The plan's latest placement, if it still stands where the plan has the pelvis."""
-    registry = world.environment._shared.get("placements", [])
-    marks = [f[2] for f in world.facts(f"{PLACED}/2")]
-    if not marks:
-        return None
-    planned = registry[max(marks)]
-    if np.hypot(*(np.asarray(planned.placement.position) - env.ground_position)) > 0.01:
-        return None  # the body has moved on since
-    return planned
+    def current_placement(self, world: SimulatedWorld, env: Environment) -> PlannedPlacement | None:
+        """The plan's latest placement, if it still stands where the plan has the pelvis."""
+        marks = [f[2] for f in world.facts(f"{PLACED}/2")]
+        if not marks:
+            return None
+        planned = self._placements[max(marks)]
+        if np.hypot(*(np.asarray(planned.placement.position) - env.ground_position)) > 0.01:
+            return None  # the body has moved on since
+        return planned
 
 
-def _check(world: SimulatedWorld, env: Environment, term: Struct) -> None:
-    """Check a constraint against the posture the plan has reached; raise Unsatisfiable."""
+def _check(env: Environment, term: Struct, planned: PlannedPlacement | None) -> None:
+    """Check a constraint against the posture the plan has reached (``planned``, else the
+    figure as ``env`` has it); raise Unsatisfiable.
+    """
     key = indicator(term)
     if key in ("maximum/1", "minimum/1"):
         return  # the search's comfort order (see the module's docstring)
-    planned = current_placement(world, env)
     pose = planned.pose() if planned is not None else env.pose
     what = "the placement" if planned is not None else "the standing figure"
     if key == "balanced/1":

@@ -54,6 +54,7 @@ from posplan.solvers.registry import positioner as make_positioner
 from posplan.world.discovery import Discovery, discover
 from posplan.world.environment import Environment
 from posplan.world.reach import HANDS, vertical_shortfall, within_horizontal_reach
+from posplan.world.regions import Region
 
 from .candidates import (
     TURNS_DEG,
@@ -313,7 +314,7 @@ def _problem(
     goal: np.ndarray,
     hand: str,
     seed: np.ndarray,
-    regions: list,
+    regions: list[Region],
     clearance: list[Clearance],
     held: tuple[str, ...],
     pivot: str = "toes",
@@ -342,7 +343,16 @@ def _problem(
     return replace(problem, lower=lower, upper=upper, seed=seed)
 
 
-def _answer(cand, answer, pose, facing, discovered, rank, rejected, seed_name) -> BodyPlacement:
+def _answer(
+    cand: GroundCandidate,
+    answer: Placement,
+    pose: Pose,
+    facing: float,
+    discovered: tuple[str, ...],
+    rank: int,
+    rejected: list[str],
+    seed_name: str,
+) -> BodyPlacement:
     pelvis, neck = pose.point("pelvis"), pose.point("neck")
     torso = (neck - pelvis) / np.linalg.norm(neck - pelvis)
     q = answer.posture.copy()
