@@ -18,122 +18,6 @@ from posplan.errors import Diagnostic, SourceError
 REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "examples" / "paper_rules" / "paper.rules"
 
-# (file, code, part of the message, part of the hint or None, line, column)
-CASES = [
-    # --- syntax --------------------------------------------------------------------------
-    ("unterminated_clause", "unterminated-clause", "not terminated: expected `.`",
-     "the next clause begins on line 2", 1, 17),
-    ("unterminated_clause_eof", "unterminated-clause", "unexpected end of file",
-     "end every clause with `.`", 2, 17),
-    ("unclosed_bracket", "unclosed-bracket", "this `(` is not closed: the clause ends first, "
-     "at 2:30", "close it with `)` before the final `.`", 2, 25),
-    ("unclosed_bracket_eof", "unclosed-bracket", "this `[` is never closed: the file ends",
-     "close it with `]`", 2, 9),
-    ("mismatched_bracket", "unclosed-bracket", "this `)` comes before the `[` opened at 1:6",
-     "close the `[` with `]` first", 1, 11),
-    ("unmatched_bracket", "unmatched-bracket", "this `)` closes nothing", "remove it", 1, 31),
-    ("unterminated_quoted_atom", "unterminated-quote", "quoted name is not closed on its line",
-     "add the closing '", 1, 10),
-    ("unterminated_string", "unterminated-quote", "string is not closed on its line",
-     'add the closing "', 1, 12),
-    ("unterminated_comment", "unterminated-comment", "`/*` comment is never closed",
-     "`*/`", 2, 1),
-    ("bad_path_number", "bad-path", "a part name must begin with a letter", "part right_hand",
-     2, 34),
-    ("bad_path_two_parts", "bad-path", "a part path is an agent and one part",
-     "a part of a part", 2, 38),
-    ("full_stop_without_space", "full-stop", "must be followed by a space or a new line",
-     "joins an agent and its part", 1, 17),
-    ("cut", "unsupported", "the cut `!` is not part of the pure Horn subset",
-     "separate clauses", 1, 24),
-    ("disjunction", "unsupported", "disjunction `;` is not part of the pure Horn subset",
-     "its own clause", 1, 22),
-    ("if_then_else", "unsupported", "if-then-else `->` is not part of the pure Horn subset",
-     "its own clause", 1, 22),
-    ("unknown_declaration", "unknown-declaration", "`primitve` does not begin a declaration",
-     "did you mean `primitive`?", 1, 1),
-    ("fact_is_query", "bad-head", "a fact must be an atom or a compound term",
-     "can only appear in a rule body", 1, 1),
-    ("missing_head", "missing-head", "rule `lonely` has no head",
-     "rule name: conditions => goal", 1, 1),
-    ("functor_space", "syntax", "unexpected `(`", "a functor must touch its `(`", 1, 26),
-    ("neck_and_arrow", "syntax", "unexpected `=>`", "either `head :- body` or `body => head`",
-     1, 32),
-    ("missing_comma", "syntax", "unexpected `ancestor`; expected `,`, `.` (the end of the "
-     "clause) or an operator", "may be missing before `ancestor`", 1, 32),
-    ("dynamic_without_arity", "syntax", "expected `/`", "with its arity, e.g. `p/1`", 1, 19),
-    # --- names and arities ---------------------------------------------------------------
-    ("unknown_predicate", "unknown-predicate", "unknown predicate `within-veiw-of/2`",
-     "did you mean `within-view-of`?", 3, 5),
-    ("wrong_arity", "wrong-arity", "`parent/3` is not known; `parent` is known with 2 "
-     "arguments", "check the number of arguments of `parent`", 2, 36),
-    ("unknown_primitive", "unknown-primitive", "unknown primitive `mvoe/4`",
-     "did you mean `move`?", 2, 12),
-    ("primitive_arity", "wrong-arity", "primitive `move/3` is not known; `move` is known with "
-     "4 arguments", "check the number of arguments of `move`", 2, 12),
-    ("unknown_condition", "unknown-condition", "unknown condition `within-veiw-of/2`",
-     "did you mean `within-view-of`?", 2, 12),
-    ("unknown_goal", "unknown-goal", "unknown goal `positoned-at/2`",
-     "did you mean `positioned-at`?", 2, 17),
-    ("unknown_part", "unknown-part", "unknown body part `nose`", "part nose.", 2, 34),
-    ("misspelt_part", "unknown-part", "unknown body part `rigth_hand`",
-     "did you mean `right_hand`?", 2, 34),
-    ("primitive_as_goal", "primitive-as-goal", "`move/4` is a primitive motion",
-     "happen(move(...), [T1, T2])", 1, 20),
-    ("call_variable", "variable-goal", "the variable `G` cannot be called as a goal",
-     "no call/1", 1, 15),
-    ("redefine_builtin", "redefined-builtin", "`true/0` is built in and cannot be redefined",
-     "another name", 1, 1),
-    ("redefine_holdat", "redefined-builtin", "`holdat/2` is built in", "another name", 1, 1),
-    # --- declarations --------------------------------------------------------------------
-    ("duplicate_rule", "duplicate-rule", "a rule named `reach_far` is already defined at 2:1",
-     "give each rule its own name", 3, 6),
-    ("unknown_type", "unknown-type", "unknown parameter type `positon`",
-     "did you mean `position`?", 1, 22),
-    ("bad_interval", "bad-interval", "an interval is written `[Start, End]`", "`[T1, T2]`",
-     2, 49),
-    ("profile_unknown_rule", "unknown-target", "no rule is named or tagged `reach_fr`",
-     "did you mean `reach_far`?", 3, 16),
-    ("profile_unknown_tag", "unknown-target", "no rule is named or tagged `bendng`",
-     "did you mean `bending`?", 3, 21),
-    ("bad_comfort", "bad-comfort", "`comfort` is a number", "comfort = 2", 2, 27),
-    ("unsupported_directive", "unsupported-directive", "only the directives `:- dynamic",
-     "other directives would run code", 1, 4),
-    ("effect_not_an_effect", "bad-effect", "a primitive's body lists its effects",
-     "did you mean `initiates positioned-at(...)`?", 2, 5),
-    ("bad_duration", "bad-duration", "`duration` is a number of seconds, at least 0",
-     "duration = 0.5", 1, 54),
-    ("bad_no_option", "bad-option", "the only `no` declaration is `no prelude.`", None, 1, 4),
-]  # fmt: skip
-
-
-def only_error(path: Path) -> Diagnostic:
-    result = check_rules([path], use_cache=False)
-    assert result.program is None
-    assert len(result.errors) == 1, [d.render() for d in result.errors]
-    return result.errors[0]
-
-
-@pytest.mark.parametrize(
-    ("name", "code", "message", "hint", "line", "column"), CASES, ids=[c[0] for c in CASES]
-)
-def test_broken_file(broken_dir, name, code, message, hint, line, column):
-    path = broken_dir / f"{name}.rules"
-    diag = only_error(path)
-    assert diag.code == code
-    assert message in diag.message
-    if hint is not None:
-        assert diag.hint is not None and hint in diag.hint
-    assert (diag.line, diag.column) == (line, column)
-    assert diag.path == str(path)
-    assert_renders(diag, path)
-
-
-def test_every_broken_file_has_a_case(broken_dir):
-    files = {p.stem for p in broken_dir.glob("*.rules") if not p.stem.startswith("warn_")}
-    assert files == {c[0] for c in CASES}
-    assert len(CASES) >= 24
-
 
 def test_caret_marks_the_whole_token():
     """A multi-character name is underlined along its length."""
@@ -153,7 +37,7 @@ def compile_error(text: str) -> Diagnostic:
 # --- imports -----------------------------------------------------------------------------
 
 
-def test_import_cycle_names_the_cycle(broken_dir):
+def test_import_cycle_names_the_cycle(broken_dir, only_error):
     diag = only_error(broken_dir / "import_cycle" / "a.rules")
     assert diag.code == "import-cycle"
     assert "import cycle: a.rules → b.rules → c.rules → a.rules" in diag.message
@@ -164,7 +48,7 @@ def test_import_cycle_names_the_cycle(broken_dir):
     assert_renders(diag, broken_dir / "import_cycle" / "c.rules")
 
 
-def test_missing_import_by_name_suggests_a_close_file(broken_dir):
+def test_missing_import_by_name_suggests_a_close_file(broken_dir, only_error):
     path = broken_dir / "missing_import" / "main.rules"
     diag = only_error(path)
     assert diag.code == "missing-import"
@@ -174,7 +58,7 @@ def test_missing_import_by_name_suggests_a_close_file(broken_dir):
     assert_renders(diag, path)
 
 
-def test_missing_import_by_relative_path_looks_only_beside_the_file(broken_dir):
+def test_missing_import_by_relative_path_looks_only_beside_the_file(broken_dir, only_error):
     path = broken_dir / "missing_import" / "by_path.rules"
     diag = only_error(path)
     assert diag.code == "missing-import"
@@ -184,7 +68,7 @@ def test_missing_import_by_relative_path_looks_only_beside_the_file(broken_dir):
     assert (diag.line, diag.column) == (2, 8)
 
 
-def test_syntax_error_in_an_imported_file_names_that_file(tmp_path):
+def test_syntax_error_in_an_imported_file_names_that_file(tmp_path, only_error):
     (tmp_path / "lib.rules").write_text("p(a)\nq(b).\n", encoding="utf-8")
     main_file = tmp_path / "main.rules"
     main_file.write_text("import lib.\nr :- p(a).\n", encoding="utf-8")
@@ -195,20 +79,6 @@ def test_syntax_error_in_an_imported_file_names_that_file(tmp_path):
 
 
 # --- through the command line ------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "name", ["unterminated_clause", "unknown_predicate", "mismatched_bracket", "bad_comfort"]
-)
-def test_cli_check_reports_a_broken_file(broken_dir, capsys, name):
-    path = broken_dir / f"{name}.rules"
-    diag = only_error(path)
-    assert main(["check", str(path)]) == 2
-    out, err = capsys.readouterr()
-    assert diag.render() in err
-    assert f"{path}:{diag.line}:{diag.column}: error:" in err
-    assert "1 error(s)" in err
-    assert "Traceback" not in out + err
 
 
 def test_cli_check_reports_an_import_cycle(broken_dir, capsys):
@@ -285,8 +155,7 @@ def test_mutated_paper_rules_give_positioned_diagnostics(insert):
 
 def test_a_term_nested_too_deeply_is_a_diagnostic_reported_once():
     deep = "f(" * 600 + "a" + ")" * 600
-    result = check_rules(texts=[("t.rules", f"no prelude.\np({deep}).\nq(1).\n")],
-                         use_cache=False)  # fmt: skip
+    result = check_rules(texts=[("t.rules", f"no prelude.\np({deep}).\nq(1).\n")], use_cache=False)
     (error,) = result.errors
     assert error.code == "too-deep"
     assert (error.line, error.column) == (2, 1)
@@ -349,14 +218,26 @@ def test_a_part_path_is_not_a_goal():
 @pytest.mark.parametrize(
     ("text", "code", "message", "column"),
     [
-        ("relation f(X: agent): a => b.", "unexpected-body", "`relation` declaration has no body",
-         23),
-        ("rule r [comfort = 1, comfort = 2]: a => b.\na.", "duplicate-meta",
-         "`comfort` is given twice", 22),
-        ("relation g(X: agent, X: agent).", "duplicate-parameter",
-         "the parameter `X` is named twice", 22),
+        (
+            "relation f(X: agent): a => b.",
+            "unexpected-body",
+            "`relation` declaration has no body",
+            23,
+        ),
+        (
+            "rule r [comfort = 1, comfort = 2]: a => b.\na.",
+            "duplicate-meta",
+            "`comfort` is given twice",
+            22,
+        ),
+        (
+            "relation g(X: agent, X: agent).",
+            "duplicate-parameter",
+            "the parameter `X` is named twice",
+            22,
+        ),
     ],
-)  # fmt: skip
+)
 def test_what_the_grammar_allows_but_a_declaration_does_not_mean(text, code, message, column):
     (error,) = check_rules(texts=[("t.rules", text)], use_cache=False).errors
     assert (error.code, error.line, error.column) == (code, 1, column)

@@ -16,16 +16,31 @@ relation within-reach(Position: position, Part: part).
 part right_hand.
 """
 TERMS = st.sampled_from(
-    ["a", "X", "_", "_Y", "1", "-2.5", '"s"', "[a, X]", "[X | T]", "f(X, X)", "g(h(Z))",
-     "within-reach(P, Ag.right_hand)", "Ag.right_hand", "achieve(Ag, g, [T1, T2])",
-     "holdat(f, T)", "[]"]
-)  # fmt: skip
+    [
+        "a",
+        "X",
+        "_",
+        "_Y",
+        "1",
+        "-2.5",
+        '"s"',
+        "[a, X]",
+        "[X | T]",
+        "f(X, X)",
+        "g(h(Z))",
+        "within-reach(P, Ag.right_hand)",
+        "Ag.right_hand",
+        "achieve(Ag, g, [T1, T2])",
+        "holdat(f, T)",
+        "[]",
+    ]
+)
 FACTS = st.lists(
     st.builds(
         lambda n, a: f"{n}({', '.join(a)}).",
         st.sampled_from(["p", "q", "'r s'"]),
         st.lists(TERMS, min_size=1, max_size=3),
-    ),  # fmt: skip
+    ),
     min_size=1,
     max_size=8,
 )

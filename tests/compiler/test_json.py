@@ -211,11 +211,19 @@ def broken(document, edit):
         ),
     ],
     ids=[
-        "no-key", "body-not-a-list", "literal-without-term", "short-origin", "list-term",
-        "null-term", "bool-term", "unknown-term", "compound-without-args", "no-index",
+        "no-key",
+        "body-not-a-list",
+        "literal-without-term",
+        "short-origin",
+        "list-term",
+        "null-term",
+        "bool-term",
+        "unknown-term",
+        "compound-without-args",
+        "no-index",
         "short-adjustment",
     ],
-)  # fmt: skip
+)
 def test_malformed_document(document, edit, message):
     with pytest.raises(ProgramFormatError) as info:
         Program.from_json(broken(document, edit), "extras.json")

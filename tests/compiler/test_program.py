@@ -23,8 +23,14 @@ def paper():
 def test_paper_rule1_body_kinds(paper):
     rule = paper.clause_named("reach_far")
     assert kinds(rule) == [
-        "condition", "query", "goal", "constraint", "constraint", "constraint", "action",
-    ]  # fmt: skip
+        "condition",
+        "query",
+        "goal",
+        "constraint",
+        "constraint",
+        "constraint",
+        "action",
+    ]
     # `?not holdat(...)` is a negated query; nothing else in Rule 1 is negated.
     assert [lit.negated for lit in rule.body] == [False, True] + [False] * 5
     assert rule.style == "rule" and rule.name == "reach_far" and not rule.pure
@@ -93,9 +99,18 @@ def test_every_literal_kind():
     p = compile_(KINDS_TEXT)
     rule = p.clause_named("kinds")
     assert kinds(rule) == [
-        "condition", "query", "goal", "constraint", "action", "ordering", "ordering",
-        "builtin", "builtin", "query", "query",
-    ]  # fmt: skip
+        "condition",
+        "query",
+        "goal",
+        "constraint",
+        "action",
+        "ordering",
+        "ordering",
+        "builtin",
+        "builtin",
+        "query",
+        "query",
+    ]
     assert [lit.negated for lit in rule.body][-2:] == [True, True]
     assert rule.var_names == ("Ag", "P", "T1", "T3", "T2", "N", "_")
     t3, t2 = Var(3), Var(4)
@@ -114,8 +129,15 @@ def test_orderings_need_only_time_variables():
     # A number beside time variables keeps an ordering; any other variable, or an operator
     # that is not an ordering (`==`), makes it a builtin.
     assert kinds(rule) == [
-        "action", "ordering", "ordering", "ordering", "builtin", "builtin", "builtin", "builtin",
-    ]  # fmt: skip
+        "action",
+        "ordering",
+        "ordering",
+        "ordering",
+        "builtin",
+        "builtin",
+        "builtin",
+        "builtin",
+    ]
 
 
 def test_prolog_program_kinds_keys_and_purity():
@@ -186,8 +208,10 @@ def test_primitives_and_effects():
         ("goal", True, Struct("fixed", (Var(2),))),
     ]
     assert (resting.kind, resting.fluent, resting.conditions) == (
-        "terminates", Struct("resting", (Var(2),)), (),
-    )  # fmt: skip
+        "terminates",
+        Struct("resting", (Var(2),)),
+        (),
+    )
     assert (push.origin.line, push.origin.column) == (2, 1)
     lift = p.primitives["lift/3"]
     assert lift.effects[0].conditions[0].term == Struct("holding", (Var(0), Var(1), Var(2)))
@@ -218,8 +242,10 @@ def test_deductions_signatures_parts():
     sig = p.signatures["position-of/3"]
     assert (sig.kind, sig.indicator) == ("relation", "position-of/3")
     assert [(q.name, q.type, q.mode) for q in sig.params] == [
-        ("Position", "position", "out"), ("Part", "part", "any"), ("Condition", "term", "any"),
-    ]  # fmt: skip
+        ("Position", "position", "out"),
+        ("Part", "part", "any"),
+        ("Condition", "term", "any"),
+    ]
     assert p.signatures["maximum/1"].kind == "constraint"
     assert dict(p.parts["pelvis"])["pivot"] == "toes"
 
@@ -236,12 +262,17 @@ def test_tasks():
 def test_negated_conjunction_makes_an_auxiliary_clause():
     p = compile_("no prelude.\na(X) :- p(X), \\+ (q(X), p(X)).\np(1).\nq(2).\n")
     assert [(c.key, c.style) for c in p.clauses] == [
-        ("a/1", "prolog"), ("$neg1/1", "auxiliary"), ("p/1", "fact"), ("q/1", "fact"),
-    ]  # fmt: skip
+        ("a/1", "prolog"),
+        ("$neg1/1", "auxiliary"),
+        ("p/1", "fact"),
+        ("q/1", "fact"),
+    ]
     negated = p.clauses[0].body[1]
     assert (negated.kind, negated.negated, negated.term) == (
-        "goal", True, Struct("$neg1", (Var(0),)),
-    )  # fmt: skip
+        "goal",
+        True,
+        Struct("$neg1", (Var(0),)),
+    )
     aux = p.clauses[1]
     assert aux.head == Struct("$neg1", (Var(0),)) and aux.pure
     assert [lit.term for lit in aux.body] == [Struct("q", (Var(0),)), Struct("p", (Var(0),))]
@@ -273,9 +304,15 @@ def test_no_prelude_removes_its_declarations():
 
 @pytest.mark.parametrize(
     "head",
-    ["p", "p(a, B)", "achieve(Ag, positioned-at(Ag.pelvis, P), [T1, T2])",
-     "achieve(Ag, done, [T1, T2])", "achieve(Ag, G, [T1, T2])", "'hello world'(x)"],
-)  # fmt: skip
+    [
+        "p",
+        "p(a, B)",
+        "achieve(Ag, positioned-at(Ag.pelvis, P), [T1, T2])",
+        "achieve(Ag, done, [T1, T2])",
+        "achieve(Ag, G, [T1, T2])",
+        "'hello world'(x)",
+    ],
+)
 def test_the_key_read_off_the_ast_is_the_key_of_the_compiled_head(head):
     from posplan.compiler.literals import head_key
     from posplan.compiler.lower import ClauseScope

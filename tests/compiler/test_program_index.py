@@ -120,8 +120,10 @@ def test_profile_pushes_tagged_rules_back():
 def test_profiles_set_subtract_and_apply_in_order():
     p = compile_(RANKED)
     assert ranked(p.with_profiles(("stiff",))) == [
-        ("squat_reach", 0.5), ("bend_reach", 1.0), ("stand_reach", 2.0),
-    ]  # fmt: skip
+        ("squat_reach", 0.5),
+        ("bend_reach", 1.0),
+        ("stand_reach", 2.0),
+    ]
     # `stiff` sets squat_reach to 0.5, then weak-waist adds 10 to both bending rules.
     both = p.with_profiles(["stiff", "weak-waist"])
     assert ranked(both) == [("stand_reach", 2.0), ("squat_reach", 10.5), ("bend_reach", 11.0)]
@@ -153,8 +155,9 @@ def test_profiles_in_program():
 
 
 def test_profile_with_unknown_target_is_an_error():
-    result = check_rules(texts=[("t.rules", RANKED + "profile odd: bendng + 1.\n")],
-                         use_cache=False)  # fmt: skip
+    result = check_rules(
+        texts=[("t.rules", RANKED + "profile odd: bendng + 1.\n")], use_cache=False
+    )
     assert result.program is None
     [err] = result.errors
     assert (err.code, err.line, err.column) == ("unknown-target", 14, 14)

@@ -109,8 +109,11 @@ def test_six_queens_has_four_solutions(swipl, tmp_path):
     export.write_text(compile_rules([DATA / "queens.rules"], use_cache=False).to_prolog())
     [lines] = answers(run_swipl(swipl, export, ["queens(6, Qs)"], tmp_path))
     assert lines == [
-        "[[2,4,6,1,3,5]]", "[[3,6,2,5,1,4]]", "[[4,1,5,2,6,3]]", "[[5,3,1,6,4,2]]",
-    ]  # fmt: skip
+        "[[2,4,6,1,3,5]]",
+        "[[3,6,2,5,1,4]]",
+        "[[4,1,5,2,6,3]]",
+        "[[5,3,1,6,4,2]]",
+    ]
 
 
 def test_naive_reverse_of_thirty(swipl, tmp_path):
@@ -181,12 +184,20 @@ def test_dynamic_and_auxiliary_clauses():
 @pytest.mark.parametrize(
     ("atom", "text"),
     [
-        ("plain", "plain"), ("camelCase_1", "camelCase_1"), ("[]", "[]"),
-        ("Upper", "'Upper'"), ("hello world", "'hello world'"), ("it's", "'it\\'s'"),
-        ("a\\b", "'a\\\\b'"), ("", "''"), ("within-view-of", "'within-view-of'"),
-        ("$neg1", "'$neg1'"), ("é", "'é'"), ("line\nbreak", "'line\\nbreak'"),
+        ("plain", "plain"),
+        ("camelCase_1", "camelCase_1"),
+        ("[]", "[]"),
+        ("Upper", "'Upper'"),
+        ("hello world", "'hello world'"),
+        ("it's", "'it\\'s'"),
+        ("a\\b", "'a\\\\b'"),
+        ("", "''"),
+        ("within-view-of", "'within-view-of'"),
+        ("$neg1", "'$neg1'"),
+        ("é", "'é'"),
+        ("line\nbreak", "'line\\nbreak'"),
     ],
-)  # fmt: skip
+)
 def test_the_export_quotes_every_atom_but_the_plain_words(atom, text):
     assert prolog_atom(atom, portable=True) == text
 
@@ -224,8 +235,9 @@ def test_known_differences(text, goal, swipl, tmp_path):
 def test_quoted_nil_is_the_empty_list():
     # posplan reads '[]' as [] (traditional and ISO Prolog); SWI-Prolog 7 keeps them apart,
     # so a program relying on that difference is exported with it lost (docs/language.md).
-    program = compile_rules(texts=[("nil.rules", "no prelude.\nnil('[]').\nnil([]).\n")],
-                            use_cache=False)  # fmt: skip
+    program = compile_rules(
+        texts=[("nil.rules", "no prelude.\nnil('[]').\nnil([]).\n")], use_cache=False
+    )
     assert [c.head.args[0] for c in program.clauses] == ["[]", "[]"]
     assert "nil([])." in program.to_prolog()
 

@@ -45,11 +45,27 @@ def both(text: str) -> tuple[object, object]:
 
 
 ATOMS = st.sampled_from(
-    ["a", "b-c", "not", "mod", "is", "rule", "'q r'", "'it''s'", "'a\\nb'", "'%#.'", "[]",
-     "[ ]", "'\\q'", "'é'", "x_1"]
-)  # fmt: skip
-NUMBERS = st.sampled_from(["0", "1", "-1", "- 1", "-0.0", "1.5", "2e3", "1.5E-3", "1e999",
-                           "9" * 4001, "+1", "007"])  # fmt: skip
+    [
+        "a",
+        "b-c",
+        "not",
+        "mod",
+        "is",
+        "rule",
+        "'q r'",
+        "'it''s'",
+        "'a\\nb'",
+        "'%#.'",
+        "[]",
+        "[ ]",
+        "'\\q'",
+        "'é'",
+        "x_1",
+    ]
+)
+NUMBERS = st.sampled_from(
+    ["0", "1", "-1", "- 1", "-0.0", "1.5", "2e3", "1.5E-3", "1e999", "9" * 4001, "+1", "007"]
+)
 LEAVES = st.one_of(ATOMS, NUMBERS, st.sampled_from(["X", "_", "_Y", '"s"', '"a%b"', "Ag.hand"]))
 
 
@@ -63,11 +79,11 @@ def terms(depth: int) -> st.SearchStrategy[str]:
             lambda f, a: f"{f}({', '.join(a)})",
             st.sampled_from(["f", "'g h'", "f "]),
             st.lists(sub, min_size=0, max_size=3),
-        ),  # fmt: skip
+        ),
         st.builds(lambda a: f"[{', '.join(a)}]", st.lists(sub, min_size=1, max_size=3)),
         st.builds(
             lambda a, t: f"[{', '.join(a)} | {t}]", st.lists(sub, min_size=1, max_size=2), sub
-        ),  # fmt: skip
+        ),
     )
 
 
@@ -79,11 +95,30 @@ FACT = st.builds(
     st.sampled_from(["", "", " "]),
     st.sampled_from(["", "", " % note.", "# x", "  ", " p(b).", "\r", ".", "x"]),
 )
-OTHER = st.sampled_from([
-    "", "% a comment.", "r(X) :- p(X).", "r(X) :-", "    p(X).", "s :- a,", "  b(c).",
-    "/* p(hidden). */", "/*", "*/", "rule reach: p(X) => q(X).", "'open", "p(a) = b.",
-    ":- dynamic p/1.", "q.", "x(1) .", "bad(,).", "ok(\"still open", "f(a)", "..",
-])  # fmt: skip
+OTHER = st.sampled_from(
+    [
+        "",
+        "% a comment.",
+        "r(X) :- p(X).",
+        "r(X) :-",
+        "    p(X).",
+        "s :- a,",
+        "  b(c).",
+        "/* p(hidden). */",
+        "/*",
+        "*/",
+        "rule reach: p(X) => q(X).",
+        "'open",
+        "p(a) = b.",
+        ":- dynamic p/1.",
+        "q.",
+        "x(1) .",
+        "bad(,).",
+        'ok("still open',
+        "f(a)",
+        "..",
+    ]
+)
 LINES = st.lists(st.one_of(FACT, FACT, OTHER), min_size=1, max_size=12)
 
 
@@ -115,9 +150,12 @@ def test_a_file_of_facts_is_parsed_by_the_fast_path(monkeypatch):
 
 @pytest.mark.parametrize(
     "line",
-    ["p(" + "f(" * 150 + "a" + ")" * 150 + ").", "p([" + ", ".join(["1"] * 3000) + "]).",
-     "p(" + "[" * 100 + "]" * 100 + ")."],
-)  # fmt: skip
+    [
+        "p(" + "f(" * 150 + "a" + ")" * 150 + ").",
+        "p([" + ", ".join(["1"] * 3000) + "]).",
+        "p(" + "[" * 100 + "]" * 100 + ").",
+    ],
+)
 def test_deep_and_long_terms_give_what_the_full_grammar_gives(line):
     fast, full = both(f"a(1).\n{line}\nb(2).\n")
     assert fast == full

@@ -174,8 +174,30 @@ def test_good_files_compile_and_format(name: str) -> None:
 
 KEYWORDS = ["not", "is", "mod", "rem", "if", "and", "rule", "import", "no", "part", "dynamic"]
 PLAIN = ["a", "foo", "within-view-of", "b2", "x_Y", "a-b-c", *KEYWORDS]
-QUOTED = ["hello world", "[]", "it's", "A", "_x", "", "back\\slash", "new\nline", "tab\t",
-          "cr\r", "%", "#", ".", "-", "+", ",", "=", "é", "1", "a-B", "a-", "a--b"]  # fmt: skip
+QUOTED = [
+    "hello world",
+    "[]",
+    "it's",
+    "A",
+    "_x",
+    "",
+    "back\\slash",
+    "new\nline",
+    "tab\t",
+    "cr\r",
+    "%",
+    "#",
+    ".",
+    "-",
+    "+",
+    ",",
+    "=",
+    "é",
+    "1",
+    "a-B",
+    "a-",
+    "a--b",
+]
 VARS = ["X", "Y", "T1", "_", "_G", "Ag", "Hand"]
 
 names = st.sampled_from(PLAIN + QUOTED) | st.text(max_size=4)
@@ -204,11 +226,11 @@ def _compound(children):
             st.sampled_from(BINARY + COMPARE + [","]),
             children,
             children,
-        ),  # fmt: skip
+        ),
         st.builds(lambda f, a: ast.Compound(f, (a,)), st.sampled_from(["-", "+"]), children),
         st.builds(
             ast.ListTerm, st.lists(args, min_size=1, max_size=3).map(tuple), st.none() | args
-        ),  # fmt: skip
+        ),
     )
 
 
@@ -225,8 +247,18 @@ bodies = st.lists(literals, min_size=1, max_size=3).map(tuple)
 metas = st.lists(
     st.builds(ast.MetaItem, plain, terms | st.builds(ast.Typed, terms, terms)), max_size=2
 ).map(tuple)
-DECLARE = ["deduction", "import", "no", "part", "relation", "constraint", "function",
-           "primitive", "profile", "task"]  # fmt: skip
+DECLARE = [
+    "deduction",
+    "import",
+    "no",
+    "part",
+    "relation",
+    "constraint",
+    "function",
+    "primitive",
+    "profile",
+    "task",
+]
 
 
 @st.composite
@@ -247,10 +279,10 @@ items = st.one_of(
         heads,
         bodies,
         st.sampled_from(["=>", "⇒"]),
-    ),  # fmt: skip
+    ),
     st.builds(
         lambda h, b, n, m: ast.Clause(h, b, "rule", name=n, meta=m), heads, bodies, names, metas
-    ),  # fmt: skip
+    ),
     declarations(),
     bodies.map(ast.Directive),
 )
@@ -293,13 +325,20 @@ LONG = ["within-comfortable-reach", "forward-axis-of", "collision-free", "GoalPo
 long_leaves = st.sampled_from(LONG).map(lambda n: ast.Var(n) if n[0].isupper() else ast.Atom(n))
 big_terms = st.recursive(leaves | long_leaves, _compound, max_leaves=30)
 big_items = st.one_of(
-    st.builds(lambda t, b: ast.Clause(ast.Compound("h", (t,)), b, "prolog", arrow=":-"),
-              big_terms, st.lists(big_terms.map(ast.Call), min_size=1, max_size=3).map(tuple)),
-    st.builds(lambda h, b: ast.Clause(h, b, "rule", name="r"), heads,
-              st.lists(big_terms.map(ast.Query), min_size=1, max_size=3).map(tuple)),
-    big_terms.map(lambda t: ast.Declaration("relation", ast.Compound("f", (t,)),
-                                            (ast.MetaItem("doc", t),))),
-)  # fmt: skip
+    st.builds(
+        lambda t, b: ast.Clause(ast.Compound("h", (t,)), b, "prolog", arrow=":-"),
+        big_terms,
+        st.lists(big_terms.map(ast.Call), min_size=1, max_size=3).map(tuple),
+    ),
+    st.builds(
+        lambda h, b: ast.Clause(h, b, "rule", name="r"),
+        heads,
+        st.lists(big_terms.map(ast.Query), min_size=1, max_size=3).map(tuple),
+    ),
+    big_terms.map(
+        lambda t: ast.Declaration("relation", ast.Compound("f", (t,)), (ast.MetaItem("doc", t),))
+    ),
+)
 
 
 @FEW

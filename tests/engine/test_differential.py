@@ -47,8 +47,9 @@ def queries(path: Path) -> list[str]:
     ]
 
 
-def swipl_answers(swipl: str, program: Path, goals: list[tuple[str, list[str]]],
-                  folder: Path) -> list[list[str]]:  # fmt: skip
+def swipl_answers(
+    swipl: str, program: Path, goals: list[tuple[str, list[str]]], folder: Path
+) -> list[list[str]]:
     """Each goal's solutions as SWI-Prolog prints them (``exception`` for an error)."""
     export = folder / f"{program.stem}.pl"
     export.write_text(compile_rules([program]).to_prolog(), encoding="utf-8")
@@ -56,10 +57,20 @@ def swipl_answers(swipl: str, program: Path, goals: list[tuple[str, list[str]]],
     facts = "".join(f"posplan_query(({goal}), [{', '.join(names)}]).\n" for goal, names in goals)
     driver.write_text(DRIVER + facts, encoding="utf-8")
     done = subprocess.run(
-        [swipl, "--stack_limit=512m", "-q", "-g",
-         f"consult('{export}'), consult('{driver}'), posplan_main", "-t", "halt"],
-        capture_output=True, text=True, timeout=120, cwd=folder,
-    )  # fmt: skip
+        [
+            swipl,
+            "--stack_limit=512m",
+            "-q",
+            "-g",
+            f"consult('{export}'), consult('{driver}'), posplan_main",
+            "-t",
+            "halt",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=folder,
+    )
     assert done.returncode == 0 and done.stderr == "", done.stderr
     blocks: list[list[str]] = [[]]
     for line in done.stdout.splitlines():

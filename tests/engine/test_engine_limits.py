@@ -124,9 +124,13 @@ uses(X) :- helper(X), sees(X).
 
 @pytest.mark.parametrize(
     ("goal", "key"),
-    [("helper(X), achieve(A, B, C)", "achieve/3"), ("sees(X)", "sees/1"), ("uses(X)", "uses/1"),
-     ("helper(X), \\+ sees(X)", "sees/1")],
-)  # fmt: skip
+    [
+        ("helper(X), achieve(A, B, C)", "achieve/3"),
+        ("sees(X)", "sees/1"),
+        ("uses(X)", "uses/1"),
+        ("helper(X), \\+ sees(X)", "sees/1"),
+    ],
+)
 def test_a_goal_calling_a_planning_or_world_predicate_is_not_horn(goal, key):
     e = Engine(compile_text(PLANNING))
     assert list(e.solve_text("helper(X)")) == [{"X": "1"}]

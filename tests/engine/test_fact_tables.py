@@ -48,7 +48,7 @@ def terms(depth: int = 2) -> st.SearchStrategy[str]:
             lambda f, a: f"{f}({', '.join(a)})",
             st.sampled_from(["f", "g"]),
             st.lists(sub, min_size=1, max_size=2),
-        ),  # fmt: skip
+        ),
         st.builds(lambda a: f"[{', '.join(a)}]", st.lists(sub, min_size=1, max_size=3)),
     )
 

@@ -63,8 +63,9 @@ def ask(engine: Engine, key: str | None) -> list[tuple[object, object]]:
 NAMES = st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=5)
 
 
-@settings(max_examples=60, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
+@settings(
+    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(
     name=NAMES,
     keys=st.lists(NAMES, min_size=1, max_size=2 * INLINE_KEYS + 2, unique=True),
@@ -93,9 +94,18 @@ def test_any_unicode_predicate_name_and_atoms_answer_through_the_engine(name, ke
 @pytest.mark.parametrize("rules", [False, True])
 @pytest.mark.parametrize(
     ("name", "n"),
-    [("½", 1), ("½", INLINE_KEYS + 4), ("ﬁ", 3), ("ﬁ", INLINE_KEYS + 4), ("é", 2), ("<>", 2),
-     ("é", INLINE_KEYS + 1), ("<>", INLINE_KEYS + 1), ("a b", INLINE_KEYS + 1)],
-)  # fmt: skip
+    [
+        ("½", 1),
+        ("½", INLINE_KEYS + 4),
+        ("ﬁ", 3),
+        ("ﬁ", INLINE_KEYS + 4),
+        ("é", 2),
+        ("<>", 2),
+        ("é", INLINE_KEYS + 1),
+        ("<>", INLINE_KEYS + 1),
+        ("a b", INLINE_KEYS + 1),
+    ],
+)
 def test_the_names_that_broke_the_generated_code(name, n, rules):
     keys = [f"k{i}" for i in range(n)]
     engine = Engine(compile_text(program(name, keys, rules)))
