@@ -11,6 +11,7 @@ from posplan.body import build_body
 from posplan.body.balance import balance_of, sole_corners
 from posplan.compiler.compile import compile_rules
 from posplan.compiler.imports import stdlib_dir
+from posplan.errors import UsageError
 from posplan.solvers.discrete import NoPlacementError, place_for_reach
 from posplan.solvers.discrete.modes import mode_penalties, preferred_stages, stages
 from posplan.world.environment import Environment
@@ -133,6 +134,24 @@ def test_what_a_profile_does_to_the_search_is_read_from_the_rules() -> None:
     assert stages(BODY, low, WEAK_WAIST, "squat-and-bend") == [squat, *free]
     assert stages(BODY, low, WEAK_WAIST) == [squat, *stages(BODY, low)]
     assert stages(BODY, low, WEAK_WAIST, "bend") == stages(BODY, low, None, "bend")
+
+
+def test_a_posture_that_names_no_mode_is_an_error_naming_the_rule(tmp_path: Path) -> None:
+    rules = tmp_path / "crawl.rules"
+    rules.write_text(
+        "import reaching.\n"
+        "rule crawl [comfort = 5, posture = crawl]:\n"
+        "    achieve(Ag, within-comfortable-reach(P, Ag.Hand, Ag.pelvis), [T1, T2])\n"
+        "    => achieve(Ag, reach-posture(P, Ag.Hand, Ag.pelvis, [T1, T2]), [T1, T2]).\n",
+        encoding="utf-8",
+    )
+    program = compile_rules([rules])
+    with pytest.raises(
+        UsageError,
+        match=r"crawl.rules:2:1: rule `crawl`: `posture = crawl` "
+        r"names no mode of the discrete search \(modes: stretch, bend, ",
+    ):
+        mode_penalties(program)
 
 
 def test_a_goal_above_the_reach_fails_naming_reach() -> None:

@@ -31,6 +31,8 @@ import numpy as np
 
 from posplan.body import Body
 from posplan.compiler.program import Program
+from posplan.compiler.writer import term_text
+from posplan.errors import UsageError
 
 #: Seeds for a goal below half the pelvis's standing height: (name, knee flexion, torso
 #: flexion) [rad]. The figure bends first (§2.2 rule 6), then squats and bends.
@@ -79,15 +81,22 @@ def mode_penalties(program: Program, profiles: Sequence[str] = ()) -> dict[str, 
     :data:`MODES`: for each, the least rise among the rules of ``program`` whose metadata
     names it (``posture = squat``); 0 for a mode no rule names. A negative value is a mode
     the profiles make cheaper. Raises :class:`~posplan.errors.UsageError` for a profile the
-    program does not define.
+    program does not define, or a rule whose ``posture`` names no mode.
     """
     adjusted = program.with_profiles(tuple(profiles)) if profiles else program
     rises: dict[str, list[float]] = {}
     # apply_profiles keeps the clauses in their order: the two programs pair up.
     for declared, clause in zip(program.clauses, adjusted.clauses, strict=True):
         mode = dict(declared.meta).get(POSTURE_KEY)
-        if mode in MODES:
-            rises.setdefault(str(mode), []).append(clause.comfort - declared.comfort)
+        if mode is None:
+            continue
+        if mode not in MODES:
+            raise UsageError(
+                f"{declared.origin}: rule `{declared.name}`: `{POSTURE_KEY} = "
+                f"{term_text(mode)}` names no mode of the discrete search "
+                f"(modes: {', '.join(MODES)})"
+            )
+        rises.setdefault(str(mode), []).append(clause.comfort - declared.comfort)
     return {mode: min(rises.get(mode, [0.0])) for mode in MODES}
 
 
