@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 from posplan.compiler import check_rules, compile_rules
+from posplan.compiler.profiles import apply_profiles
+from posplan.compiler.prolog import program_to_prolog
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 FILES = sorted(p for p in EXAMPLES.rglob("*") if p.suffix in (".rules", ".pl"))
@@ -33,7 +35,7 @@ def test_weak_waist_profile_puts_squatting_before_bending():
         return [p.clauses[i].name for i in p.index["achieve:positioned-at/2"].clauses]
 
     assert order(program) == ["stretch_arm", "bend_at_pelvis", "squat"]
-    assert order(program.with_profiles(["weak-waist"])) == [
+    assert order(apply_profiles(program, ("weak-waist",))) == [
         "stretch_arm",
         "squat",
         "bend_at_pelvis",
@@ -43,7 +45,7 @@ def test_weak_waist_profile_puts_squatting_before_bending():
 
 def test_prolog_knowledge_base_is_entirely_pure():
     program = compile_rules([EXAMPLES / "prolog_kb" / "family.pl"], use_cache=False)
-    exported = program.to_prolog()
+    exported = program_to_prolog(program)
     for name in ("ancestor(", "collect(", "generation(", ":- dynamic(visited/1)."):
         assert name in exported
     assert all(c.pure for c in program.clauses)

@@ -16,6 +16,9 @@ from pathlib import Path
 from posplan.cli.output_files import write_atomically
 from posplan.compiler import check_rules
 from posplan.compiler.imports import stdlib_dir
+from posplan.compiler.json_io import program_to_json
+from posplan.compiler.profiles import apply_profiles
+from posplan.compiler.prolog import program_to_prolog
 from posplan.dsl.formatter import format_source
 from posplan.dsl.parser import read_source
 from posplan.errors import Diagnostic, UsageError, render_all
@@ -63,9 +66,9 @@ def cmd_compile(args: argparse.Namespace) -> int:
         return 2
     program = result.program
     if args.profile:
-        program = program.with_profiles(args.profile)
-    text = json.dumps(program.to_json(), indent=None if args.compact else 1) + "\n"
-    outputs = [(Path(args.prolog), program.to_prolog())] if args.prolog else []
+        program = apply_profiles(program, tuple(args.profile))
+    text = json.dumps(program_to_json(program), indent=None if args.compact else 1) + "\n"
+    outputs = [(Path(args.prolog), program_to_prolog(program))] if args.prolog else []
     if args.output not in (None, "-"):
         outputs.append((Path(args.output), text))
     write_atomically(*outputs)

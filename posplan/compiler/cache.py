@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from posplan.compiler.ast_json import BadEntry, rule_file_from_json, rule_file_to_json
+from posplan.compiler.json_io import program_from_json, program_to_json
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_source
 from posplan.dsl.source import Source
@@ -209,15 +210,13 @@ def cached_parse(source: Source) -> ast.RuleFile:
 
 def load_program(sources: Sequence[Source]) -> tuple[Program, tuple[Diagnostic, ...]] | None:
     """The cached ``(program, warnings)`` of linking ``sources`` (in load order), or None."""
-    from posplan.compiler.program import Program
-
     folder = usable_dir()
     if folder is None or not _worth_caching(sources):
         return None
     entry = folder / f"{program_key(sources)}.program.json"
 
     def load(document: dict[str, Any]) -> tuple[Program, tuple[Diagnostic, ...]]:
-        program = Program.from_json(document.get("program"), str(entry))
+        program = program_from_json(document.get("program"), str(entry))
         warnings = document.get("warnings")
         if not isinstance(warnings, list):
             raise BadEntry("warnings must be an array")
@@ -237,7 +236,10 @@ def store_program(
     _write(
         folder,
         entry,
-        lambda: {"program": program.to_json(), "warnings": [_diagnostic_json(d) for d in warnings]},
+        lambda: {
+            "program": program_to_json(program),
+            "warnings": [_diagnostic_json(d) for d in warnings],
+        },
     )
 
 

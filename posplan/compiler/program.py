@@ -4,9 +4,15 @@ A :class:`Program` is plain, immutable data: clauses whose variables are numbere
 each body literal classified (paper §2.3: query, goal, condition, action, ordering,
 constraint, plus Prolog built-ins), an index from goal keys to clauses in comfort order with a
 first-argument sub-index, and the declarations (primitives with effects, plug-in signatures,
-deduction rules, profiles, task goals). ``posplan compile`` writes it as JSON, and
+deduction rules, profiles, task goals). ``posplan compile`` writes it as JSON
+(:func:`posplan.compiler.json_io.program_to_json`) and
 :func:`posplan.compiler.json_io.program_from_json` reads it back, so another planner can
 embed the compiler's output without the parser.
+
+The modules that work on a whole program take it as an argument and import this one, never
+the other way round: its JSON in :mod:`~posplan.compiler.json_io`, its pure Horn part as
+Prolog text in :mod:`~posplan.compiler.prolog` (``program_to_prolog``), agent profiles in
+:mod:`~posplan.compiler.profiles` (``apply_profiles``).
 """
 
 from __future__ import annotations
@@ -274,41 +280,11 @@ class Program:
     def defines(self, key: str) -> bool:
         return key in self.index
 
-    def with_profiles(self, names: tuple[str, ...] | list[str]) -> Program:
-        """The same program with the comfort costs changed by the named agent profiles
-        (applied in order) and the alternatives re-ordered accordingly.
-        """
-        from posplan.compiler.profiles import apply_profiles
-
-        return apply_profiles(self, tuple(names))
-
     def clause_named(self, name: str) -> Clause | None:
         for clause in self.clauses:
             if clause.name == name:
                 return clause
         return None
-
-    def to_json(self) -> dict[str, object]:
-        from posplan.compiler.json_io import program_to_json
-
-        return program_to_json(self)
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, object], source: str = "<program>") -> Program:
-        """The program that :meth:`to_json` wrote, read as untrusted input: every field is
-        checked first, and anything else is a
-        :class:`~posplan.compiler.program_schema.ProgramFormatError` naming ``source`` (the
-        file it came from) and the field.
-        """
-        from posplan.compiler.json_io import program_from_json
-
-        return program_from_json(data, source)
-
-    def to_prolog(self) -> str:
-        """The pure Horn part of the program as SWI-Prolog text."""
-        from posplan.compiler.prolog import program_to_prolog
-
-        return program_to_prolog(self)
 
     def evolve(self, **changes: object) -> Program:
         changes.setdefault("index", {})

@@ -18,6 +18,7 @@ import time
 from collections.abc import Iterator, Sequence
 from typing import Any
 
+from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.program import Literal, Program
 from posplan.compiler.writer import pretty
 from posplan.engine.arith import EvalError
@@ -54,7 +55,7 @@ class Planner(SearchState):
         profiles: Sequence[str] = (),
     ) -> None:
         if profiles:
-            program = program.with_profiles(tuple(profiles))
+            program = apply_profiles(program, tuple(profiles))
         budgets = budgets or PlanBudgets()
         engine = Engine(program, budgets.engine_budgets())
         self.running = False

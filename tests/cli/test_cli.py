@@ -17,7 +17,7 @@ from posplan import __version__
 from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules
 from posplan.compiler.imports import stdlib_dir
-from posplan.compiler.program import Program
+from posplan.compiler.json_io import program_from_json
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "examples" / "paper_rules" / "paper.rules"
@@ -212,7 +212,7 @@ def test_compile_writes_json_that_reads_back(tmp_path, capsys):
     assert "warning: the arguments of `within-horizontal-reach/2`" in err
     data = json.loads(out_file.read_text(encoding="utf-8"))
     assert data["format"] == "posplan.program/1"
-    program = Program.from_json(data)
+    program = program_from_json(data)
     assert program == compile_rules([str(PAPER)], use_cache=False)
     assert [c.name for c in program.clauses] == ["reach_far", "horizontal_reach"]
     assert [p.name for p in tmp_path.iterdir()] == ["paper.json"], "no temporary file is left"
@@ -223,7 +223,7 @@ def test_compile_to_stdout(write, capsys):
     code, out, err = run(capsys, "compile", path)
     assert (code, err) == (0, "")
     assert out.startswith('{\n "format": "posplan.program/1",\n')
-    assert Program.from_json(json.loads(out)) == compile_rules([str(path)], use_cache=False)
+    assert program_from_json(json.loads(out)) == compile_rules([str(path)], use_cache=False)
     code, compact, _ = run(capsys, "compile", "--compact", path, "-o", "-")
     assert code == 0 and compact.count("\n") == 1 and json.loads(compact) == json.loads(out)
 
@@ -232,7 +232,7 @@ def test_compile_with_a_profile(write, tmp_path, capsys):
     path = write("ranked.rules", RANKED)
     out_file = tmp_path / "weak.json"
     assert run(capsys, "compile", path, "--profile", "weak-waist", "-o", out_file)[0] == 0
-    program = Program.from_json(json.loads(out_file.read_text(encoding="utf-8")))
+    program = program_from_json(json.loads(out_file.read_text(encoding="utf-8")))
     assert program.profile_names == ("weak-waist",)
     assert [(c.name, c.comfort) for c in program.clauses] == [
         ("stand_reach", 3.0),

@@ -30,6 +30,7 @@ from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 
 from posplan.compiler.compile import compile_rules
+from posplan.compiler.prolog import program_to_prolog
 from posplan.engine.answers import answer_names
 from posplan.engine.query import compile_goal
 
@@ -241,7 +242,7 @@ def test_random_pure_programs_answer_as_swipl_does(swipl, tmp_path_factory, caps
     path, export = folder / "pure.rules", folder / "pure.pl"
     path.write_text(program, encoding="utf-8")
     compiled = compile_rules([path])
-    export.write_text(compiled.to_prolog(), encoding="utf-8")
+    export.write_text(program_to_prolog(compiled), encoding="utf-8")
     named = [(g, [n for _, n in answer_names(compile_goal(compiled, g).clause)]) for g in goals]
     for goal, theirs in zip(goals, swipl_runs(swipl, export, named)):
         # A cyclic term: posplan has no occurs check and writes no cycles (tested apart).

@@ -16,7 +16,7 @@ import pytest
 import posplan.compiler.cache as cache
 import posplan.compiler.compile as compile_module
 from posplan.compiler.compile import check_rules
-from posplan.compiler.program import Program
+from posplan.compiler.json_io import program_from_json, program_to_json
 from posplan.dsl.parser import parse_source
 
 RULES = """\
@@ -318,7 +318,7 @@ def test_content_key_depends_on_name_and_text():
 
 def test_program_goes_through_its_json_with_its_index():
     program = check_rules(texts=[("t.rules", RULES)], use_cache=False).program
-    loaded = Program.from_json(json.loads(json.dumps(program.to_json())))
+    loaded = program_from_json(json.loads(json.dumps(program_to_json(program))))
     assert loaded == program
     assert dict(loaded.index) == dict(program.index)
     call = program.clauses[-1].head

@@ -9,6 +9,7 @@ import os
 import posplan.compiler.cache as cache
 from posplan.compiler.compile import check_rules
 from posplan.compiler.imports import stdlib_dir
+from posplan.compiler.json_io import program_to_json
 
 
 def entries(folder, kind: str) -> list:
@@ -39,7 +40,7 @@ def test_an_integer_of_400_digits_reads_back_from_the_cache(cache_dir, tmp_path)
     assert first.program is not None and len(entries(cache_dir, "ast")) == 2
     again = check_rules([rules])  # from the cache: the same program, no OverflowError
     assert again.program is not None
-    assert again.program.to_json()["clauses"] == first.program.to_json()["clauses"]
+    assert program_to_json(again.program)["clauses"] == program_to_json(first.program)["clauses"]
 
 
 def test_a_fifo_in_place_of_an_entry_is_skipped_not_waited_on(cache_dir, tmp_path):

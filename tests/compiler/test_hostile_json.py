@@ -18,7 +18,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from posplan.compiler.compile import compile_text
-from posplan.compiler.json_io import ProgramFormatError, read_program_file
+from posplan.compiler.json_io import (
+    ProgramFormatError,
+    program_from_json,
+    program_to_json,
+    read_program_file,
+)
 from posplan.compiler.program import Program
 from posplan.engine.engine import Budgets, Engine
 from posplan.errors import PosplanError, UsageError
@@ -43,7 +48,9 @@ def _no_cache(monkeypatch):
 
 @pytest.fixture(scope="module")
 def document() -> dict[str, Any]:
-    return json.loads(json.dumps(compile_text(RULES, "lib.rules", use_cache=False).to_json()))
+    return json.loads(
+        json.dumps(program_to_json(compile_text(RULES, "lib.rules", use_cache=False)))
+    )
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +80,7 @@ def query_all(program: Program) -> None:
 
 def load_and_query(data: Any) -> Program | None:
     try:
-        program = Program.from_json(data, "prog.json")
+        program = program_from_json(data, "prog.json")
     except ProgramFormatError as exc:
         message = str(exc)
         assert message.startswith("prog.json: ") and "\n" not in message, message
@@ -95,7 +102,7 @@ def test_a_code_payload_for_a_variable_slot_is_refused(document, sentinel):
         clause = clause_of(data, "app/3")
         clause["head"]["args"][1] = {"var": payload}
         with pytest.raises(ProgramFormatError) as info:
-            Program.from_json(data, "prog.json")
+            program_from_json(data, "prog.json")
         assert str(info.value) == (
             "prog.json: clauses[0].head.args[1].var: a variable slot must be an integer "
             f"from 0 to 0, not {json.dumps(payload)[:57]}..."
@@ -107,7 +114,7 @@ def test_a_code_payload_for_a_clause_id_is_refused(document, sentinel):
     data = copy.deepcopy(document)
     data["clauses"][5]["id"] = payloads(sentinel)[0]
     with pytest.raises(ProgramFormatError, match=r"prog.json: clauses\[5\].id: a clause id must"):
-        Program.from_json(data, "prog.json")
+        program_from_json(data, "prog.json")
     assert not sentinel.exists()
 
 
@@ -199,7 +206,7 @@ def test_each_inconsistency_is_named(document, edit, message):
     data = copy.deepcopy(document)
     edit(data)
     with pytest.raises(ProgramFormatError) as info:
-        Program.from_json(data, "prog.json")
+        program_from_json(data, "prog.json")
     assert message in str(info.value) and str(info.value).startswith("prog.json: ")
     assert info.value.exit_code == 2
 
@@ -211,7 +218,7 @@ def test_deep_nesting_is_refused_without_exhausting_the_stack(document):
         deep = {"f": "f", "args": [deep]}
     clause_of(data, "app/3")["head"]["args"][0] = deep
     with pytest.raises(ProgramFormatError, match="nest"):
-        Program.from_json(data, "prog.json")
+        program_from_json(data, "prog.json")
 
 
 def test_a_program_file_is_read_through_input_files(tmp_path, document, monkeypatch):
@@ -374,5 +381,5 @@ def _set(node: Any, path: tuple, value: Any) -> None:
 
 def test_the_unmutated_document_loads_and_answers(document):
     program = load_and_query(document)
-    assert program is not None and program.to_json() == document
+    assert program is not None and program_to_json(program) == document
     assert os.environ.get("POSPLAN_NO_CACHE") == "1"

@@ -12,7 +12,15 @@ import pytest
 
 from posplan.compiler.compile import compile_rules, compile_text
 from posplan.compiler.imports import stdlib_dir
-from posplan.compiler.json_io import FORMAT, ProgramFormatError, term_from_json, term_to_json
+from posplan.compiler.json_io import (
+    FORMAT,
+    ProgramFormatError,
+    program_from_json,
+    program_to_json,
+    term_from_json,
+    term_to_json,
+)
+from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.program import Program
 from posplan.compiler.terms import Str, Struct, Var
 from posplan.errors import PosplanError
@@ -71,14 +79,14 @@ def _no_cache(monkeypatch):
 
 
 def round_trip(program: Program) -> Program:
-    return Program.from_json(json.loads(json.dumps(program.to_json())))
+    return program_from_json(json.loads(json.dumps(program_to_json(program))))
 
 
 def assert_exact(program: Program) -> Program:
     back = round_trip(program)
     assert back == program
     # `==` says 1 == 1.0; the JSON text does not, so compare it too.
-    assert json.dumps(back.to_json()) == json.dumps(program.to_json())
+    assert json.dumps(program_to_json(back)) == json.dumps(program_to_json(program))
     return back
 
 
@@ -129,8 +137,8 @@ def test_every_term_kind():
 
 def test_float_keeps_its_kind_in_json_text():
     program = compile_text("no prelude.\nn(1.0).\nn(1).\nn(2.5e-07).\n", use_cache=False)
-    text = json.dumps(program.to_json())
-    back = Program.from_json(json.loads(text))
+    text = json.dumps(program_to_json(program))
+    back = program_from_json(json.loads(text))
     assert [kinds_of(c.head.args[0]) for c in back.clauses] == [
         ("float", 1.0),
         ("int", 1),
@@ -149,7 +157,7 @@ def test_profiles_tasks_deductions_and_dynamic():
     assert back.primitives["push/3"].effects == program.primitives["push/3"].effects
     assert back.dynamic == frozenset({"seen/1"})
     assert dict(back.clause_named("stand_reach").meta)["doc"] == Str("keep the back straight")
-    weak = program.with_profiles(["weak-waist"])
+    weak = apply_profiles(program, ("weak-waist",))
     weak_back = assert_exact(weak)
     assert weak_back.profile_names == ("weak-waist",)
     assert [c.comfort for c in weak_back.clauses] == [0.5, 11.0]
@@ -160,7 +168,7 @@ def test_profiles_tasks_deductions_and_dynamic():
 
 @pytest.fixture(scope="module")
 def document():
-    return compile_text(EXTRAS, "extras.rules", use_cache=False).to_json()
+    return program_to_json(compile_text(EXTRAS, "extras.rules", use_cache=False))
 
 
 @pytest.mark.parametrize(
@@ -170,7 +178,7 @@ def document():
 )
 def test_wrong_format(data):
     with pytest.raises(ProgramFormatError) as info:
-        Program.from_json(data)
+        program_from_json(data)
     assert str(info.value) == (
         f"<program>: not a compiled posplan program (expected format {FORMAT})"
     )
@@ -180,7 +188,7 @@ def test_wrong_format(data):
 def test_wrong_format_keeps_the_document(document):
     data = dict(document, format="posplan.ast/1")
     with pytest.raises(ProgramFormatError, match="expected format posplan.program/1"):
-        Program.from_json(data)
+        program_from_json(data)
 
 
 def broken(document, edit):
@@ -226,7 +234,7 @@ def broken(document, edit):
 )
 def test_malformed_document(document, edit, message):
     with pytest.raises(ProgramFormatError) as info:
-        Program.from_json(broken(document, edit), "extras.json")
+        program_from_json(broken(document, edit), "extras.json")
     assert message in str(info.value)
     assert str(info.value).startswith("extras.json: ")
     assert info.value.render().startswith("error: ")
@@ -235,4 +243,4 @@ def test_malformed_document(document, edit, message):
 def test_unknown_literal_kind_is_refused(document):
     data = broken(document, lambda d: d["clauses"][0]["body"][0].update(kind="wish"))
     with pytest.raises(ProgramFormatError, match="wish"):
-        Program.from_json(data)
+        program_from_json(data)

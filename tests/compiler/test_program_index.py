@@ -7,6 +7,7 @@ import pytest
 from helpers.compiled import compile_, part
 
 from posplan.compiler.compile import check_rules
+from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.program import Adjustment
 from posplan.compiler.terms import NIL, Str, Struct, Var, make_list
 from posplan.errors import UsageError
@@ -110,7 +111,7 @@ def test_equal_costs_keep_source_order():
 
 def test_profile_pushes_tagged_rules_back():
     p = compile_(RANKED)
-    weak = p.with_profiles(["weak-waist"])
+    weak = apply_profiles(p, ("weak-waist",))
     assert ranked(weak) == [("stand_reach", 3.0), ("bend_reach", 11.0), ("squat_reach", 12.0)]
     assert weak.profile_names == ("weak-waist",)
     # The original is unchanged: programs are immutable.
@@ -119,16 +120,16 @@ def test_profile_pushes_tagged_rules_back():
 
 def test_profiles_set_subtract_and_apply_in_order():
     p = compile_(RANKED)
-    assert ranked(p.with_profiles(("stiff",))) == [
+    assert ranked(apply_profiles(p, ("stiff",))) == [
         ("squat_reach", 0.5),
         ("bend_reach", 1.0),
         ("stand_reach", 2.0),
     ]
     # `stiff` sets squat_reach to 0.5, then weak-waist adds 10 to both bending rules.
-    both = p.with_profiles(["stiff", "weak-waist"])
+    both = apply_profiles(p, ("stiff", "weak-waist"))
     assert ranked(both) == [("stand_reach", 2.0), ("squat_reach", 10.5), ("bend_reach", 11.0)]
     # The other way round, `= 0.5` overrides the earlier `+ 10`.
-    other = p.with_profiles(["weak-waist", "stiff"])
+    other = apply_profiles(p, ("weak-waist", "stiff"))
     assert ranked(other) == [("squat_reach", 0.5), ("stand_reach", 2.0), ("bend_reach", 11.0)]
     assert other.profile_names == ("weak-waist", "stiff")
 
@@ -136,7 +137,7 @@ def test_profiles_set_subtract_and_apply_in_order():
 def test_unknown_profile_is_a_usage_error():
     p = compile_(RANKED)
     with pytest.raises(UsageError, match=r"unknown profile `weak-knees`") as info:
-        p.with_profiles(["weak-knees"])
+        apply_profiles(p, ("weak-knees",))
     assert "lazy, stiff, weak-waist" in str(info.value)
     assert info.value.exit_code == 2
 

@@ -16,7 +16,7 @@ import pytest
 
 from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules, compile_text
-from posplan.compiler.prolog import pure_predicates
+from posplan.compiler.prolog import program_to_prolog, pure_predicates
 from posplan.compiler.writer import prolog_atom
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "prolog"
@@ -83,7 +83,7 @@ def test_there_are_enough_programs():
 @pytest.mark.parametrize("path", PROGRAMS, ids=lambda p: p.stem)
 def test_export_answers_like_the_original(path, swipl, tmp_path):
     program = compile_rules([path], use_cache=False)
-    exported = program.to_prolog()
+    exported = program_to_prolog(program)
     # The data files are pure Horn clauses, so all of them is exported.
     assert len(re.findall(r"\.$", exported, flags=re.M)) >= len(program.clauses)
     original = tmp_path / "original.pl"
@@ -106,7 +106,7 @@ def test_export_answers_like_the_original(path, swipl, tmp_path):
 
 def test_six_queens_has_four_solutions(swipl, tmp_path):
     export = tmp_path / "queens.pl"
-    export.write_text(compile_rules([DATA / "queens.rules"], use_cache=False).to_prolog())
+    export.write_text(program_to_prolog(compile_rules([DATA / "queens.rules"], use_cache=False)))
     [lines] = answers(run_swipl(swipl, export, ["queens(6, Qs)"], tmp_path))
     assert lines == [
         "[[2,4,6,1,3,5]]",
@@ -118,7 +118,7 @@ def test_six_queens_has_four_solutions(swipl, tmp_path):
 
 def test_naive_reverse_of_thirty(swipl, tmp_path):
     export = tmp_path / "nrev.pl"
-    export.write_text(compile_rules([DATA / "nrev.rules"], use_cache=False).to_prolog())
+    export.write_text(program_to_prolog(compile_rules([DATA / "nrev.rules"], use_cache=False)))
     [lines] = answers(run_swipl(swipl, export, ["range(1, 30, L), nrev(L, R)"], tmp_path))
     [line] = lines
     backwards = ",".join(str(i) for i in range(30, 0, -1))
@@ -140,7 +140,7 @@ twice(X, Y) :- n(X), Y is X * 2.
 def test_impure_clauses_are_left_out(swipl, tmp_path):
     program = compile_rules([PAPER], texts=[("mixed.rules", MIXED)], use_cache=False)
     assert pure_predicates(program) == {"n/1", "twice/2"}
-    text = program.to_prolog()
+    text = program_to_prolog(program)
     assert text.startswith("% The pure Horn part of a posplan program.\n")
     assert "n(1).\nn(2).\n" in text
     assert "twice(X,Y) :-\n    n(X),\n    is(Y,'*'(X,2))." in text
@@ -155,7 +155,7 @@ def test_impure_clauses_are_left_out(swipl, tmp_path):
 
 def test_paper_rules_export_nothing():
     program = compile_rules([PAPER], use_cache=False)
-    assert program.to_prolog() == "% The pure Horn part of a posplan program.\n"
+    assert program_to_prolog(program) == "% The pure Horn part of a posplan program.\n"
 
 
 def test_export_follows_comfort_order():
@@ -166,7 +166,7 @@ def test_export_follows_comfort_order():
         "pick(c).\n",
         use_cache=False,
     )
-    text = program.to_prolog()
+    text = program_to_prolog(program)
     assert text.index("pick(c).") < text.index("pick(a) :-") < text.index("pick(b) :-")
 
 
@@ -175,7 +175,7 @@ def test_dynamic_and_auxiliary_clauses():
         "no prelude.\n:- dynamic seen/1.\nok(X) :- n(X), \\+ (seen(X), n(X)).\nn(1).\n",
         use_cache=False,
     )
-    text = program.to_prolog()
+    text = program_to_prolog(program)
     assert ":- dynamic(seen/1).\n" in text
     assert "ok(X) :-\n    n(X),\n    \\+ '$neg1'(X)." in text
     assert "'$neg1'(X) :-\n    seen(X),\n    n(X)." in text
@@ -207,8 +207,8 @@ def test_cli_prolog_output_is_the_same_text(tmp_path, capsys):
     out_json, out_pl = tmp_path / "family.json", tmp_path / "family.pl"
     code = main(["compile", str(source), "-o", str(out_json), "--prolog", str(out_pl)])
     assert code == 0
-    assert (
-        out_pl.read_text(encoding="utf-8") == compile_rules([source], use_cache=False).to_prolog()
+    assert out_pl.read_text(encoding="utf-8") == program_to_prolog(
+        compile_rules([source], use_cache=False)
     )
     assert f"wrote {out_json}" in capsys.readouterr().err
 
@@ -227,7 +227,9 @@ def test_known_differences(text, goal, swipl, tmp_path):
     original = tmp_path / "original.pl"
     original.write_text(text, encoding="utf-8")
     export = tmp_path / "export.pl"
-    export.write_text(compile_rules([original], use_cache=False).to_prolog(), encoding="utf-8")
+    export.write_text(
+        program_to_prolog(compile_rules([original], use_cache=False)), encoding="utf-8"
+    )
     expected = run_swipl(swipl, original, [goal], tmp_path)
     assert run_swipl(swipl, export, [goal], tmp_path) == expected
 
@@ -239,7 +241,7 @@ def test_quoted_nil_is_the_empty_list():
         texts=[("nil.rules", "no prelude.\nnil('[]').\nnil([]).\n")], use_cache=False
     )
     assert [c.head.args[0] for c in program.clauses] == ["[]", "[]"]
-    assert "nil([])." in program.to_prolog()
+    assert "nil([])." in program_to_prolog(program)
 
 
 def test_a_dynamic_predicate_with_impure_clauses_keeps_its_callers_out():
@@ -251,6 +253,6 @@ def test_a_dynamic_predicate_with_impure_clauses_keeps_its_callers_out():
         "r(X) :- visited(X).\n"
         ":- dynamic visited/1.\n"
     )
-    exported = compile_rules(texts=[("t.rules", text)], use_cache=False).to_prolog()
+    exported = program_to_prolog(compile_rules(texts=[("t.rules", text)], use_cache=False))
     assert "p(" not in exported  # p calls the world through q: not pure Horn
     assert "r(X) :-" in exported  # visited/1 is dynamic with no clauses: empty, as in Prolog

@@ -25,7 +25,9 @@ from pathlib import Path
 import pytest
 
 from posplan.compiler import check_rules
+from posplan.compiler.json_io import program_to_json
 from posplan.compiler.program import LITERAL_KINDS, Program
+from posplan.compiler.prolog import program_to_prolog
 from posplan.errors import Diagnostic
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "language.md"
@@ -186,7 +188,7 @@ def prolog_pairs() -> list[tuple[Block, Block]]:
 def test_prolog_export_block(rules: Block, prolog: Block, folder: Path) -> None:
     _, result = compile_block(rules, folder)
     assert result.program is not None, show(rules, result.errors)
-    assert result.program.to_prolog().strip() == prolog.text.strip(), (
+    assert program_to_prolog(result.program).strip() == prolog.text.strip(), (
         f"{prolog.where()}: the document's export differs from the compiler's"
     )
 
@@ -198,6 +200,6 @@ def test_json_example_is_what_compile_writes() -> None:
     text = "parent(tom, bob).\nancestor(X, Y) :- parent(X, Y).\n"
     result = check_rules(texts=[("fam.rules", text)], use_cache=False)
     assert result.program is not None
-    assert result.program.to_json()["clauses"][1] == json.loads(shown[0].text), (
+    assert program_to_json(result.program)["clauses"][1] == json.loads(shown[0].text), (
         f"{shown[0].where()}: the document's clause differs from the compiler's"
     )

@@ -16,6 +16,7 @@ import pytest
 
 from posplan.cli.main import main
 from posplan.compiler.compile import compile_rules
+from posplan.compiler.prolog import program_to_prolog
 from posplan.engine.answers import answer_names
 from posplan.engine.query import compile_goal
 
@@ -52,7 +53,7 @@ def swipl_answers(
 ) -> list[list[str]]:
     """Each goal's solutions as SWI-Prolog prints them (``exception`` for an error)."""
     export = folder / f"{program.stem}.pl"
-    export.write_text(compile_rules([program]).to_prolog(), encoding="utf-8")
+    export.write_text(program_to_prolog(compile_rules([program])), encoding="utf-8")
     driver = folder / f"driver_{program.stem}.pl"
     facts = "".join(f"posplan_query(({goal}), [{', '.join(names)}]).\n" for goal, names in goals)
     driver.write_text(DRIVER + facts, encoding="utf-8")

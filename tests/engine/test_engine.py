@@ -10,6 +10,7 @@ import pytest
 from helpers.engine_programs import APP, NUMS, answers, engine
 
 from posplan.compiler.compile import compile_text
+from posplan.compiler.json_io import program_from_json, program_to_json
 from posplan.compiler.writer import term_text
 from posplan.engine.engine import (
     Engine,
@@ -239,10 +240,8 @@ def test_a_program_read_back_from_json_answers_the_same():
     """Embedders load `posplan compile` output without the parser (DESIGN.md §5)."""
     import json
 
-    from posplan.compiler.program import Program
-
     program = compile_text("no prelude.\n" + APP + NUMS)
-    again = Program.from_json(json.loads(json.dumps(program.to_json())))
+    again = program_from_json(json.loads(json.dumps(program_to_json(program))))
     goal = "app(X, Y, [1, 2]), p(Z), Z > 1"
     assert list(Engine(again).solve_text(goal)) == list(Engine(program).solve_text(goal))
     assert len(list(Engine(again).solve_text(goal))) == 6

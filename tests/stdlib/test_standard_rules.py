@@ -18,6 +18,7 @@ import pytest
 
 from posplan.compiler.compile import check_rules, compile_rules
 from posplan.compiler.imports import stdlib_dir
+from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.terms import Struct
 from posplan.compiler.writer import pretty
 from posplan.engine.runtime import build
@@ -99,7 +100,7 @@ def test_the_comfortable_reach_alternatives_are_in_comfort_order(program):
 
 def test_weak_waist_tries_bending_at_the_pelvis_last(program):
     # Squatting and bending (the knees doing what they can) comes before bending alone.
-    assert order(program.with_profiles(["weak-waist"])) == [
+    assert order(apply_profiles(program, ("weak-waist",))) == [
         "stretch_arm",
         "squat",
         "step_closer",

@@ -30,6 +30,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from posplan.body import Body
+from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.program import Program
 from posplan.compiler.writer import term_text
 from posplan.errors import UsageError
@@ -83,7 +84,7 @@ def mode_penalties(program: Program, profiles: Sequence[str] = ()) -> dict[str, 
     the profiles make cheaper. Raises :class:`~posplan.errors.UsageError` for a profile the
     program does not define, or a rule whose ``posture`` names no mode.
     """
-    adjusted = program.with_profiles(tuple(profiles)) if profiles else program
+    adjusted = apply_profiles(program, tuple(profiles)) if profiles else program
     rises: dict[str, list[float]] = {}
     # apply_profiles keeps the clauses in their order: the two programs pair up.
     for declared, clause in zip(program.clauses, adjusted.clauses, strict=True):
