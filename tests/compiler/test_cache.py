@@ -195,7 +195,7 @@ def test_a_planted_pickle_is_never_loaded(cache_dir, rules_file, tmp_path):
 
 def test_a_planted_program_is_checked_like_any_program_file(cache_dir, rules_file, tmp_path):
     """A program entry whose clause has a code payload for a variable slot: the cache's
-    program goes through Program.from_json's checks, fails them, and is compiled afresh.
+    program goes through program_from_json's checks, fails them, and is compiled afresh.
     """
     sentinel = tmp_path / "SENTINEL"
     first = check_rules([rules_file])
