@@ -21,12 +21,11 @@ deeply nested term or a long list is written too.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from posplan.compiler.terms import CONS, NIL, PART, Str, Struct, Term, Var, list_items
-from posplan.dsl.spelling import atom_text, needs_quotes, quoted
+from posplan.dsl.spelling import atom_text, int_text, needs_quotes, number_text, quoted
 
 #: Characters that make up a symbol atom (``+``, ``=..``, ``\==``), written bare by writeq.
 SYMBOL_CHARS = frozenset("#$&*+-./:<=>?@^~\\")
@@ -122,21 +121,6 @@ def float_text(x: float) -> str:
     return f"{mantissa}e{sign}{exponent.lstrip('+-').lstrip('0') or '0'}"
 
 
-def int_text(n: int) -> str:
-    """An integer in decimal, however long (Python refuses more than 4300 digits unless
-    asked; Prolog's integers are unbounded).
-    """
-    try:
-        return str(n)
-    except ValueError:
-        old = sys.get_int_max_str_digits()
-        sys.set_int_max_str_digits(0)
-        try:
-            return str(n)
-        finally:
-            sys.set_int_max_str_digits(old)
-
-
 def var_name(n: int) -> str:
     """The name of variable slot ``n``: ``_A`` ... ``_Z``, then ``_A1`` ..."""
     letter = chr(ord("A") + n % 26)
@@ -198,17 +182,13 @@ def _functor_text(name: str) -> str:
     return atom_text(name, functor=True)
 
 
-def _rules_float(x: float) -> str:
-    return repr(x)
-
-
 def _string_text(text: str) -> str:
     return quoted(text, '"')
 
 
 _PROLOG = _prolog()
 _RULES = _Notation(
-    atom_text, _functor_text, _rules_float, var_name, _string_text, ", ", " | ", True, False
+    atom_text, _functor_text, number_text, var_name, _string_text, ", ", " | ", True, False
 )
 _PRETTY = _Notation(
     atom_text, _functor_text, _pretty_float, var_name, _string_text, ", ", " | ", True, True

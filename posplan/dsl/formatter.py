@@ -20,7 +20,7 @@ from typing import Union
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_source_with_comments
 from posplan.dsl.source import Source
-from posplan.dsl.spelling import ATOM_PATTERN, KEYWORDS, atom_text, quoted
+from posplan.dsl.spelling import ATOM_PATTERN, KEYWORDS, atom_text, number_text, quoted
 from posplan.errors import SourceError
 
 WIDTH = 100
@@ -122,8 +122,8 @@ def _token(t: ast.Term) -> str:
         return t.name
     if isinstance(t, ast.Atom):
         return atom_text(t.name)
-    if isinstance(t, ast.Number):  # the parser refuses infinities, so repr always reads back
-        return repr(t.value)
+    if isinstance(t, ast.Number):  # the parser refuses infinities, so every number reads back
+        return number_text(t.value)
     if isinstance(t, ast.String):
         return quoted(t.value, '"')
     if isinstance(t, ast.PartPath):

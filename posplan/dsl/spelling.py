@@ -3,7 +3,8 @@
 
 One function decides whether an atom must be quoted (:func:`needs_quotes`), one writes a
 quoted text with its escapes (:func:`quoted`), and one reads a quoted token back
-(:func:`unquoted`); the three share the one table of escapes, :data:`ESCAPES`. The formatter
+(:func:`unquoted`); the three share the one table of escapes, :data:`ESCAPES`. Numbers are
+written by :func:`number_text`. The formatter
 writes the syntax tree with them, and :mod:`posplan.compiler.writer` writes compiled terms in
 posplan notation with them, so a name is spelled the same wherever posplan writes it.
 """
@@ -11,6 +12,7 @@ posplan notation with them, so a name is spelled the same wherever posplan write
 from __future__ import annotations
 
 import re
+import sys
 
 #: An atom the lexer reads bare (``ATOM`` in the grammar): words of ASCII letters, digits and
 #: underscores, the first lower case, joined by inner hyphens (``within-view-of``).
@@ -82,3 +84,26 @@ def unquoted(token: str) -> str:
         return ESCAPES[char]
 
     return (_READ if token[0] == "'" else _READ_ESCAPE_ONLY).sub(replace, body)
+
+
+def int_text(n: int) -> str:
+    """An integer in decimal, however long (Python refuses more than 4300 digits unless
+    asked; Prolog's integers are unbounded).
+    """
+    try:
+        return str(n)
+    except ValueError:
+        old = sys.get_int_max_str_digits()
+        sys.set_int_max_str_digits(0)
+        try:
+            return str(n)
+        finally:
+            sys.set_int_max_str_digits(old)
+
+
+def number_text(value: int | float) -> str:
+    """A number as posplan notation writes it: ``3``, ``-2``, ``0.5``, ``1e+16``: for a float
+    Python's shortest text that reads back as the same float, in one of the grammar's forms
+    (``FLOAT``, after a ``-`` for a negative one). Infinities and NaN have no literal.
+    """
+    return repr(value) if isinstance(value, float) else int_text(value)
