@@ -22,7 +22,7 @@ deeply nested term or a long list is written too.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from posplan.compiler.terms import CONS, NIL, PART, Str, Struct, Term, Var, list_items
 from posplan.dsl.spelling import atom_text, int_text, needs_quotes, number_text, quoted
@@ -40,8 +40,8 @@ INFIX = frozenset(
 #: The planner's time points (:mod:`posplan.planner.timing`), ``'$t'(3)``.
 TIME_POINT = "$t"
 
-_CONTROL = {"\n": "\\n", "\t": "\\t", "\r": "\\r", "\a": "\\a", "\b": "\\b", "\f": "\\f"}
-_CONTROL["\v"] = "\\v"
+#: The control characters SWI-Prolog writes as a letter escape (the others as ``\u0001``).
+_CONTROL = {c: "\\" + letter for c, letter in zip("\n\t\r\a\b\f\v", "ntrabfv", strict=True)}
 
 
 def _plain_word(name: str) -> bool:
@@ -174,8 +174,20 @@ def _prolog(portable: bool = False, var: Callable[[int], str] = var_name) -> _No
         return prolog_atom(name, portable)
 
     return _Notation(
-        atom, atom, float_text, var, lambda s: prolog_quoted(s, '"'), ",", "|", False, False
+        atom=atom,
+        functor=atom,
+        float=float_text,
+        var=var,
+        string=_prolog_string,
+        comma=",",
+        bar="|",
+        infix=False,
+        report=False,
     )
+
+
+def _prolog_string(text: str) -> str:
+    return prolog_quoted(text, '"')
 
 
 def _functor_text(name: str) -> str:
@@ -188,11 +200,17 @@ def _string_text(text: str) -> str:
 
 _PROLOG = _prolog()
 _RULES = _Notation(
-    atom_text, _functor_text, number_text, var_name, _string_text, ", ", " | ", True, False
+    atom=atom_text,
+    functor=_functor_text,
+    float=number_text,
+    var=var_name,
+    string=_string_text,
+    comma=", ",
+    bar=" | ",
+    infix=True,
+    report=False,
 )
-_PRETTY = _Notation(
-    atom_text, _functor_text, _pretty_float, var_name, _string_text, ", ", " | ", True, True
-)
+_PRETTY = replace(_RULES, float=_pretty_float, report=True)
 
 
 def _cut(text: str, max_chars: int | None) -> str:
