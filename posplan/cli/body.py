@@ -13,22 +13,25 @@ import argparse
 import json
 import sys
 
+from posplan.cli.arguments import EXIT_OK, Subparsers, add_command, add_json_option, number
+
 #: Where the picture goes without ``--picture``, in the current folder.
 DEFAULT_PICTURE = "posplan-body.png"
 
 
-def add_body_command(sub: argparse._SubParsersAction) -> None:
+def add_body_command(sub: Subparsers) -> None:
+    """Add ``body`` to the ``posplan`` command's subparsers."""
     help_text = "show the human figure: joints, limits, degrees of freedom, masses, points"
-    p = sub.add_parser("body", help=help_text, description=help_text)
+    p = add_command(sub, "body", help_text, cmd_body)
     p.add_argument(
         "--stature",
-        type=_number,
+        type=number,
         metavar="M",
         help="stature in metres (default: the population median, or --percentile)",
     )
     p.add_argument(
         "--mass",
-        type=_number,
+        type=number,
         metavar="KG",
         help="body mass in kilograms (default: the median, or --percentile)",
     )
@@ -40,27 +43,18 @@ def add_body_command(sub: argparse._SubParsersAction) -> None:
     )
     who.add_argument(
         "--percentile",
-        type=_number,
+        type=number,
         metavar="P",
         help="stature and mass at this percentile (0 < P < 100) of the male ANSUR "
         "II population; --stature and --mass override either",
     )
-    p.add_argument("--json", action="store_true", help="print the figure as JSON")
+    add_json_option(p, "print the figure as JSON")
     p.add_argument(
         "--picture",
         metavar="PATH",
         help=f"write the picture here (default without --json: {DEFAULT_PICTURE}; "
         "with --json, only when given)",
     )
-    p.set_defaults(run=cmd_body)
-
-
-def _number(text: str) -> float:
-    """A float. NaN and infinity pass through: the measures refuse them naming the field."""
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
 def cmd_body(args: argparse.Namespace) -> int:
@@ -81,4 +75,4 @@ def cmd_body(args: argparse.Namespace) -> int:
         sys.stdout.write(figure_table(body, pose) + "\n")
     if picture is not None:
         print(f"wrote {draw_figure(pose, picture)}", file=sys.stderr)
-    return 0
+    return EXIT_OK

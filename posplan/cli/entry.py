@@ -4,12 +4,12 @@ The command line (:mod:`posplan.cli.main`) imports the compiler and Lark at star
 planning commands numpy, SciPy, trimesh and matplotlib: seconds during which Ctrl-C would
 otherwise end in a ``KeyboardInterrupt`` traceback. :func:`main` first makes SIGTERM raise
 :class:`~posplan.cli.interrupts.Terminated` (SIGINT already raises ``KeyboardInterrupt``),
-and only then imports the
-command line, so that from then on an interruption runs the ``finally`` blocks that remove
-temporary files and prints one line: ``interrupted`` with exit 130 (128 + SIGINT), or
-``terminated`` with exit 143 (128 + SIGTERM). This module, :mod:`posplan.cli.interrupts` and
-``posplan/__init__.py`` import nothing but the standard library, so the window before the
-handling is in place is the interpreter's own start-up (DESIGN.md §11: no traceback).
+and only then imports the command line, so that from then on an interruption runs the
+``finally`` blocks that remove temporary files and prints one line: ``interrupted`` with exit
+130 (128 + SIGINT), or ``terminated`` with exit 143 (128 + SIGTERM). This module,
+:mod:`posplan.cli.interrupts` and ``posplan/__init__.py`` import nothing but the standard
+library, so the window before the handling is in place is the interpreter's own start-up
+(DESIGN.md §11: no traceback).
 """
 
 from __future__ import annotations

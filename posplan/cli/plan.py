@@ -22,27 +22,34 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import sys
-import warnings
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from posplan.cli.arguments import (
+    EXIT_NO,
+    EXIT_OK,
+    TASK_PATH_HELP,
+    Subparsers,
+    add_command,
+    add_json_option,
+    add_path_option,
+    add_quiet_option,
+    add_task_argument,
+    seed_number,
+)
 from posplan.cli.output_folder import OutputFolder
+from posplan.cli.task_input import load, quiet_libraries
 from posplan.errors import UsageError, escape_controls
 
 if TYPE_CHECKING:
     from posplan.pipeline.plan_task import TaskPlan
-    from posplan.world.taskfile import Task
 
 #: Where ``posplan demo`` writes.
 DEMO_DIR = "posplan-demo"
 #: The files every plan writes (a failure writes only plan.json).
 PLAN_FILES = ("plan.json", "chart.png", "chart.svg")
-#: The positioner's seeds: numpy's generators take 0 <= seed < 2**32.
-SEED_LIMIT = 2**32
 #: Where ``--help`` says how to change the planning budgets (a spent one is exit 1).
 BUDGETS_HELP = (
     "The planning budgets are set by POSPLAN_PLAN_STEPS, POSPLAN_PLAN_DEPTH and "
@@ -50,27 +57,25 @@ BUDGETS_HELP = (
 )
 
 
-def add_plan_commands(sub: argparse._SubParsersAction) -> None:
+def add_plan_commands(sub: Subparsers) -> None:
+    """Add ``plan``, ``demo`` and ``explain`` to the ``posplan`` command's subparsers."""
     help_text = "plan a task file's goal and write the plan, its chart and key postures"
-    p = sub.add_parser("plan", help=help_text, description=help_text, epilog=BUDGETS_HELP)
-    p.add_argument("task", metavar="TASK.toml", help="the task file")
+    p = add_command(sub, "plan", help_text, cmd_plan, epilog=BUDGETS_HELP)
+    add_task_argument(p)
     _planning_options(p)
     p.add_argument("--out", metavar="DIR", required=True, help="the folder to write into")
-    p.add_argument("--json", action="store_true", help="print plan.json to standard output")
-    p.set_defaults(run=cmd_plan)
+    add_json_option(p, "print plan.json to standard output")
 
     help_text = "plan the paper's scenario (pick up the block under the table) into ./posplan-demo"
-    p = sub.add_parser("demo", help=help_text, description=help_text, epilog=BUDGETS_HELP)
+    p = add_command(sub, "demo", help_text, cmd_demo, epilog=BUDGETS_HELP)
     _planning_options(p)
     p.add_argument("--out", metavar="DIR", default=DEMO_DIR, help=f"default: ./{DEMO_DIR}")
-    p.add_argument("--json", action="store_true", help="print plan.json to standard output")
-    p.set_defaults(run=cmd_demo)
+    add_json_option(p, "print plan.json to standard output")
 
     help_text = "print the goal tree of a task's plan, or why there is none"
-    p = sub.add_parser("explain", help=help_text, description=help_text, epilog=BUDGETS_HELP)
-    p.add_argument("task", metavar="TASK.toml", help="the task file")
+    p = add_command(sub, "explain", help_text, cmd_explain, epilog=BUDGETS_HELP)
+    add_task_argument(p)
     _planning_options(p)
-    p.set_defaults(run=cmd_explain)
 
 
 def _planning_options(p: argparse.ArgumentParser) -> None:
@@ -85,74 +90,14 @@ def _planning_options(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="the positioner's random seed, 0 <= N < 2**32 (default: the task's)",
     )
-    add_path_option(p)
-    p.add_argument(
-        "--quiet", action="store_true", help="no progress and no library warnings on standard error"
-    )
-
-
-def add_path_option(p: argparse.ArgumentParser) -> None:
-    """``--path DIR`` (repeatable): folders outside the task's that its files may name."""
-    p.add_argument(
-        "--path",
-        action="append",
-        default=[],
-        metavar="DIR",
-        help="a folder outside the task's own that the task file's rules and meshes may "
-        "come from (repeatable)",
-    )
-
-
-def seed_number(text: str) -> int:
-    """A seed for ``--seed``: a whole number, 0 <= seed < 2**32."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if not 0 <= value < SEED_LIMIT:
-        raise argparse.ArgumentTypeError(
-            f"must be from 0 to {SEED_LIMIT - 1} (0 <= N < 2**32), got {text}"
-        )
-    return value
-
-
-@contextmanager
-def quiet_libraries(quiet: bool) -> Iterator[None]:
-    """With ``quiet``, the libraries say nothing for the block: Python's warnings (numpy's,
-    matplotlib's, SciPy's), numpy's floating-point messages, and the warnings that
-    matplotlib and trimesh log (which logging would print to standard error).
-    """
-    if not quiet:
-        yield
-        return
-    import numpy as np
-
-    was_disabled = logging.root.manager.disable
-    logging.disable(logging.WARNING)
-    try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore")
-            yield
-    finally:
-        logging.disable(was_disabled)
+    add_path_option(p, TASK_PATH_HELP)
+    add_quiet_option(p, "no progress and no library warnings on standard error")
 
 
 def _progress(args: argparse.Namespace) -> Callable[[str], None] | None:
     if args.quiet:
         return None
     return lambda line: print(f"  {escape_controls(line)}", file=sys.stderr, flush=True)
-
-
-def load(task_path: str, args: argparse.Namespace) -> Task:
-    """The task of ``task_path``, its files allowed from the ``--path`` folders too, and
-    no object inside the floor (so that ``scene`` refuses what ``plan`` would).
-    """
-    from posplan.pipeline.task_goal import check_above_floor
-    from posplan.world.taskfile import load_task
-
-    task = load_task(task_path, search_path=args.path)
-    check_above_floor(task)
-    return task
 
 
 def _run(task_path: str, args: argparse.Namespace) -> TaskPlan:
@@ -189,7 +134,7 @@ def _plan_into(task_path: str, out: OutputFolder, args: argparse.Namespace) -> i
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
     else:
         sys.stdout.write(escape_controls(summary(plan, out.path)) + "\n")
-    return 0 if plan.ok else 1
+    return EXIT_OK if plan.ok else EXIT_NO
 
 
 def cmd_explain(args: argparse.Namespace) -> int:
@@ -198,9 +143,9 @@ def cmd_explain(args: argparse.Namespace) -> int:
     if plan.ok:
         text = f"plan for {plan.task.goal}:\n{plan.result.tree.render()}"
         sys.stdout.write(escape_controls(text) + "\n")
-        return 0
+        return EXIT_OK
     sys.stdout.write(escape_controls(plan.explanation.render()) + "\n")
-    return 1
+    return EXIT_NO
 
 
 def run_record(plan: TaskPlan, args: argparse.Namespace) -> dict[str, Any]:

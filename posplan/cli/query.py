@@ -19,6 +19,16 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from posplan.cli.arguments import (
+    EXIT_NO,
+    EXIT_OK,
+    RULES_PATH_HELP,
+    Subparsers,
+    add_command,
+    add_json_option,
+    add_path_option,
+    positive_whole_number,
+)
 from posplan.compiler import check_rules
 from posplan.compiler.json_io import read_program_file
 from posplan.compiler.program import Program
@@ -26,38 +36,33 @@ from posplan.engine.answers import answer_texts
 from posplan.engine.deep import run_deep
 from posplan.engine.engine import Budgets, Engine
 from posplan.engine.errors import BudgetExceeded
-from posplan.engine.query import compile_goal
+from posplan.engine.query import CompiledGoal, compile_goal
 from posplan.errors import SourceError, UsageError
 
 
-def add_query_command(sub: argparse._SubParsersAction) -> None:
+def add_query_command(sub: Subparsers) -> None:
+    """Add ``query`` to the ``posplan`` command's subparsers."""
     help_text = "enumerate the solutions of a pure Horn goal over rule files"
-    p = sub.add_parser("query", help=help_text, description=help_text)
+    p = add_command(sub, "query", help_text, cmd_query)
     p.add_argument(
         "items",
         nargs="+",
         metavar="FILE... GOAL",
         help=".rules or Prolog files, or one compiled program (.json), then a goal: 'app(X, Y)'",
     )
-    p.add_argument("--max", type=_positive, metavar="N", help="stop after N solutions")
-    p.add_argument("--json", action="store_true", help="one JSON object per solution")
-    p.add_argument(
-        "--path",
-        action="append",
-        default=[],
-        metavar="DIR",
-        help="another folder to search for imports (repeatable)",
-    )
+    p.add_argument("--max", type=positive_whole_number, metavar="N", help="stop after N solutions")
+    add_json_option(p, "one JSON object per solution")
+    add_path_option(p, RULES_PATH_HELP)
     p.add_argument(
         "--max-steps",
-        type=_positive,
+        type=positive_whole_number,
         default=Budgets.steps,
         metavar="N",
         help=f"inference budget (default {Budgets.steps:,})",
     )
     p.add_argument(
         "--max-depth",
-        type=_positive,
+        type=positive_whole_number,
         default=Budgets.depth,
         metavar="N",
         help=f"nesting budget (default {Budgets.depth:,})",
@@ -69,17 +74,6 @@ def add_query_command(sub: argparse._SubParsersAction) -> None:
         metavar="S",
         help=f"wall-time budget in seconds (default {Budgets.seconds:g})",
     )
-    p.set_defaults(run=cmd_query)
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text} must be at least 1")
-    return value
 
 
 def cmd_query(args: argparse.Namespace) -> int:
@@ -146,7 +140,7 @@ def _load_program(files: list[str], search_path: list[str]) -> Program:
     return result.program
 
 
-def _enumerate(engine: Engine, compiled, args: argparse.Namespace) -> int:
+def _enumerate(engine: Engine, compiled: CompiledGoal, args: argparse.Namespace) -> int:
     count = 0
     out = sys.stdout
     for values in engine.solve(compiled):
@@ -161,4 +155,4 @@ def _enumerate(engine: Engine, compiled, args: argparse.Namespace) -> int:
             break
     if count == 0 and not args.json:
         out.write("false\n")
-    return 0 if count else 1
+    return EXIT_OK if count else EXIT_NO

@@ -13,6 +13,17 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from posplan.cli.arguments import (
+    EXIT_BAD_INPUT,
+    EXIT_NO,
+    EXIT_OK,
+    RULES_PATH_HELP,
+    Handler,
+    Subparsers,
+    add_command,
+    add_json_option,
+    add_path_option,
+)
 from posplan.cli.output_files import write_atomically
 from posplan.compiler import check_rules
 from posplan.compiler.imports import stdlib_dir
@@ -49,21 +60,21 @@ def cmd_check(args: argparse.Namespace) -> int:
             print(
                 f"{len(result.errors)} error(s), {len(result.warnings)} warning(s)", file=sys.stderr
             )
-        return 2
+        return EXIT_BAD_INPUT
     if not args.json:
         p = result.program
         print(
             f"ok: {len(p.sources)} file(s), {len(p.clauses)} clause(s), "
             f"{len(p.primitives)} primitive(s), {len(result.warnings)} warning(s)"
         )
-    return 0
+    return EXIT_OK
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
     result = check_rules(_files(args), search_path=args.path)
     _report(result.diagnostics, False)
     if result.program is None:
-        return 2
+        return EXIT_BAD_INPUT
     program = result.program
     if args.profile:
         program = apply_profiles(program, tuple(args.profile))
@@ -76,18 +87,18 @@ def cmd_compile(args: argparse.Namespace) -> int:
         sys.stdout.write(text)
     else:
         print(f"wrote {args.output}: {len(program.clauses)} clause(s)", file=sys.stderr)
-    return 0
+    return EXIT_OK
 
 
 def cmd_fmt(args: argparse.Namespace) -> int:
-    status = 0
+    status = EXIT_OK
     for name in args.files:
         source = read_source(name)
         text = format_source(source)
         if args.check:
             if text != source.text:
                 print(f"{name}: would be reformatted", file=sys.stderr)
-                status = 1
+                status = EXIT_NO
         elif args.write:
             if text != source.text:
                 write_atomically((Path(name), text))
@@ -96,27 +107,20 @@ def cmd_fmt(args: argparse.Namespace) -> int:
     return status
 
 
-def add_rules_commands(sub: argparse._SubParsersAction) -> None:
+def add_rules_commands(sub: Subparsers) -> None:
     """Add ``check``, ``compile`` and ``fmt`` to the ``posplan`` command's subparsers."""
 
-    def rules_command(name: str, help_text: str) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=help_text, description=help_text)
+    def rules_command(name: str, help_text: str, handler: Handler) -> argparse.ArgumentParser:
+        p = add_command(sub, name, help_text, handler)
         p.add_argument("files", nargs="*", metavar="FILE", help=".rules files")
         p.add_argument("--stdlib", action="store_true", help="include every standard file")
-        p.add_argument(
-            "--path",
-            action="append",
-            default=[],
-            metavar="DIR",
-            help="another folder to search for imports (repeatable)",
-        )
+        add_path_option(p, RULES_PATH_HELP)
         return p
 
-    p = rules_command("check", "check rule files and report errors and warnings")
-    p.add_argument("--json", action="store_true", help="print the diagnostics as JSON")
-    p.set_defaults(run=cmd_check)
+    p = rules_command("check", "check rule files and report errors and warnings", cmd_check)
+    add_json_option(p, "print the diagnostics as JSON")
 
-    p = rules_command("compile", "compile rule files into a program (JSON)")
+    p = rules_command("compile", "compile rule files into a program (JSON)", cmd_compile)
     p.add_argument("-o", "--output", metavar="FILE", help="write the JSON here (default: stdout)")
     p.add_argument("--prolog", metavar="FILE", help="also write the pure Horn part as Prolog")
     p.add_argument(
@@ -127,13 +131,11 @@ def add_rules_commands(sub: argparse._SubParsersAction) -> None:
         help="apply an agent profile to the comfort order (repeatable)",
     )
     p.add_argument("--compact", action="store_true", help="no indentation in the JSON")
-    p.set_defaults(run=cmd_compile)
 
-    p = sub.add_parser("fmt", help="print rule files in canonical layout")
-    p.add_argument("files", nargs="+", metavar="FILE")
+    p = add_command(sub, "fmt", "print rule files in canonical layout", cmd_fmt)
+    p.add_argument("files", nargs="+", metavar="FILE", help=".rules files")
     group = p.add_mutually_exclusive_group()
     group.add_argument(
         "--check", action="store_true", help="exit 1 if a file is not in canonical layout"
     )
     group.add_argument("--write", action="store_true", help="rewrite the files in place")
-    p.set_defaults(run=cmd_fmt)

@@ -19,7 +19,17 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from posplan.cli.plan import add_path_option, load, quiet_libraries
+from posplan.cli.arguments import (
+    EXIT_OK,
+    TASK_PATH_HELP,
+    Subparsers,
+    add_command,
+    add_json_option,
+    add_path_option,
+    add_quiet_option,
+    add_task_argument,
+)
+from posplan.cli.task_input import load, quiet_libraries
 from posplan.errors import escape_controls
 
 if TYPE_CHECKING:
@@ -31,20 +41,20 @@ if TYPE_CHECKING:
 PICTURE = "scene.png"
 
 
-def add_scene_command(sub: argparse._SubParsersAction) -> None:
+def add_scene_command(sub: Subparsers) -> None:
+    """Add ``scene`` to the ``posplan`` command's subparsers."""
     help_text = "check a task file, summarise its scene and agent, and draw them"
-    p = sub.add_parser("scene", help=help_text, description=help_text)
-    p.add_argument("task", metavar="TASK.toml", help="the task file")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p = add_command(sub, "scene", help_text, cmd_scene)
+    add_task_argument(p)
+    add_json_option(p, "print the summary as JSON")
     p.add_argument(
         "--out",
         metavar="DIR",
         default=".",
         help=f"write {PICTURE} into this folder (default: the current one)",
     )
-    add_path_option(p)
-    p.add_argument("--quiet", action="store_true", help="no library warnings on standard error")
-    p.set_defaults(run=cmd_scene)
+    add_path_option(p, TASK_PATH_HELP)
+    add_quiet_option(p, "no library warnings on standard error")
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
@@ -71,7 +81,7 @@ def cmd_scene(args: argparse.Namespace) -> int:
         # shown escaped, as in the diagnostics.
         sys.stdout.write(escape_controls(scene_text(summary)) + "\n")
         print(escape_controls(f"wrote {picture}"), file=sys.stderr)
-    return 0
+    return EXIT_OK
 
 
 def scene_json(task: Task, pose: Pose, picture: Path | None = None) -> dict[str, Any]:

@@ -14,17 +14,19 @@ import json
 import sys
 from typing import TYPE_CHECKING
 
+from posplan.cli.arguments import EXIT_OK, Subparsers, add_command, add_json_option
+
 if TYPE_CHECKING:
     from posplan.solvers.registry import SolverInfo
 
 HEADERS = ("name", "available", "description")
 
 
-def add_solvers_command(sub: argparse._SubParsersAction) -> None:
+def add_solvers_command(sub: Subparsers) -> None:
+    """Add ``solvers`` to the ``posplan`` command's subparsers."""
     help_text = "list the positioner backends, whether each can run here, and why not"
-    p = sub.add_parser("solvers", help=help_text, description=help_text)
-    p.add_argument("--json", action="store_true", help="print the backends as JSON")
-    p.set_defaults(run=cmd_solvers)
+    p = add_command(sub, "solvers", help_text, cmd_solvers)
+    add_json_option(p, "print the backends as JSON")
 
 
 def solvers_json(rows: list[SolverInfo]) -> list[dict[str, object]]:
@@ -62,4 +64,4 @@ def cmd_solvers(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(solvers_json(rows), indent=1) + "\n")
     else:
         sys.stdout.write(solvers_table(rows) + "\n")
-    return 0
+    return EXIT_OK

@@ -239,12 +239,26 @@ def draw_chart(
         # Row 0 at the top of its lane, later rows below it.
         yb = base[b.lane] + rows[b.lane] - 1 - b.row + 0.1
         width = max(b.end - b.start, span * 2e-3)  # instantaneous motions stay visible
-        (rect,) = ax.barh(yb, width, height=0.8, left=b.start, align="edge",
-                          color=colours[b.lane], alpha=0.75, edgecolor="black")  # fmt: skip
+        (rect,) = ax.barh(
+            yb,
+            width,
+            height=0.8,
+            left=b.start,
+            align="edge",
+            color=colours[b.lane],
+            alpha=0.75,
+            edgecolor="black",
+        )
         rect.set_gid(f"bar-{n}")
-        text = ax.text(b.start + span * 0.005, yb + 0.4, b.text or b.label, va="center",
-                       ha="left",
-                       fontsize=8, clip_on=True)  # fmt: skip
+        text = ax.text(
+            b.start + span * 0.005,
+            yb + 0.4,
+            b.text or b.label,
+            va="center",
+            ha="left",
+            fontsize=8,
+            clip_on=True,
+        )
         text.set_clip_path(rect)  # a label stays inside its bar, not over the next one
     ax.set_yticks([base[lane] + rows[lane] / 2 for lane in lanes], labels=lanes)
     for lane in lanes[1:]:
