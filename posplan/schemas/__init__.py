@@ -4,6 +4,9 @@
 status, the chart of primitive motions and the goal tree of a plan (paper §3.1), its key
 postures, or for a failure the explanation. :func:`plan_schema` loads it;
 :mod:`posplan.pipeline.plan_document` builds and checks documents of it.
+
+May import: nothing of posplan. The schemas are ground data, which every layer may import
+(DESIGN.md §3); the standard library alone reads them.
 """
 
 from __future__ import annotations
