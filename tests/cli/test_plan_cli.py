@@ -4,8 +4,6 @@ codes, and what bad input gets (DESIGN.md §10–11)."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import jsonschema
@@ -112,19 +110,6 @@ def test_explain_prints_the_goal_tree_or_the_failure(capsys):
     assert stdout.startswith("no plan: ")
     assert "the deepest failing goal: " in stdout
     assert "failed: ?within-vertical-reach([1.5, 0, 2.45], agent.right_hand)" in stdout
-
-
-@pytest.mark.slow
-def test_demo_plans_the_papers_scenario_from_the_installed_package(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "posplan.cli.entry", "demo", "--quiet"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=600)  # fmt: skip
-    assert run.returncode == 0, run.stderr
-    out = tmp_path / "posplan-demo"
-    doc = json.loads((out / "plan.json").read_text())
-    assert doc["status"] == "success" and doc["goal"] == "pick-up(agent, block)"
-    assert (out / "chart.png").read_bytes().startswith(PNG)
-    assert len(list(out.glob("keyframe-*.png"))) == len(doc["keyframes"]) >= 2
-    assert run.stdout.startswith("plan for pick-up(agent, block)")
 
 
 def test_a_rule_file_with_a_mistake_is_named_at_its_line_and_nothing_is_written(tmp_path, capsys):

@@ -19,7 +19,7 @@ from posplan.pipeline.plan_task import TaskPlan, plan_task
 from posplan.world.environment import Environment
 from posplan.world.taskfile import load_task
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 _PLANS: dict[str, TaskPlan] = {}
 
 

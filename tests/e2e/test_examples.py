@@ -10,7 +10,7 @@ from posplan.compiler import check_rules, compile_rules
 from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.prolog import program_to_prolog
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 FILES = sorted(p for p in EXAMPLES.rglob("*") if p.suffix in (".rules", ".pl"))
 
 

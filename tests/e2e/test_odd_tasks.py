@@ -280,7 +280,7 @@ def test_an_explanation_shows_rounded_numbers(tmp_path):
 def test_progress_of_a_task_behind_the_agent_shows_no_negative_zero(tmp_path):
     # Behind the agent the search's places lie on y = -0.0: printed as 0.000, not -0.00.
     lines: list[str] = []
-    floor = Path(__file__).resolve().parents[1] / "examples" / "floor_object" / "task.toml"
+    floor = Path(__file__).resolve().parents[2] / "examples" / "floor_object" / "task.toml"
     text = floor.read_text(encoding="utf-8")
     assert "position = [1.0, 0.0, 0.0]" in text
     behind = tmp_path / "behind.toml"
