@@ -125,9 +125,8 @@ def test_check_json(write, capsys):
     ]
     assert diagnostics[0]["path"] == str(path)
     assert diagnostics[0]["message"] == "unknown predicate `q/1`"
-    assert set(diagnostics[0]) == {
-        "severity", "code", "message", "path", "line", "column", "hint", "notes",
-    }  # fmt: skip
+    fields = {"severity", "code", "message", "path", "line", "column", "hint", "notes"}
+    assert set(diagnostics[0]) == fields
 
 
 def test_check_json_clean_and_with_warnings(write, capsys):
@@ -301,13 +300,17 @@ def test_python_dash_m(write, tmp_path):
     env = dict(os.environ, POSPLAN_NO_CACHE="1")
 
     def posplan(*args):
-        return subprocess.run([sys.executable, "-m", "posplan.cli.entry", *map(str, args)],
-                              capture_output=True, text=True, env=env, timeout=60)  # fmt: skip
+        return subprocess.run(
+            [sys.executable, "-m", "posplan.cli.entry", *map(str, args)],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=60,
+        )
 
     done = posplan("check", good)
-    assert (done.returncode, done.stdout, done.stderr) == (
-        0, "ok: 1 file(s), 2 clause(s), 0 primitive(s), 0 warning(s)\n", "",
-    )  # fmt: skip
+    ok = "ok: 1 file(s), 2 clause(s), 0 primitive(s), 0 warning(s)\n"
+    assert (done.returncode, done.stdout, done.stderr) == (0, ok, "")
     done = posplan("check", bad)
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.startswith(f"{bad}:2:9: error: unknown predicate `q/1`\n")

@@ -32,8 +32,8 @@ def test_a_plan_writes_the_document_the_chart_and_the_key_postures(tmp_path, cap
     assert [m["primitive"] for m in doc["motions"]][-2:] == ["grasp", "lift"]
     assert doc["stats"]["solves"] >= 1 and doc["stats"]["seconds"] > 0
     last = doc["keyframes"][-1]
-    assert set(last["points"]) >= {"pelvis", "head", "eyes", "left_hand", "right_hand",
-                                   "left_foot", "right_foot", "com"}  # fmt: skip
+    points = {"pelvis", "head", "eyes", "left_hand", "right_hand", "left_foot", "right_foot"}
+    assert set(last["points"]) >= points | {"com"}
     # The hand is at the parcel's centre in the last key posture.
     assert last["points"]["right_hand"] == pytest.approx([1.0, 0.0, 0.075], abs=0.01)
     assert (out / "keyframe-1.png").read_bytes().startswith(PNG)

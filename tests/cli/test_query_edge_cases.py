@@ -105,7 +105,7 @@ def test_the_timeout_stops_what_the_engine_cannot_count(tmp_path):
             stderr=subprocess.PIPE,
             text=True,
             env=dict(os.environ, POSPLAN_NO_CACHE="1"),
-        )  # fmt: skip
+        )
         for name, argv in cases.items()
     }
     end, stuck = time.monotonic() + 6, []

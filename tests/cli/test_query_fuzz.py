@@ -40,16 +40,41 @@ ATOMS = ["a", "b", "p", "app", "f", "[]", "'x y'", "'it''s'", "'a\\rb'", "'é'",
 VARIABLES = ["X", "Y", "Z", "_", "_A", "Xs"]
 NUMBERS = ["0", "1", "-1", "2", "2.5", "-0.0", "1e3", "1.0e400", "12345678901234567890"]
 COMPARISONS = ["=", "\\=", "==", "\\==", "is", "<", ">", "=<", ">=", "=:=", "=\\=", "@<"]
+PUNCTUATION = ["(", ")", ",", "[", "]", "|", "."]
 # No `**` or `^` here: a tower of powers is a number no machine holds (tested on its own).
-TOKENS = [*ATOMS, *VARIABLES, *NUMBERS, *COMPARISONS, "(", ")", ",", "[", "]", "|", ".",
-          "+", "-", "*", "/", "//", "mod", "\\+", "?", "not", "'", '"', "%", "#", "/*",
-          ":-", ";", "!", "=>", "\n", "é", "loop", "nat"]  # fmt: skip
+OPERATORS = ["+", "-", "*", "/", "//", "mod", "\\+", "?", "not"]
+QUOTES_AND_COMMENTS = ["'", '"', "%", "#", "/*"]
+CLAUSE_SYNTAX = [":-", ";", "!", "=>", "\n"]
+#: A non-ASCII letter, and the names of the fixed program's endless predicates.
+ODD_WORDS = ["é", "loop", "nat"]
+TOKENS = [
+    *ATOMS,
+    *VARIABLES,
+    *NUMBERS,
+    *COMPARISONS,
+    *PUNCTUATION,
+    *OPERATORS,
+    *QUOTES_AND_COMMENTS,
+    *CLAUSE_SYNTAX,
+    *ODD_WORDS,
+]
 CALLS = [("p", 1), ("app", 3), ("f", 2), ("loop", 0), ("nat", 1), ("w", 1), ("p", 2), ("no", 1)]
 
-terms = nested(VARIABLES + ATOMS + NUMBERS, "list", "cons", "arith", "f", "'q r'",
-               ops=("+", "-", "*", "/", "//", "mod"), most=6)  # fmt: skip
-powers = st.tuples(st.sampled_from(["2", "-2", "2.5", "0", "X"]), st.sampled_from(["**", "^"]),
-                   st.sampled_from(["0", "3", "-1", "0.5", "100"])).map(" ".join)  # fmt: skip
+terms = nested(
+    VARIABLES + ATOMS + NUMBERS,
+    "list",
+    "cons",
+    "arith",
+    "f",
+    "'q r'",
+    ops=("+", "-", "*", "/", "//", "mod"),
+    most=6,
+)
+powers = st.tuples(
+    st.sampled_from(["2", "-2", "2.5", "0", "X"]),
+    st.sampled_from(["**", "^"]),
+    st.sampled_from(["0", "3", "-1", "0.5", "100"]),
+).map(" ".join)
 calls = st.sampled_from(CALLS).flatmap(lambda c: call(*c, terms))
 literals = st.one_of(
     calls,
@@ -84,8 +109,7 @@ def fuzz_once(capsys, path: Path, goal: str, as_json: bool, most: int | None) ->
 
 @settings(FUZZ, max_examples=250)
 @given(goal=goal_texts(), as_json=st.booleans(), most=st.none() | st.integers(1, 3))
-def test_random_goal_texts_get_an_answer_or_one_message(fixed_program, capsys, goal, as_json,
-                                                        most):  # fmt: skip
+def test_random_goal_texts_get_an_answer_or_one_message(fixed_program, capsys, goal, as_json, most):
     err = fuzz_once(capsys, fixed_program, goal, as_json, most)  # checks every promise
     assert "Traceback" not in err
 
@@ -99,8 +123,9 @@ CONSTANTS = ["0", "1", "2", "a", "b", "[]", "[1, 2]", "f(a)", "'x y'", "2.5"]
 @st.composite
 def program_literal(draw, variables: list[str]) -> str:
     term = nested(variables + CONSTANTS, "cons", "list", "f")
-    arith = nested(variables + ["0", "1", "2", "3", "2.5"], "arith",
-                   ops=("+", "-", "*", "//", "mod", "/"))  # fmt: skip
+    arith = nested(
+        variables + ["0", "1", "2", "3", "2.5"], "arith", ops=("+", "-", "*", "//", "mod", "/")
+    )
     kind = draw(st.sampled_from(["call", "call", "neg", "=", "\\=", "==", "is", "<"]))
     if kind in ("call", "neg"):
         name = draw(st.sampled_from(sorted(PREDICATES)))
@@ -130,8 +155,9 @@ def programs(draw) -> str:
     as_json=st.booleans(),
     most=st.none() | st.integers(1, 5),
 )
-def test_random_programs_and_goals_keep_the_promises(tmp_path_factory, capsys, program, goal,
-                                                     as_json, most):  # fmt: skip
+def test_random_programs_and_goals_keep_the_promises(
+    tmp_path_factory, capsys, program, goal, as_json, most
+):
     path = tmp_path_factory.getbasetemp() / "random.rules"
     path.write_text(program, encoding="utf-8")
     err = fuzz_once(capsys, path, goal, as_json, most)
@@ -144,7 +170,9 @@ PURE = ["0", "1", "2", "a", "b", "[]", "[a]", "[1, 2]", "'x y'", "'B'", '"s"', "
 ARITH_TESTS = ["<", "=<", ">=", "=:=", "=\\="]
 CALLABLE = {"e": 2, "v": 1, "app": 3, "mem": 2, "len": 2, "r": 2, "s": 1}
 MOST = 30
-FUZZ_DRIVER = DRIVER + f"""fuzz_report(Q, Vs) :-
+FUZZ_DRIVER = (
+    DRIVER
+    + f"""fuzz_report(Q, Vs) :-
     catch(forall(limit({MOST}, call_with_inference_limit(Q, 200000, R)),
                  ( R == inference_limit_exceeded -> write(limit), nl ; posplan_show(Vs) )),
           E, fuzz_error(E)),
@@ -153,7 +181,8 @@ fuzz_error(error(resource_error(_), _)) :- !, write(limit), nl.
 fuzz_error(error(occurs_check(_, _), _)) :- !, write(cyclic), nl.
 fuzz_error(_) :- write(exception), nl.
 fuzz_main :- forall(fuzz_query(Q, Vs), fuzz_report(Q, Vs)).
-"""  # fmt: skip
+"""
+)
 
 
 def pure_terms(variables: list[str]):
@@ -170,8 +199,11 @@ def pure_body(draw, variables: list[str]) -> str:
     body: list[str] = []
     numeric: list[str] = []
     for _ in range(draw(st.integers(1, 3))):
-        kind = draw(st.sampled_from(["call", "call", "call", "v", "neg", "=", "\\=", "==",
-                                     "\\==", "order", "arith"]))  # fmt: skip
+        kind = draw(
+            st.sampled_from(
+                ["call", "call", "call", "v", "neg", "=", "\\=", "==", "\\==", "order", "arith"]
+            )
+        )
         var = draw(st.sampled_from(variables))
         if kind == "v":
             body.append(f"v({var})")
@@ -187,8 +219,10 @@ def pure_body(draw, variables: list[str]) -> str:
             body.append(f"{draw(st.sampled_from(numeric))} {op} {draw(pure_terms([]))}")
         elif kind in ("call", "neg", "arith", "order"):
             name = draw(st.sampled_from(sorted(CALLABLE)))
-            body.append(("\\+ " if kind == "neg" else "") + draw(
-                call(name, CALLABLE[name], pure_terms(variables))))  # fmt: skip
+            body.append(
+                ("\\+ " if kind == "neg" else "")
+                + draw(call(name, CALLABLE[name], pure_terms(variables)))
+            )
         else:
             body.append(f"{var} {kind} {draw(pure_terms(variables))}")
     return ", ".join(body)
@@ -223,11 +257,23 @@ def swipl_runs(swipl: str, export: Path, goals: list[tuple[str, list[str]]]) -> 
     facts = "".join(f"fuzz_query(({goal}), [{', '.join(names)}]).\n" for goal, names in goals)
     driver.write_text(FUZZ_DRIVER + facts, encoding="utf-8")
     done = subprocess.run(
-        [swipl, "--stack_limit=256m", "-q", "-g", "style_check(-singleton)",
-         "-g", "set_prolog_flag(occurs_check, error)",
-         "-g", f"consult('{export}'), consult('{driver}'), fuzz_main", "-t", "halt"],
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
+        [
+            swipl,
+            "--stack_limit=256m",
+            "-q",
+            "-g",
+            "style_check(-singleton)",
+            "-g",
+            "set_prolog_flag(occurs_check, error)",
+            "-g",
+            f"consult('{export}'), consult('{driver}'), fuzz_main",
+            "-t",
+            "halt",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 0, done.stderr
     blocks = done.stdout.split("---\n")
     assert len(blocks) == len(goals) + 1, done.stdout + done.stderr
@@ -236,8 +282,7 @@ def swipl_runs(swipl: str, export: Path, goals: list[tuple[str, list[str]]]) -> 
 
 @settings(FUZZ, max_examples=25)
 @given(program=pure_programs(), goals=st.lists(pure_goals(), min_size=1, max_size=4))
-def test_random_pure_programs_answer_as_swipl_does(swipl, tmp_path_factory, capsys, program,
-                                                   goals):  # fmt: skip
+def test_random_pure_programs_answer_as_swipl_does(swipl, tmp_path_factory, capsys, program, goals):
     folder = tmp_path_factory.mktemp("swipl")
     path, export = folder / "pure.rules", folder / "pure.pl"
     path.write_text(program, encoding="utf-8")

@@ -28,8 +28,8 @@ def test_summary_text(tmp_path, capsys):
     rows = [line.split() for line in lines[lines.index("objects (2), world bounds [m]:") + 1 :]]
     assert rows[0] == ["object", "part", "shape", "x", "y", "z"]
     top = rows[1]
-    assert top[:3] == ["table", "top", "box"] and top[-9:] == [
-        "0.400", "..", "1.600", "-0.400", "..", "0.400", "0.710", "..", "0.750"]  # fmt: skip
+    assert top[:3] == ["table", "top", "box"]
+    assert top[-9:] == "0.400 .. 1.600 -0.400 .. 0.400 0.710 .. 0.750".split()
     assert rows[2][:4] == ["leg1", "cylinder", "r", "0.03"]
     assert rows[-1][:4] == ["block", "(movable)", "body", "box"]
     assert rows[-1][-3:] == ["0.000", "..", "0.060"]
@@ -44,8 +44,8 @@ def test_summary_json(tmp_path, capsys):
     assert (data["solver"], data["seed"]) == (None, None)
     agent = data["agent"]
     assert agent["position"] == [0.0, 0.0] and agent["facing"] == 0.0
-    assert (agent["sex"], agent["stature"], agent["mass"], agent["percentile"]) == (
-        "male", 1.75, 75.0, None)  # fmt: skip
+    measures = (agent["sex"], agent["stature"], agent["mass"], agent["percentile"])
+    assert measures == ("male", 1.75, 75.0, None)
     lo, hi = agent["bounds"]
     assert hi[2] == pytest.approx(1.75, abs=0.01) and lo[2] == pytest.approx(0.0, abs=0.01)
     assert 1.5 < agent["eye_height"] < hi[2]
@@ -61,8 +61,9 @@ def test_summary_json(tmp_path, capsys):
 
 
 def test_mesh_variant_summary(tmp_path, capsys):
-    assert main(["scene", str(TASKS / "paper_table_mesh.toml"), "--json", "--out",
-                 str(tmp_path)]) == 0  # fmt: skip
+    assert (
+        main(["scene", str(TASKS / "paper_table_mesh.toml"), "--json", "--out", str(tmp_path)]) == 0
+    )
     part = json.loads(capsys.readouterr().out)["objects"][0]["parts"][0]
     assert part["kind"] == "mesh" and part["shape"] == "mesh, 780 triangles"
     assert part["bounds"] == [[0.4, -0.4, 0.0], [1.6, 0.4, 0.75]]
@@ -92,22 +93,32 @@ def test_out_that_is_a_file(tmp_path, capsys):
     assert main(["scene", str(PAPER), "--out", str(tmp_path / "taken")]) == 2
     out, err = capsys.readouterr()
     assert out == ""
-    assert err == f"error: {tmp_path / 'taken'}: is not a folder; --out names the folder to " \
-        "write into\n"  # fmt: skip
+    assert (
+        err == f"error: {tmp_path / 'taken'}: is not a folder; --out names the folder to "
+        "write into\n"
+    )
 
 
 @pytest.mark.parametrize(
     ("name", "message"),
     [
-        ("negative_radius.toml", "object 'table', part 'leg1': cylinder.radius must be positive, "
-         "got -0.03"),
+        (
+            "negative_radius.toml",
+            "object 'table', part 'leg1': cylinder.radius must be positive, got -0.03",
+        ),
         ("unknown_field.toml", "[agent]: unknown field 'statur'; did you mean 'stature'?"),
-        ("agent_inside.toml", "[agent]: position [1.0, 0.0] stands inside object 'table': the "
-         "agent's vertical axis passes through its part 'top'"),
-        ("overlap.toml", "object 'block', part 'body': interpenetrates object 'table', part "
-         "'top' by 5.0 mm; objects may touch (within 1 mm) but not overlap"),
+        (
+            "agent_inside.toml",
+            "[agent]: position [1.0, 0.0] stands inside object 'table': the "
+            "agent's vertical axis passes through its part 'top'",
+        ),
+        (
+            "overlap.toml",
+            "object 'block', part 'body': interpenetrates object 'table', part "
+            "'top' by 5.0 mm; objects may touch (within 1 mm) but not overlap",
+        ),
     ],
-)  # fmt: skip
+)
 def test_bad_file_one_line_exit_2(tmp_path, capsys, name, message):
     path = TASKS / "broken" / name
     assert main(["scene", str(path), "--out", str(tmp_path / "out")]) == 2
@@ -131,8 +142,11 @@ def test_syntax_error_shows_the_line(tmp_path, capsys):
 def test_missing_file_no_traceback(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "posplan.cli.entry", "scene", str(tmp_path / "none.toml")],
-        capture_output=True, text=True, cwd=tmp_path, check=False,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        check=False,
+    )
     assert result.returncode == 2
     assert result.stderr == f"error: {tmp_path / 'none.toml'}: no such file\n"
     assert "Traceback" not in result.stderr and result.stdout == ""
@@ -141,8 +155,10 @@ def test_missing_file_no_traceback(tmp_path):
 def test_start_up_stays_lean():
     result = subprocess.run(
         [sys.executable, "-X", "importtime", "-c", "import posplan.cli.main"],
-        capture_output=True, text=True, check=True,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     imported = {line.split("|")[-1].strip() for line in result.stderr.splitlines()}
     assert {"numpy", "trimesh", "matplotlib", "scipy"}.isdisjoint(imported)
     assert "posplan.cli.scene" in imported

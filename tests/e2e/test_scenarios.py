@@ -60,8 +60,11 @@ def assert_physical(plan: TaskPlan, obj: str) -> None:
         assert np.all(q >= body.lower - 1e-6) and np.all(q <= body.upper + 1e-6)
     # The feet of the final posture stand where the plan's last steps put them.
     for side in ("left", "right"):
-        steps = [e for e in plan.result.chart if e.primitive == "step"
-                 and pretty(e.action.args[1]) == f"agent.{side}_foot"]  # fmt: skip
+        steps = [
+            e
+            for e in plan.result.chart
+            if e.primitive == "step" and pretty(e.action.args[1]) == f"agent.{side}_foot"
+        ]
         if steps:
             placed = [float(v) for v in list_items(steps[-1].action.args[2])[0]]
             assert np.hypot(*(final.pose.point(f"{side}_foot")[:2] - placed[:2])) <= 0.03, side

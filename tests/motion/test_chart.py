@@ -81,8 +81,9 @@ def test_the_default_part_of_reads_the_prelude_primitives_arguments():
 
 
 def test_part_of_program_reads_the_declared_part():
-    prog = compile_text("task t(Ag): happen(move(Ag, Ag.waist, Ag.head, up), [T0, T1]).",
-                        use_cache=False)  # fmt: skip
+    prog = compile_text(
+        "task t(Ag): happen(move(Ag, Ag.waist, Ag.head, up), [T0, T1]).", use_cache=False
+    )
     part_of = part_of_program(prog)
     assert part_of(move("right_hand", "shelf")) == "right_hand"
     assert part_of(Struct("walk", ("ag", "door"))) == "pelvis"
