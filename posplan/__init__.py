@@ -3,8 +3,10 @@
 The public API. Stages of the pipeline (DESIGN.md §2), each one function:
 
 - :func:`parse` — ``.rules`` text to an AST (paper §2.3);
-- :func:`compile_rules` — rule files to a :class:`Program` (goal-reduction program);
-- :func:`load_task` — a task file to a :class:`~posplan.world.taskfile.Task` (DESIGN.md §9);
+- :func:`compile_rules` — rule files to a :class:`Program` (goal-reduction program), which
+  :func:`program_to_json` and :func:`program_from_json` write and read as plain JSON and
+  :func:`program_to_prolog` exports as Prolog text (DESIGN.md §5);
+- :func:`load_task` — a task file to a :class:`~posplan.world.task.Task` (DESIGN.md §9);
 - :func:`plan_task` — a task planned end to end, with the discrete search as the constraint
   solver (paper §3.1–3.2), to a :class:`~posplan.pipeline.plan_task.TaskPlan`.
 
@@ -24,6 +26,9 @@ _LAZY = {
     "check_rules": ("posplan.compiler", "check_rules"),
     "compile_rules": ("posplan.compiler", "compile_rules"),
     "compile_text": ("posplan.compiler", "compile_text"),
+    "program_from_json": ("posplan.compiler.json_io", "program_from_json"),
+    "program_to_json": ("posplan.compiler.json_io", "program_to_json"),
+    "program_to_prolog": ("posplan.compiler.prolog", "program_to_prolog"),
     "parse": ("posplan.dsl.parser", "parse_text"),
     "parse_file": ("posplan.dsl.parser", "parse_file"),
     "parse_goal": ("posplan.dsl.parser", "parse_goal"),
@@ -32,7 +37,7 @@ _LAZY = {
     "PosplanError": ("posplan.errors", "PosplanError"),
     "SourceError": ("posplan.errors", "SourceError"),
     "UsageError": ("posplan.errors", "UsageError"),
-    "load_task": ("posplan.world.taskfile", "load_task"),
+    "load_task": ("posplan.pipeline.task_loading", "load_task"),
     "plan_task": ("posplan.pipeline.plan_task", "plan_task"),
 }
 
@@ -69,4 +74,7 @@ __all__ = [
     "parse_goal",
     "parse_text",
     "plan_task",
+    "program_from_json",
+    "program_to_json",
+    "program_to_prolog",
 ]

@@ -26,7 +26,7 @@ def load(task_path: str, args: argparse.Namespace) -> Task:
     no object inside the floor (so that ``scene`` refuses what ``plan`` would).
     """
     from posplan.pipeline.task_goal import check_above_floor
-    from posplan.world.taskfile import load_task
+    from posplan.pipeline.task_loading import load_task
 
     task = load_task(task_path, search_path=args.path)
     check_above_floor(task)
