@@ -24,7 +24,8 @@ def test_a_program_read_back_from_its_json_answers_as_the_original():
     data = json.loads(json.dumps(posplan.program_to_json(program)))
     again = posplan.program_from_json(data)
     assert posplan.program_to_json(again) == posplan.program_to_json(program)
-    assert "ancestor(X,Y) :-\n    parent(X,Z),\n    ancestor(Z,Y)." in posplan.program_to_prolog(again)
+    exported = "ancestor(X,Y) :-\n    parent(X,Z),\n    ancestor(Z,Y)."
+    assert exported in posplan.program_to_prolog(again)
 
 
 def test_importing_posplan_imports_none_of_its_stages():
