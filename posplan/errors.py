@@ -154,12 +154,24 @@ def render_all(diagnostics: tuple[Diagnostic, ...] | list[Diagnostic]) -> str:
     return "\n".join(d.render() for d in ordered)
 
 
+#: How alike a name and a candidate must be to suggest it: difflib's ratio, from 0 to 1.
+CLOSE_ENOUGH = 0.6
+
+
+def close_names(name: str, candidates: Iterable[str], n: int = 1) -> list[str]:
+    """The at most ``n`` candidates closest to ``name``, closest first, each with difflib's
+    ratio at least :data:`CLOSE_ENOUGH`; empty when nothing is close. For a caller that
+    words its own suggestion; :func:`did_you_mean` words the usual one.
+    """
+    return difflib.get_close_matches(name, list(candidates), n=n, cutoff=CLOSE_ENOUGH)
+
+
 def did_you_mean(
     name: str, candidates: Iterable[str], *, quote: str = "`", prefix: str = ""
 ) -> str | None:
-    """A "did you mean `x`?" for the candidate closest to ``name`` (difflib's ratio at least
-    0.6), or None when nothing is close. ``prefix`` is written before the candidate (a task
-    file's table name, for instance); ``quote`` is the quote a message's names use.
+    """A "did you mean `x`?" for the candidate closest to ``name`` (see :func:`close_names`),
+    or None when nothing is close. ``prefix`` is written before the candidate (a task file's
+    table name, for instance); ``quote`` is the quote a message's names use.
     """
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    close = close_names(name, candidates)
     return f"did you mean {quote}{prefix}{close[0]}{quote}?" if close else None

@@ -25,6 +25,7 @@ from posplan.body.anthropometry import BodyError, Measures, measures
 from posplan.body.control import ControlPoint, ControlVector, control_points, control_vectors
 from posplan.body.masses import Segment, mass_segments
 from posplan.body.skeleton import Dof, Joint, ParamSpec, Skeleton, build_skeleton
+from posplan.errors import close_names
 
 #: Pivot names of Tables 1–2 and the joint each one means; ``shoulder`` and ``toes`` take
 #: the side from the control part or mean both feet.
@@ -213,9 +214,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 
 def _unknown(kind: str, name: str, known: object) -> str:
-    from difflib import get_close_matches
-
     names = list(known)  # type: ignore[call-overload]
-    close = get_close_matches(str(name), names, n=1)
+    close = close_names(str(name), names)
     hint = f"; did you mean {close[0]!r}?" if close else f"; known: {', '.join(names[:12])}"
     return f"unknown {kind} {name!r}{hint}"

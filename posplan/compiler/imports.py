@@ -17,7 +17,6 @@ resolved first. An absolute path or a ``..`` that climbs out of them is the erro
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib import resources
@@ -26,7 +25,7 @@ from pathlib import Path
 from posplan.dsl import ast
 from posplan.dsl.parser import read_source
 from posplan.dsl.source import Source
-from posplan.errors import Diagnostic, SourceError, UsageError
+from posplan.errors import Diagnostic, SourceError, UsageError, close_names
 from posplan.input_files import is_inside
 
 STDLIB_LABEL = "<stdlib>"
@@ -205,7 +204,7 @@ def _import_hint(wanted: str, places: list[Path], quoted: bool) -> str:
         if folder.is_dir():
             for f in sorted(folder.glob("*.rules")):
                 found.setdefault(f.stem, (wanted_path.parent / f.name).as_posix())
-    close = difflib.get_close_matches(stem, list(found), n=1, cutoff=0.6)
+    close = close_names(stem, found)
     if close:
         spelled = f'import "{found[close[0]]}".' if quoted else f"import {close[0]}."
         return f"did you mean `{spelled}`?"

@@ -13,14 +13,13 @@ parameter and what was given.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from difflib import get_close_matches
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from posplan.compiler.terms import CONS, PART, Struct, Term, Var, list_items, make_list
 from posplan.compiler.writer import pretty
-from posplan.errors import PosplanError
+from posplan.errors import PosplanError, did_you_mean
 
 if TYPE_CHECKING:
     from posplan.world.environment import Environment
@@ -146,8 +145,8 @@ def scene_object(env: Environment, p: Param, term: Term) -> SceneObject:
     obj = env.object_named(term)
     if obj is None:
         names = env.object_names()
-        close = get_close_matches(term, names, n=1)
-        hint = f"; did you mean `{close[0]}`?" if close else f"; the scene has {_listed(names)}"
+        guess = did_you_mean(term, names)
+        hint = f"; {guess}" if guess else f"; the scene has {_listed(names)}"
         raise p.error("an object of the scene", term, hint)
     return obj
 
@@ -206,8 +205,8 @@ def part_point(env: Environment, p: Param, term: Struct) -> np.ndarray:
     if isinstance(name, str) and name in env.body.points:
         return env.pose.point(name)
     known = [*env.body.points, *PAIRED_PARTS]
-    close = get_close_matches(str(name), known, n=1)
-    hint = f"; did you mean `{close[0]}`?" if close else ""
+    guess = did_you_mean(str(name), known)
+    hint = f"; {guess}" if guess else ""
     raise p.error("a control point of the figure", term, hint)
 
 

@@ -18,13 +18,13 @@ capsule. From it:
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from posplan.body.geometry import capsules, world_capsules
+from posplan.errors import close_names
 from posplan.world.broadphase import PartTree, capsule_boxes
 from posplan.world.distance import (
     GeometryError,
@@ -167,7 +167,7 @@ class SceneGeometry:
         for j in [joints] if isinstance(joints, str | int | np.integer) else joints:
             if isinstance(j, str):
                 if j not in body.joint_index:
-                    close = difflib.get_close_matches(j, list(body.joint_index), n=3)
+                    close = close_names(j, body.joint_index, n=3)
                     hint = f" (did you mean {', '.join(map(repr, close))}?)" if close else ""
                     raise GeometryError(f"joints: the figure has no joint {j!r}{hint}")
                 j = body.joint_index[j]

@@ -43,7 +43,6 @@ the ring); the free sides' own limits are in :mod:`posplan.world.approach`.
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -52,7 +51,7 @@ import numpy as np
 import trimesh
 from trimesh.intersections import slice_faces_plane
 
-from posplan.errors import PosplanError
+from posplan.errors import PosplanError, did_you_mean
 from posplan.world.approach import Sector, free_directions, sectors
 from posplan.world.regions import Box, HalfSpace, Region
 from posplan.world.scene import Part, Scene
@@ -319,8 +318,8 @@ def _kept_parts(scene: Scene, ignore: Sequence[str]) -> list[Part]:
     known = {o.name for o in scene.objects} | {p.key for p in scene.parts}
     for name in ignore:
         if name not in known:
-            close = difflib.get_close_matches(name, sorted(known), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            guess = did_you_mean(name, sorted(known), quote="'")
+            hint = f" ({guess})" if guess else ""
             raise DiscoveryError(
                 f"discover: ignore names '{name}', which is neither an object nor a part "
                 f"of the scene{hint}"

@@ -10,7 +10,6 @@ the parts' geometry alone.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -18,7 +17,7 @@ from functools import cached_property
 import numpy as np
 import trimesh
 
-from posplan.errors import PosplanError
+from posplan.errors import PosplanError, close_names
 
 SHAPES = ("box", "cylinder", "sphere", "mesh")
 
@@ -159,7 +158,7 @@ class Scene:
         for name in [names] if isinstance(names, str) else names:
             hits = self.part_indices.get(name)
             if hits is None:
-                close = difflib.get_close_matches(str(name), list(self.part_indices), n=3)
+                close = close_names(str(name), self.part_indices, n=3)
                 hint = f" (did you mean {', '.join(map(repr, close))}?)" if close else ""
                 raise GeometryError(f"{field}: no object or part named {name!r}{hint}")
             mask[hits] = True
