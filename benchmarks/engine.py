@@ -120,7 +120,8 @@ bench(Target, Samples) :-
 
 def _engine(rules: str):
     from posplan.compiler.compile import compile_text
-    from posplan.engine.engine import Budgets, Engine
+    from posplan.engine.engine import Engine
+    from posplan.engine.errors import Budgets
 
     # No prelude: the benchmark is pure Horn and needs none of the motion vocabulary.
     program = compile_text("no prelude.\n" + rules)

@@ -34,8 +34,8 @@ from posplan.compiler.json_io import read_program_file
 from posplan.compiler.program import Program
 from posplan.engine.answers import answer_texts
 from posplan.engine.deep import run_deep
-from posplan.engine.engine import Budgets, Engine
-from posplan.engine.errors import BudgetExceeded
+from posplan.engine.engine import Engine
+from posplan.engine.errors import BudgetExceeded, Budgets
 from posplan.engine.query import CompiledGoal, compile_goal
 from posplan.errors import SourceError, UsageError
 

@@ -41,17 +41,7 @@ from posplan.engine.query import CompiledGoal, compile_goal
 from posplan.engine.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
 from posplan.engine.segments import split_long_bodies
 
-__all__ = [
-    "KEPT_FRAMES",
-    "BudgetExceeded",
-    "Budgets",
-    "Engine",
-    "EngineError",
-    "EvaluationError",
-    "Frame",
-    "NotHornError",
-    "values_of",
-]
+__all__ = ["Engine", "values_of"]
 from posplan.engine.answers import answer_texts
 
 

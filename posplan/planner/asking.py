@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from posplan.compiler.terms import Var
 from posplan.engine.arith import compare_numbers, evaluate
-from posplan.engine.engine import EngineError
+from posplan.engine.errors import EngineError
 from posplan.engine.runtime import Ref, build, compare, deref, resolve
 from posplan.planner.simulated_world import fact_key
 from posplan.planner.state import Goal

@@ -25,7 +25,8 @@ from posplan.compiler.json_io import (
     read_program_file,
 )
 from posplan.compiler.program import Program
-from posplan.engine.engine import Budgets, Engine
+from posplan.engine.engine import Engine
+from posplan.engine.errors import Budgets
 from posplan.errors import PosplanError, UsageError
 
 RULES = """no prelude.

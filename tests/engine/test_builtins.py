@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 from helpers.engine_programs import NUMS, answers, engine, succeeds
 
-from posplan.engine.engine import EvaluationError
+from posplan.engine.errors import EvaluationError
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 

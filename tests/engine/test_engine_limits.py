@@ -12,13 +12,8 @@ from helpers.engine_programs import COUNT, DIGITS, engine
 
 from posplan.compiler.compile import compile_text
 from posplan.engine.deep import SHALLOW_LIMIT, run_deep
-from posplan.engine.engine import (
-    KEPT_FRAMES,
-    BudgetExceeded,
-    Budgets,
-    Engine,
-    NotHornError,
-)
+from posplan.engine.engine import Engine
+from posplan.engine.errors import KEPT_FRAMES, BudgetExceeded, Budgets, NotHornError
 
 pytestmark = pytest.mark.usefixtures("keep_recursion_limit")
 

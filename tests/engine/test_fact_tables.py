@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 
 from posplan.compiler.compile import compile_text
 from posplan.engine.codegen import INLINE_KEYS
-from posplan.engine.engine import BudgetExceeded, Budgets, Engine, EvaluationError
+from posplan.engine.engine import Engine
+from posplan.engine.errors import BudgetExceeded, Budgets, EvaluationError
 from posplan.engine.fact_table import INDEX_FROM, FactTable
 from posplan.errors import PosplanError
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from posplan.compiler.compile import compile_text
-from posplan.engine.engine import Budgets, Engine
+from posplan.engine.engine import Engine
+from posplan.engine.errors import Budgets
 
 APP = "app([], L, L).\napp([H|T], L, [H|R]) :- app(T, L, R).\n"
 NUMS = "p(1).\np(2).\np(3).\nq(2).\n"
