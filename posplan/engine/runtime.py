@@ -14,12 +14,10 @@ import itertools
 from collections.abc import Callable
 from typing import Any
 
-from posplan.compiler.terms import CONS, NIL, Str, Struct, Term, Var
+from posplan.compiler.terms import CONS, Str, Struct, Term, Var
 from posplan.errors import PosplanError
 
 __all__ = [
-    "CONS",
-    "NIL",
     "Ref",
     "Trail",
     "build",
