@@ -35,7 +35,7 @@ from posplan.errors import escape_controls
 if TYPE_CHECKING:
     from posplan.body.kinematics import Pose
     from posplan.world.scene import Part
-    from posplan.world.taskfile import Task
+    from posplan.world.task import Task
 
 #: The picture's file name inside ``--out``.
 PICTURE = "scene.png"

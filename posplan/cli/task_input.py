@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from posplan.world.taskfile import Task
+    from posplan.world.task import Task
 
 __all__ = ["load", "quiet_libraries"]
 

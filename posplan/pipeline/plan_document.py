@@ -21,7 +21,7 @@ from posplan.schemas import PLAN_SCHEMA_ID
 
 if TYPE_CHECKING:
     from posplan.compiler.program import Program
-    from posplan.world.taskfile import Task
+    from posplan.world.task import Task
 
 __all__ = ["PlanDocumentError", "check_plan_document", "plan_document"]
 

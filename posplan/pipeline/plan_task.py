@@ -42,7 +42,7 @@ from posplan.solvers.discrete.viewing import view_posture
 from posplan.solvers.placing_relations import register_placing_relations
 from posplan.world.arguments import number_list
 from posplan.world.environment import Environment
-from posplan.world.taskfile import Task
+from posplan.world.task import Task
 from posplan.world.validation import TaskError
 
 #: The control points a key posture reports (DESIGN.md §10), by the figure's point names.

@@ -24,7 +24,7 @@ from posplan.compiler.terms import PART, Struct, Term, Var
 from posplan.compiler.writer import pretty
 from posplan.dsl.parser import parse_goal
 from posplan.errors import SourceError, did_you_mean
-from posplan.world.taskfile import Task
+from posplan.world.task import Task
 from posplan.world.validation import TOUCH, TaskError
 
 #: The argument kinds a goal's arguments are checked as (the prelude's parameter types).

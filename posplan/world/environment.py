@@ -30,7 +30,7 @@ from posplan.world.scene import Scene, SceneObject
 
 if TYPE_CHECKING:
     from posplan.world.collision import SceneGeometry
-    from posplan.world.taskfile import Task
+    from posplan.world.task import Task
     from posplan.world.visibility import SceneView
 
 
@@ -76,7 +76,7 @@ class Environment:
     @classmethod
     def from_task(cls, task: Task, body: Body | None = None) -> Environment:
         """The scene of a task file and its agent standing where ``[agent]`` puts it
-        (:class:`posplan.world.taskfile.Task`); ``body`` when the figure is already built.
+        (:class:`posplan.world.task.Task`); ``body`` when the figure is already built.
         """
         spec = task.agent
         return cls.standing(

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 
     from posplan.body.kinematics import Pose
     from posplan.world.scene import Part
-    from posplan.world.taskfile import Task
+    from posplan.world.task import Task
 
 #: Colours of the objects, in file order (matplotlib's tab10, without its grey).
 _COLOURS = (

@@ -38,7 +38,7 @@ from posplan.world.scene_entries import SceneReader
 from posplan.world.task import AgentSpec, Task
 from posplan.world.validation import TaskError
 
-__all__ = ["AgentSpec", "Task", "TaskError", "load_task"]
+__all__ = ["load_task"]
 
 
 #: Where tomllib's messages put the place of the error.

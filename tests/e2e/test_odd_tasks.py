@@ -20,7 +20,8 @@ from posplan.compiler.terms import Struct, make_list
 from posplan.compiler.writer import pretty, term_text
 from posplan.pipeline.plan_task import plan_task
 from posplan.schemas import plan_schema
-from posplan.world.taskfile import TaskError, load_task
+from posplan.world.taskfile import load_task
+from posplan.world.validation import TaskError
 
 #: One agent, one box of 6 cm; ``{goal}``, ``{movable}`` and ``{at}`` filled in by ``task``.
 SMALL = """

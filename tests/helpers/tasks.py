@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from posplan.world.taskfile import TaskError, load_task
+from posplan.world.taskfile import load_task
+from posplan.world.validation import TaskError
 
 TASKS = Path(__file__).resolve().parents[1] / "data" / "tasks"
 PAPER = (TASKS / "paper_table.toml").read_text(encoding="utf-8")

@@ -9,7 +9,7 @@ from helpers.tasks import paper_with, write_task
 import posplan
 from posplan.cli.main import main
 from posplan.solvers.registry import solver_infos
-from posplan.world.taskfile import TaskError
+from posplan.world.validation import TaskError
 
 MISSPELT = paper_with('rules = ["paper_table.rules"]', 'solver = "scipy_ik"')
 

@@ -12,7 +12,8 @@ import trimesh
 from helpers.tasks import TASKS, write_task
 
 from posplan.world.scene import paper_table_scene, pose_matrix
-from posplan.world.taskfile import Task, load_task
+from posplan.world.task import Task
+from posplan.world.taskfile import load_task
 
 # -- a good file ---------------------------------------------------------------------------
 

@@ -12,7 +12,8 @@ from helpers.tasks import PAPER, TASKS, error_of, paper_with, write_task
 
 from posplan.errors import PosplanError
 from posplan.solvers.registry import solver_infos
-from posplan.world.taskfile import TaskError, load_task
+from posplan.world.taskfile import load_task
+from posplan.world.validation import TaskError
 
 #: The backends installed here, as the command line passes them to :func:`load_task`.
 SOLVERS = tuple(info.name for info in solver_infos())

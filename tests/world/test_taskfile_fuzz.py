@@ -19,7 +19,8 @@ from hypothesis import strategies as st
 
 from posplan.cli.main import main
 from posplan.world.task import Task
-from posplan.world.taskfile import TaskError, load_task
+from posplan.world.taskfile import load_task
+from posplan.world.validation import TaskError
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 TASK_FILES = sorted(EXAMPLES.glob("*/*.toml"))
