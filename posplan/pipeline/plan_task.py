@@ -31,9 +31,10 @@ from posplan.compiler.writer import pretty
 from posplan.errors import UsageError
 from posplan.pipeline.task_goal import check_above_floor, check_goal
 from posplan.planner.budget import BudgetSpent
-from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
+from posplan.planner.plan import Planner
 from posplan.planner.records import Explanation, Failure, PlanResult
 from posplan.planner.simulated_world import SimulatedWorld
+from posplan.planner.state import PlanBudgets, PlanFailed
 from posplan.solvers.backend import Positioner
 from posplan.solvers.discrete.modes import mode_penalties
 from posplan.solvers.discrete.planning import PlacementSearch, PlannedPlacement

@@ -37,7 +37,7 @@ from posplan.planner.state import Goal, PlanBudgets, PlanFailed, PlanningError
 from posplan.planner.temporal import Difference
 from posplan.planner.timing import OrderingError, ordering
 
-__all__ = ["Goal", "PlanBudgets", "PlanFailed", "Planner", "PlanningError"]
+__all__ = ["Planner"]
 
 
 class Planner(SearchState):

@@ -11,9 +11,9 @@ import pytest
 import posplan.planner.finite_domain as fd
 from posplan.compiler.compile import compile_rules, compile_text
 from posplan.compiler.writer import pretty
-from posplan.planner.plan import PlanBudgets, PlanFailed, Planner
+from posplan.planner.plan import Planner
 from posplan.planner.simulated_world import SimulatedWorld
-from posplan.planner.state import PlanningError
+from posplan.planner.state import PlanBudgets, PlanFailed, PlanningError
 from posplan.plugins import plugins
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "planning"

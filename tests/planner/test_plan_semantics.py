@@ -10,9 +10,9 @@ import pytest
 import posplan.planner.finite_domain as fd
 from posplan.compiler.compile import compile_text
 from posplan.compiler.writer import pretty
-from posplan.planner.plan import PlanFailed, Planner
+from posplan.planner.plan import Planner
 from posplan.planner.simulated_world import SimulatedWorld
-from posplan.planner.state import PlanningError
+from posplan.planner.state import PlanFailed, PlanningError
 from posplan.plugins import PluginSpec, plugins
 
 SHED = """no prelude.

@@ -22,9 +22,10 @@ from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.terms import Struct
 from posplan.compiler.writer import pretty
 from posplan.engine.runtime import build
-from posplan.planner.plan import PlanFailed, Planner
+from posplan.planner.plan import Planner
 from posplan.planner.simulated_world import SimulatedWorld
 from posplan.planner.solver import Unsatisfiable
+from posplan.planner.state import PlanFailed
 from posplan.plugins import PluginSpec
 
 STDLIB = stdlib_dir()

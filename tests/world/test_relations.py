@@ -16,8 +16,9 @@ from posplan.body import build_body
 from posplan.compiler import check_rules
 from posplan.compiler.compile import compile_text
 from posplan.compiler.terms import PART, Struct, Var, list_items
-from posplan.planner.plan import PlanFailed, Planner
+from posplan.planner.plan import Planner
 from posplan.planner.simulated_world import SimulatedWorld
+from posplan.planner.state import PlanFailed
 from posplan.plugins import plugins
 from posplan.solvers.placing_relations import POSITION_OF, register_placing_relations
 from posplan.world import reach
