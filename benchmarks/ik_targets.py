@@ -30,10 +30,11 @@ def hand_problem(body, target, arm: bool):
     from the toes with the default constraints (feet fixed, balance, joint limits).
     """
     from posplan.solvers import problem as pp
+    from posplan.solvers.goals import JointLimits, PointGoal
 
-    goal = pp.PointGoal("left_hand", tuple(map(float, target)),
-                        pivot="shoulder" if arm else "toes", tolerance=TOLERANCE)  # fmt: skip
-    return pp.placement_problem(body, [goal], *([[pp.JointLimits()]] if arm else []))
+    goal = PointGoal("left_hand", tuple(map(float, target)),
+                     pivot="shoulder" if arm else "toes", tolerance=TOLERANCE)  # fmt: skip
+    return pp.placement_problem(body, [goal], *([[JointLimits()]] if arm else []))
 
 
 # -- the whole figure ---------------------------------------------------------------------

@@ -22,14 +22,8 @@ from math import cos, radians, sin
 import numpy as np
 
 from posplan.body import Body, Pose
-from posplan.solvers.problem import (
-    FeetFixed,
-    JointLimits,
-    PlacementProblem,
-    PointGoal,
-    VectorGoal,
-    placement_problem,
-)
+from posplan.solvers.goals import FeetFixed, JointLimits, PointGoal, VectorGoal
+from posplan.solvers.problem import PlacementProblem, placement_problem
 
 #: The chain that moves: the pelvis and both legs (the paper's ankle, knee and hip).
 PELVIS_AND_LEGS = (

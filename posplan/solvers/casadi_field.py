@@ -1,7 +1,7 @@
 """A scene's signed-distance callback as a CasADi function, for clearance constraints
 (paper §3.2: the positioner keeps the body clear of the scene's geometry).
 
-A :class:`~posplan.solvers.problem.Clearance` gives its geometry as a Python callback, world
+A :class:`~posplan.solvers.goals.Clearance` gives its geometry as a Python callback, world
 points (n, 3) → distances (n,) [m] and gradients (n, 3). :class:`DistanceCallback` lets a
 compiled NLP call it on CasADi expressions: its input is the 3 × n matrix of the points (one
 column per point), its output the n distances, and its Jacobian (n × 3n, block-diagonal, one

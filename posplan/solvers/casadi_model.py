@@ -47,15 +47,8 @@ import numpy as np
 from posplan.body import Body
 from posplan.body.symbolic import symbolic_kinematics
 from posplan.solvers.casadi_field import DistanceCallback
-from posplan.solvers.problem import (
-    VECTOR_SCALE,
-    Balance,
-    Clearance,
-    Goal,
-    PlacementProblem,
-    PointGoal,
-    ProblemError,
-)
+from posplan.solvers.goals import VECTOR_SCALE, Balance, Clearance, Goal, PointGoal, ProblemError
+from posplan.solvers.problem import PlacementProblem
 from posplan.world.regions import Box, HalfSpace, Region
 
 #: Weight ε [m²/rad², 1] of the pull towards the seed, relative to a point goal of weight 1.

@@ -25,8 +25,9 @@ import numpy as np
 from posplan.errors import PosplanError
 from posplan.solvers.backend import Positioner
 from posplan.solvers.checks import call_distance
+from posplan.solvers.goals import Clearance, ProblemError
 from posplan.solvers.placement import Placement, judge
-from posplan.solvers.problem import Clearance, PlacementProblem, ProblemError
+from posplan.solvers.problem import PlacementProblem
 from posplan.solvers.registry import register
 
 #: The ways the goals enter the NLP.

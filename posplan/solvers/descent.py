@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dposv
 
-from posplan.solvers.problem import VECTOR_SCALE, FeetFixed, PointGoal
+from posplan.solvers.goals import VECTOR_SCALE, FeetFixed, PointGoal
 from posplan.solvers.remedy import allocate
 from posplan.solvers.terms import HARD, Potentials, TermValue
 

@@ -21,33 +21,16 @@ from posplan.body import Body, Pose
 from posplan.body.balance import halfplanes, support_polygon
 from posplan.solvers.checks import check_constraint, check_goal, check_names
 from posplan.solvers.goals import (
-    VECTOR_SCALE,
     Balance,
-    Clearance,
     Constraint,
     FeetFixed,
     Goal,
     JointLimits,
-    PointGoal,
     ProblemError,
-    VectorGoal,
     part_joints,
 )
 
-__all__ = [
-    "VECTOR_SCALE",
-    "Balance",
-    "Clearance",
-    "Constraint",
-    "FeetFixed",
-    "Goal",
-    "JointLimits",
-    "PlacementProblem",
-    "PointGoal",
-    "ProblemError",
-    "VectorGoal",
-    "placement_problem",
-]
+__all__ = ["PlacementProblem", "placement_problem"]
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,8 @@ import numpy as np
 
 from posplan.solvers.active_kinematics import ActiveKinematics
 from posplan.solvers.checks import call_distance
-from posplan.solvers.problem import VECTOR_SCALE, Clearance, PlacementProblem, PointGoal, VectorGoal
+from posplan.solvers.goals import VECTOR_SCALE, Clearance, PointGoal, VectorGoal
+from posplan.solvers.problem import PlacementProblem
 from posplan.world.regions import Box, HalfSpace, Region
 
 #: Weight of a constraint's penalty relative to a goal of weight 1.

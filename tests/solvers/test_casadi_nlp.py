@@ -14,7 +14,7 @@ import pytest
 from posplan.body import Body, Pose, build_body
 from posplan.solvers.casadi_model import nlp_cache
 from posplan.solvers.casadi_nlp import CasadiNLP
-from posplan.solvers.problem import (
+from posplan.solvers.goals import (
     Balance,
     Clearance,
     FeetFixed,
@@ -22,8 +22,8 @@ from posplan.solvers.problem import (
     PointGoal,
     ProblemError,
     VectorGoal,
-    placement_problem,
 )
+from posplan.solvers.problem import placement_problem
 from posplan.solvers.registry import positioner
 from posplan.world.regions import Box, HalfSpace, Region
 

@@ -12,14 +12,8 @@ import pytest
 
 from posplan.body import Pose, build_body
 from posplan.body.balance import margin, support_polygon
-from posplan.solvers.problem import (
-    Balance,
-    FeetFixed,
-    JointLimits,
-    PointGoal,
-    VectorGoal,
-    placement_problem,
-)
+from posplan.solvers.goals import Balance, FeetFixed, JointLimits, PointGoal, VectorGoal
+from posplan.solvers.problem import placement_problem
 from posplan.solvers.registry import positioner, solver_infos
 from posplan.world.regions import Box, HalfSpace, Region
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from posplan.body import build_body
-from posplan.solvers.problem import (
+from posplan.solvers.goals import (
     Balance,
     Clearance,
     FeetFixed,
@@ -16,8 +16,8 @@ from posplan.solvers.problem import (
     PointGoal,
     ProblemError,
     VectorGoal,
-    placement_problem,
 )
+from posplan.solvers.problem import placement_problem
 from posplan.world.regions import Box, HalfSpace, Region
 
 BODY = build_body()

@@ -15,7 +15,8 @@ from posplan.body.model import build_body
 from posplan.plugins import DuplicatePluginError
 from posplan.solvers import registry
 from posplan.solvers.backend import Positioner
-from posplan.solvers.problem import PointGoal, placement_problem
+from posplan.solvers.goals import PointGoal
+from posplan.solvers.problem import placement_problem
 from posplan.solvers.registry import UnknownSolverError, positioner, solver_infos
 from posplan.solvers.scipy_ik import ScipyIK
 
@@ -23,7 +24,8 @@ FAKE_MODULE = '''
 """A third-party backend: answers with the seed posture, judged like every other."""
 
 from posplan.solvers.backend import Positioner
-from posplan.solvers.problem import PointGoal, placement_problem
+from posplan.solvers.problem import placement_problem
+from posplan.solvers.goals import PointGoal
 from posplan.solvers.placement import judge
 
 

@@ -13,14 +13,8 @@ from posplan.body import Pose, build_body
 from posplan.body.control import head_radius_of
 from posplan.body.geometry import capsules, world_capsules
 from posplan.solvers.checks import call_distance
-from posplan.solvers.problem import (
-    Balance,
-    Clearance,
-    FeetFixed,
-    JointLimits,
-    PointGoal,
-    placement_problem,
-)
+from posplan.solvers.goals import Balance, Clearance, FeetFixed, JointLimits, PointGoal
+from posplan.solvers.problem import placement_problem
 from posplan.solvers.scipy_ik import ScipyIK
 from posplan.world.broadphase import PartTree
 from posplan.world.collision import SceneGeometry

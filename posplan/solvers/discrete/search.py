@@ -40,16 +40,9 @@ from posplan.body.geometry import capsules
 from posplan.compiler.writer import length_text, point_text
 from posplan.errors import PosplanError
 from posplan.solvers.backend import Positioner
+from posplan.solvers.goals import Balance, Clearance, FeetFixed, JointLimits, PointGoal
 from posplan.solvers.placement import Placement
-from posplan.solvers.problem import (
-    Balance,
-    Clearance,
-    FeetFixed,
-    JointLimits,
-    PlacementProblem,
-    PointGoal,
-    placement_problem,
-)
+from posplan.solvers.problem import PlacementProblem, placement_problem
 from posplan.solvers.registry import positioner as make_positioner
 from posplan.world.discovery import Discovery, discover
 from posplan.world.environment import Environment

@@ -18,14 +18,8 @@ import numpy as np
 
 from posplan.body import Pose
 from posplan.solvers.backend import Positioner
-from posplan.solvers.problem import (
-    Balance,
-    FeetFixed,
-    JointLimits,
-    PointGoal,
-    VectorGoal,
-    placement_problem,
-)
+from posplan.solvers.goals import Balance, FeetFixed, JointLimits, PointGoal, VectorGoal
+from posplan.solvers.problem import placement_problem
 from posplan.world.environment import Environment
 
 from .candidates import crouched
