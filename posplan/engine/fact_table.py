@@ -39,10 +39,6 @@ INDEX_FROM = 16
 Row = Any
 
 
-def is_fact(clause: Clause) -> bool:
-    return not clause.body
-
-
 def index_key(t: Any) -> tuple[object, object] | None:
     """The index key of a bound run-time term (or of a compiled one without variables at the
     top): ``(name, arity + 1)`` for a compound, ``(type, value)`` otherwise; None for an

@@ -270,6 +270,9 @@ def _negate(d: Difference) -> Difference:
     return Difference(d.i, d.j, hi=d.lo, hi_strict=not d.lo_strict)
 
 
-def plan_task(program: Program, text: str, **options: Any) -> PlanResult:
-    """Convenience: plan for ``text`` with a :class:`Planner` made from ``options``."""
+def plan_goal(program: Program, text: str, **options: Any) -> PlanResult:
+    """The first plan for the task goal ``text`` (``touch(ag, block)``) over ``program``, by a
+    :class:`Planner` made from ``options``; :class:`~posplan.planner.state.PlanFailed` when
+    there is none. Not the pipeline's ``posplan.plan_task``, which plans a task file.
+    """
     return Planner(program, **options).plan_task(text)

@@ -325,9 +325,9 @@ def test_planning_leaves_the_world_and_the_trail_as_they_were():
     assert planner.plan_task("close-first(ag, T)").chart == first.chart
 
 
-def test_plan_task_is_the_pipeline_stage_in_one_call():
-    from posplan.planner.plan import plan_task
+def test_plan_goal_plans_a_task_goal_in_one_call():
+    from posplan.planner.plan import plan_goal
 
     world = SimulatedWorld.from_text("door-open. tool(hammer).")
-    result = plan_task(program("tools"), "fetch-and-close(ag, T)", world=world)
+    result = plan_goal(program("tools"), "fetch-and-close(ag, T)", world=world)
     assert chart(result) == [("fetch(ag, hammer)", 0.0, 2.0), ("close-door(ag)", 2.0, 3.0)]
