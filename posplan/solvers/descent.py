@@ -26,8 +26,8 @@ import numpy as np
 from scipy.linalg.lapack import dposv
 
 from posplan.solvers.goals import VECTOR_SCALE, FeetFixed, PointGoal
+from posplan.solvers.potentials import HARD, Potentials, TermValue
 from posplan.solvers.remedy import allocate
-from posplan.solvers.terms import HARD, Potentials, TermValue
 
 System = Callable[[list[TermValue]], tuple[np.ndarray, np.ndarray]]
 
@@ -258,7 +258,7 @@ _EMPTY_ROWS: dict[int, _Rows] = {}
 def restore(pot: Potentials, x: np.ndarray, steps: int = 6) -> np.ndarray:
     """``x`` moved back onto the constraints it violates slightly, the goals left to fall
     where they may: the penalties of an unreachable goal stretch its constraints by about
-    the goal's force over :data:`~posplan.solvers.terms.HARD`, and the answer must still
+    the goal's force over :data:`~posplan.solvers.potentials.HARD`, and the answer must still
     honour them.
     """
     n_goals = len(pot.problem.goals)

@@ -21,8 +21,8 @@ from posplan.body.balance import margin as polygon_margin
 from posplan.body.balance import support_polygon
 from posplan.solvers.checks import call_distance
 from posplan.solvers.goals import Balance, Clearance, FeetFixed, JointLimits, PointGoal, VectorGoal
+from posplan.solvers.potentials import region_signed, region_violation
 from posplan.solvers.problem import PlacementProblem
-from posplan.solvers.terms import region_signed, region_violation
 from posplan.world.regions import Region
 
 

@@ -29,9 +29,9 @@ from scipy.optimize import minimize
 from posplan.solvers.backend import Positioner
 from posplan.solvers.descent import Descent, descend, met, restore
 from posplan.solvers.placement import Placement, judge
+from posplan.solvers.potentials import Potentials
 from posplan.solvers.problem import PlacementProblem
 from posplan.solvers.registry import register
-from posplan.solvers.terms import Potentials
 
 
 class ScipyIK(Positioner):

@@ -9,10 +9,10 @@ from helpers.benchmark_sets import local_minima_problems
 from posplan.body import Pose, build_body
 from posplan.solvers.active_kinematics import ActiveKinematics
 from posplan.solvers.goals import Balance, FeetFixed, JointLimits, PointGoal
+from posplan.solvers.potentials import Potentials
 from posplan.solvers.problem import placement_problem
 from posplan.solvers.remedy import MAJOR, allocate, remedied_force
 from posplan.solvers.scipy_ik import ScipyIK
-from posplan.solvers.terms import Potentials
 
 BODY = build_body()
 problems = local_minima_problems.problems
