@@ -19,7 +19,7 @@ from lark import Token, Transformer
 
 from posplan.dsl import ast
 from posplan.dsl.ast import Span
-from posplan.dsl.spelling import UnknownEscape, unquoted
+from posplan.dsl.spelling import ESCAPES, UnknownEscape, unquoted
 
 DECLARATION_KEYWORDS = (
     "rule",
@@ -121,6 +121,13 @@ def join(first: Any, last: Any) -> Span:
     return _Span(line, column, b.end_line, b.end_column)
 
 
+#: The escapes of :data:`~posplan.dsl.spelling.ESCAPES`, as the hint of an unknown escape
+#: lists them: each letter after its backslash, the last after "and".
+_ESCAPE_LIST = " ".join("\\" + letter for letter in list(ESCAPES)[:-1]) + (
+    " and \\" + list(ESCAPES)[-1]
+)
+
+
 def _unquote(text: str, span: Span | None = None) -> str:
     """The text inside quotes (:func:`posplan.dsl.spelling.unquoted`); an unknown escape is
     an error at ``span``.
@@ -131,7 +138,7 @@ def _unquote(text: str, span: Span | None = None) -> str:
         raise ShapeError(
             f"unknown escape `\\{exc.char}` in a quoted text",
             span or Span(0, 0, 0, 0),
-            hint=r"the escapes are \n \t \r \0 \\ \' and \"; write \\ for a backslash",
+            hint=f"the escapes are {_ESCAPE_LIST}; write \\\\ for a backslash",
             code="bad-escape",
         ) from None
 

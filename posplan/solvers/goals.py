@@ -25,8 +25,8 @@ class ProblemError(PosplanError):
 @dataclass(frozen=True)
 class PointGoal:
     """Bring control point ``point`` to ``target`` [m], moving the chain from ``pivot``
-    (by default the point's pivot of the paper's Table 1, :data:`~posplan.body.control.
-    DEFAULT_PIVOTS`).
+    (by default the point's pivot of the paper's Table 1,
+    :data:`~posplan.body.control.DEFAULT_PIVOTS`).
 
     Potential: P = ½ w ‖x(q) − target‖² [m²]. Met when ‖x − target‖ ≤ ``tolerance`` [m].
     """

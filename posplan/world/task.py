@@ -1,6 +1,7 @@
 """What a task file describes: a :class:`Task` (the goal, the rule files, the agent, the scene)
-and its :class:`AgentSpec` (DESIGN.md §9; paper §1, figure 1). :func:`posplan.world.taskfile.
-load_task` builds them from a ``task.toml``; units are metres, kilograms, degrees and radians.
+and its :class:`AgentSpec` (DESIGN.md §9; paper §1, figure 1).
+:func:`posplan.world.taskfile.load_task` builds them from a ``task.toml``; units are metres,
+kilograms, degrees and radians.
 """
 
 from __future__ import annotations
