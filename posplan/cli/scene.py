@@ -16,6 +16,7 @@ import argparse
 import json
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -33,6 +34,8 @@ from posplan.cli.task_input import load, quiet_libraries
 from posplan.errors import escape_controls
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from posplan.body.kinematics import Pose
     from posplan.world.scene import Part
     from posplan.world.task import Task
@@ -183,7 +186,7 @@ def _shape(part: Part) -> str:
     return f"mesh, {len(part.mesh.faces)} triangles"
 
 
-def _figure_bounds(pose: Pose) -> tuple[Any, Any]:
+def _figure_bounds(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
     """The standing figure's world bounding box [m]: its capsules' axes swept by their radii."""
     import numpy as np
 
@@ -193,7 +196,8 @@ def _figure_bounds(pose: Pose) -> tuple[Any, Any]:
     return (np.minimum(a, b) - r[:, None]).min(axis=0), (np.maximum(a, b) + r[:, None]).max(axis=0)
 
 
-def _yaw_deg(pose: Any) -> float:
+def _yaw_deg(pose: np.ndarray) -> float:
+    """The heading [deg] of a 4 × 4 world pose: its x axis's angle about +z from +x."""
     import math
 
     return math.degrees(math.atan2(pose[1, 0], pose[0, 0]))
@@ -221,9 +225,10 @@ def _round(x: float) -> float:
     return round(x, 6) + 0.0
 
 
-def _point(v: Any) -> list[float]:
+def _point(v: np.ndarray | Sequence[float]) -> list[float]:
     return [_round(float(c)) for c in v]
 
 
-def _bounds(b: Any) -> list[list[float]]:
+def _bounds(b: np.ndarray) -> list[list[float]]:
+    """A ``(2, 3)`` box ``[min, max]`` [m] as lists, each coordinate rounded."""
     return [_point(b[0]), _point(b[1])]
