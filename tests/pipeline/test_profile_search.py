@@ -4,6 +4,13 @@ A profile written in a task's own rules file changes the discrete search as the 
 ``weak-waist`` does: the search reads how much the profiles raise each reaching mode's
 comfort cost from the program (``posture = ...`` on the reaching alternatives), never a
 profile's name.
+
+Against the agent without a profile, ``bad-knees`` (squatting raised) changes the order of
+the alternatives, not the choice, wherever the default squats: the default squats only where
+its bend has failed at that ground position (bending is the cheaper alternative, and the
+bend's search is the same for both), and the only alternative the penalty moves ahead of
+squatting is stepping closer, which stands the agent up and so cannot reach a goal below
+the standing figure's comfortable reach (about 0.9 m).
 """
 
 from __future__ import annotations
@@ -18,7 +25,10 @@ from posplan.solvers.discrete.modes import KNEES_STRAIGHT, mode_penalties, stage
 from posplan.world.environment import Environment
 from posplan.world.taskfile import load_task
 
-FLOOR = Path(__file__).resolve().parents[2] / "examples" / "floor_object" / "task.toml"
+ROOT = Path(__file__).resolve().parents[2]
+FLOOR = ROOT / "examples" / "floor_object" / "task.toml"
+#: The paper's scenario: a block on the floor under a table, where the default squats.
+TABLE = ROOT / "posplan" / "demo" / "paper_table.toml"
 #: Two profiles the standard rules do not define, in the task's own rules file.
 AGENTS = """\
 import reaching.
@@ -40,6 +50,14 @@ def task_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         profiles = f'profiles = ["{name}"]' if name else "profiles = []"
         (folder / f"{name or 'none'}.toml").write_text(
             text.replace("profiles = []", profiles), encoding="utf-8"
+        )
+    table = TABLE.read_text(encoding="utf-8").replace(
+        "[task]\n", '[task]\nrules = ["agents.rules"]\n', 1
+    )
+    for name in ("bad-knees", ""):
+        profiles = f'profiles = ["{name}"]' if name else "profiles = []"
+        (folder / f"table-{name or 'none'}.toml").write_text(
+            table.replace("[agent]\n", f"[agent]\n{profiles}\n", 1), encoding="utf-8"
         )
     return folder
 
@@ -104,3 +122,29 @@ def test_bad_knees_bends_where_a_weak_waist_squats(task_dir: Path) -> None:
     torso, knee = flexions(knees)
     assert knee <= KNEES_STRAIGHT + 1e-6 < flexions(weak)[1]
     assert torso > flexions(weak)[0]
+
+
+def tried_before(plan: TaskPlan, rule: str) -> list[str]:
+    """The reaching alternatives the plan tried, and gave up, before taking ``rule``."""
+    (node,) = [n for n in plan.result.tree.walk() if n.rule is not None and n.rule_name == rule]
+    notes = [n for n in node.notes if n.startswith("tried first: ")]
+    return [n.removeprefix("tried first: ").split(" ")[0] for n in notes]
+
+
+def test_bad_knees_steps_before_it_squats_where_the_default_squats(task_dir: Path) -> None:
+    none, knees = planned(task_dir, "table-none"), planned(task_dir, "table-bad-knees")
+    # Under the table the default squats and bends: bending alone has failed.
+    assert tried_before(none, "squat_and_bend") == ["stretch_arm", "bend_at_pelvis", "squat"]
+    # Squatting made dearer, the agent tries stepping closer before any squat (comfort 4
+    # against 12); nothing standing reaches a block on the floor, so it squats as well.
+    assert tried_before(knees, "squat_and_bend") == [
+        "stretch_arm",
+        "bend_at_pelvis",
+        "step_closer",
+        "squat",
+    ]
+    for plan in (none, knees):
+        placed = plan.keyframes[-1].placement
+        assert placed.mode == "squat-and-bend" and placed.placement.pelvis_height < 0.4
+        assert flexions(plan)[1] > np.radians(100)
+    assert np.allclose(knees.keyframes[-1].pose.q, none.keyframes[-1].pose.q)
