@@ -5,12 +5,12 @@ A profile written in a task's own rules file changes the discrete search as the 
 comfort cost from the program (``posture = ...`` on the reaching alternatives), never a
 profile's name.
 
-Against the agent without a profile, ``bad-knees`` (squatting raised) changes the order of
-the alternatives, not the choice, wherever the default squats: the default squats only where
-its bend has failed at that ground position (bending is the cheaper alternative, and the
-bend's search is the same for both), and the only alternative the penalty moves ahead of
-squatting is stepping closer, which stands the agent up and so cannot reach a goal below
-the standing figure's comfortable reach (about 0.9 m).
+Against the agent without a profile, ``bad-knees`` (squatting raised) moves squatting behind
+stepping closer. Where the default squats because only a squat reaches from where it stands
+(a parcel on a tall stand behind a shelf board at chest height: bending puts the trunk into
+the board), the agent with bad knees steps round to a place from which the standing arm
+reaches. Where nothing standing reaches (the paper's block on the floor under a table), it
+squats as well, after trying to step.
 """
 
 from __future__ import annotations
@@ -29,6 +29,52 @@ ROOT = Path(__file__).resolve().parents[2]
 FLOOR = ROOT / "examples" / "floor_object" / "task.toml"
 #: The paper's scenario: a block on the floor under a table, where the default squats.
 TABLE = ROOT / "posplan" / "demo" / "paper_table.toml"
+#: A parcel on a tall narrow stand 0.56 m ahead, a shelf board hanging at chest height
+#: (its underside at 1.28 m) between the agent and the stand [m].
+BOARD = """\
+[task]
+goal = "pick-up(agent, parcel)"
+rules = ["agents.rules"]
+
+[agent]
+name = "agent"
+sex = "male"
+stature = 1.75
+mass = 75.0
+position = [0.0, 0.0]
+facing = 0.0
+profiles = []
+
+[[object]]
+name = "shelf"
+kind = "furniture"
+movable = false
+position = [0.36, 0.0, 0.0]
+  [[object.part]]
+  name = "board"
+  box = [0.18, 0.4, 0.03]
+  at = [0.0, 0.0, 1.295]
+
+[[object]]
+name = "stand"
+kind = "furniture"
+movable = false
+position = [0.56, 0.0, 0.0]
+  [[object.part]]
+  name = "column"
+  box = [0.12, 0.12, 1.02]
+  at = [0.0, 0.0, 0.51]
+
+[[object]]
+name = "parcel"
+kind = "box"
+movable = true
+position = [0.56, 0.0, 1.02]
+  [[object.part]]
+  name = "body"
+  box = [0.1, 0.1, 0.2]
+  at = [0.0, 0.0, 0.1]
+"""
 #: Two profiles the standard rules do not define, in the task's own rules file.
 AGENTS = """\
 import reaching.
@@ -58,6 +104,9 @@ def task_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         profiles = f'profiles = ["{name}"]' if name else "profiles = []"
         (folder / f"table-{name or 'none'}.toml").write_text(
             table.replace("[agent]\n", f"[agent]\n{profiles}\n", 1), encoding="utf-8"
+        )
+        (folder / f"board-{name or 'none'}.toml").write_text(
+            BOARD.replace("profiles = []", profiles), encoding="utf-8"
         )
     return folder
 
@@ -131,7 +180,32 @@ def tried_before(plan: TaskPlan, rule: str) -> list[str]:
     return [n.removeprefix("tried first: ").split(" ")[0] for n in notes]
 
 
-def test_bad_knees_steps_before_it_squats_where_the_default_squats(task_dir: Path) -> None:
+def taken(plan: TaskPlan, rule: str) -> bool:
+    """Whether the plan's goal tree reduces a goal by ``rule``."""
+    return any(n.rule is not None and n.rule_name == rule for n in plan.result.tree.walk())
+
+
+def test_bad_knees_steps_and_stands_where_the_default_squats(task_dir: Path) -> None:
+    none, knees = planned(task_dir, "board-none"), planned(task_dir, "board-bad-knees")
+    # The default cannot stretch or bend past the board; it squats where it stands, the
+    # arm under the board.
+    assert taken(none, "squat") and not taken(none, "step_closer")
+    assert tried_before(none, "squat") == ["stretch_arm", "bend_at_pelvis"]
+    default = none.keyframes[-1].placement
+    assert default.mode == "squat" and np.allclose(default.placement.position, (0.0, 0.0))
+    assert default.placement.pelvis_height < 0.75 and flexions(none)[1] > np.radians(65)
+    # With bad knees it steps round the board and reaches with the arm, standing.
+    assert taken(knees, "step_closer") and not taken(knees, "squat")
+    assert tried_before(knees, "step_closer") == ["stretch_arm", "bend_at_pelvis"]
+    stepped = knees.keyframes[-1].placement
+    assert stepped.mode == "stretch"
+    assert np.hypot(*stepped.placement.position) > 0.5
+    assert stepped.placement.pelvis_height > 0.9 and flexions(knees)[1] < np.radians(5)
+
+
+def test_under_the_table_bad_knees_tries_a_step_then_squats_as_the_default_does(
+    task_dir: Path,
+) -> None:
     none, knees = planned(task_dir, "table-none"), planned(task_dir, "table-bad-knees")
     # Under the table the default squats and bends: bending alone has failed.
     assert tried_before(none, "squat_and_bend") == ["stretch_arm", "bend_at_pelvis", "squat"]
