@@ -170,13 +170,18 @@ PURE = ["0", "1", "2", "a", "b", "[]", "[a]", "[1, 2]", "'x y'", "'B'", '"s"', "
 ARITH_TESTS = ["<", "=<", ">=", "=:=", "=\\="]
 CALLABLE = {"e": 2, "v": 1, "app": 3, "mem": 2, "len": 2, "r": 2, "s": 1}
 MOST = 30
+# SWI-Prolog's inference limit does not count the work of unifying long terms (a goal such
+# as `app(X, X, Y), r([], Y)` grows its lists without end), so a time limit guards it too.
 FUZZ_DRIVER = (
     DRIVER
-    + f"""fuzz_report(Q, Vs) :-
-    catch(forall(limit({MOST}, call_with_inference_limit(Q, 200000, R)),
-                 ( R == inference_limit_exceeded -> write(limit), nl ; posplan_show(Vs) )),
+    + f""":- use_module(library(time)).
+fuzz_report(Q, Vs) :-
+    catch(call_with_time_limit(5,
+              forall(limit({MOST}, call_with_inference_limit(Q, 200000, R)),
+                     ( R == inference_limit_exceeded -> write(limit), nl ; posplan_show(Vs) ))),
           E, fuzz_error(E)),
     write('---'), nl.
+fuzz_error(time_limit_exceeded) :- !, write(limit), nl.
 fuzz_error(error(resource_error(_), _)) :- !, write(limit), nl.
 fuzz_error(error(occurs_check(_, _), _)) :- !, write(cyclic), nl.
 fuzz_error(_) :- write(exception), nl.
