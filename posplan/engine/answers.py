@@ -4,12 +4,12 @@
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Sequence
 
 from posplan.compiler.program import Clause
 from posplan.compiler.terms import Var
 from posplan.compiler.writer import term_text
-from posplan.engine.runtime import resolve
+from posplan.engine.runtime import RTerm, resolve
 
 
 def answer_names(clause: Clause) -> list[tuple[int, str]]:
@@ -19,7 +19,7 @@ def answer_names(clause: Clause) -> list[tuple[int, str]]:
     return [(i, n) for i, n in enumerate(clause.var_names) if n != "_"]
 
 
-def answer_texts(clause: Clause, values: list[Any]) -> dict[str, str]:
+def answer_texts(clause: Clause, values: Sequence[RTerm]) -> dict[str, str]:
     """One solution as ``{variable name: value as Prolog text}``."""
     names: dict[int, Var] = {}
     return {name: term_text(resolve(values[slot], names)) for slot, name in answer_names(clause)}

@@ -9,9 +9,8 @@ or a non-number is an :class:`EvalError` that names the culprit.
 from __future__ import annotations
 
 import math
-from typing import Any
 
-from posplan.engine.runtime import Ref, deref
+from posplan.engine.runtime import Ref, RTerm, deref
 
 
 class EvalError(Exception):
@@ -30,7 +29,7 @@ def _int_div(a: int, b: int) -> int:
     return q if (a >= 0) == (b >= 0) else -q
 
 
-def _divide(a: Any, b: Any) -> Any:
+def _divide(a: int | float, b: int | float) -> int | float:
     if b == 0:
         raise EvalError("evaluation_error", "division by zero")
     if type(a) is int and type(b) is int:
@@ -39,26 +38,26 @@ def _divide(a: Any, b: Any) -> Any:
     return a / b
 
 
-def _need_ints(name: str, a: Any, b: Any) -> None:
+def _need_ints(name: str, a: int | float, b: int | float) -> None:
     if type(a) is not int or type(b) is not int:
         raise EvalError("type_error", f"`{name}` needs integers, got {a!r} and {b!r}")
 
 
-def _mod(a: Any, b: Any) -> int:
+def _mod(a: int | float, b: int | float) -> int:
     _need_ints("mod", a, b)
     if b == 0:
         raise EvalError("evaluation_error", "division by zero in `mod`")
     return a % b
 
 
-def _rem(a: Any, b: Any) -> int:
+def _rem(a: int | float, b: int | float) -> int:
     _need_ints("rem", a, b)
     if b == 0:
         raise EvalError("evaluation_error", "division by zero in `rem`")
     return a - _int_div(a, b) * b
 
 
-def _floordiv(a: Any, b: Any) -> int:
+def _floordiv(a: int | float, b: int | float) -> int:
     _need_ints("//", a, b)
     if b == 0:
         raise EvalError("evaluation_error", "division by zero in `//`")
@@ -76,7 +75,7 @@ def _int_power(a: int, b: int) -> int:
     return a**b
 
 
-def _power_caret(a: Any, b: Any) -> Any:
+def _power_caret(a: int | float, b: int | float) -> int | float | complex:
     if type(a) is int and type(b) is int:
         if b < 0:
             if a in (1, -1):
@@ -88,7 +87,7 @@ def _power_caret(a: Any, b: Any) -> Any:
     return float(a) ** float(b)
 
 
-def _power_star(a: Any, b: Any) -> Any:
+def _power_star(a: int | float, b: int | float) -> int | float | complex:
     if type(a) is int and type(b) is int:
         return _int_power(a, b) if b >= 0 else float(a) ** b
     return float(a) ** float(b)
@@ -100,7 +99,7 @@ def _checked_float(x: float) -> float:
     return x
 
 
-def check_float(x: Any) -> Any:
+def check_float(x: int | float) -> int | float:
     """The result of inline arithmetic (``+ - *``, see codegen), checked like the rest."""
     if type(x) is float and x - x != 0:
         raise EvalError("evaluation_error", "float overflow")
@@ -165,20 +164,20 @@ CONSTANTS = {
 }
 
 
-def _real(fn, a: Any) -> float:
+def _real(fn, a: int | float) -> float:
     try:
         return fn(a)
     except ValueError:
         raise EvalError("evaluation_error", f"undefined: {fn.__name__}({a!r})") from None
 
 
-def _on_ints(name: str, a: Any, b: Any) -> bool:
+def _on_ints(name: str, a: int | float, b: int | float) -> bool:
     """True for two integers (so ``and`` goes on to the operation), else a type error."""
     _need_ints(name, a, b)
     return True
 
 
-def evaluate(t: Any) -> int | float:
+def evaluate(t: RTerm) -> int | float:
     """The value of arithmetic expression ``t`` (a run-time term)."""
     t = deref(t)
     tt = type(t)
@@ -218,7 +217,7 @@ def evaluate(t: Any) -> int | float:
     raise EvalError("type_error", f"{t!r} is not a number")
 
 
-def compare_numbers(op: str, a: Any, b: Any) -> bool:
+def compare_numbers(op: str, a: RTerm, b: RTerm) -> bool:
     """``a op b`` for the arithmetic comparisons ``< =< > >= =:= =\\=``."""
     x, y = evaluate(a), evaluate(b)
     if op == "<":

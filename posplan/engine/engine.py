@@ -16,7 +16,7 @@ import bisect
 import itertools
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 from posplan.compiler.program import Clause, Program
@@ -38,7 +38,15 @@ from posplan.engine.errors import (
 )
 from posplan.engine.fact_table import FactTable
 from posplan.engine.query import CompiledGoal, compile_goal
-from posplan.engine.runtime import CyclicTermError, Ref, build, compare, make_unify, resolve
+from posplan.engine.runtime import (
+    CyclicTermError,
+    Ref,
+    RTerm,
+    build,
+    compare,
+    make_unify,
+    resolve,
+)
 from posplan.engine.segments import split_long_bodies
 
 __all__ = ["Engine", "values_of"]
@@ -216,7 +224,7 @@ class Engine:
         for key, fname in names.items():
             self._functions[fname] = (key, by_id)
 
-    def solve(self, goal: CompiledGoal) -> Iterator[list[Any]]:
+    def solve(self, goal: CompiledGoal) -> Iterator[list[Ref]]:
         """Solutions of a compiled goal: each is the list of its variables' values
         (run-time terms, valid until the next solution is asked for).
         """
@@ -224,7 +232,7 @@ class Engine:
         refs = [Ref() for _ in range(goal.clause.nvars)]
         yield from self.run(fn(*refs, 0), refs)
 
-    def run(self, gen: Iterator[None], refs: list[Ref]) -> Iterator[list[Any]]:
+    def run(self, gen: Iterator[None], refs: list[Ref]) -> Iterator[list[Ref]]:
         """Drive a compiled goal under the budgets, undoing its bindings at the end."""
         trail = self.trail
         mark = len(trail)
@@ -316,7 +324,7 @@ def _arity(clauses: list[Clause]) -> int:
     return len(head.args) if isinstance(head, Struct) else 0
 
 
-def values_of(values: list[Any]) -> list[Term]:
+def values_of(values: Sequence[RTerm]) -> list[Term]:
     """Resolved copies of a solution's values (unbound variables numbered in order)."""
     names: dict[int, Var] = {}
     return [resolve(v, names) for v in values]

@@ -30,7 +30,7 @@ from typing import Any
 
 from posplan.compiler.program import Clause
 from posplan.compiler.terms import Str, Struct, Term, Var
-from posplan.engine.runtime import Ref, build
+from posplan.engine.runtime import Ref, RTerm, build
 
 #: A table of fewer rows than this is scanned whole rather than indexed on a later argument.
 INDEX_FROM = 16
@@ -39,7 +39,7 @@ INDEX_FROM = 16
 Row = Any
 
 
-def index_key(t: Any) -> tuple[object, object] | None:
+def index_key(t: RTerm | Term) -> tuple[object, object] | None:
     """The index key of a bound run-time term (or of a compiled one without variables at the
     top): ``(name, arity + 1)`` for a compound, ``(type, value)`` otherwise; None for an
     unbound variable. The same key as the generated table dispatch computes.
@@ -92,8 +92,8 @@ class FactTable:
         arity: int,
         clauses: Sequence[Clause],
         rules: dict[int, Callable[..., Any]],
-        unify: Callable[[Any, Any], bool],
-        push: Callable[[Any], None],
+        unify: Callable[[RTerm, RTerm], bool],
+        push: Callable[[Ref], None],
     ) -> None:
         """``clauses`` in comfort order; ``rules`` the generated function of each clause
         with a body, by clause id. The rows and the first-argument index are made at the
@@ -144,7 +144,7 @@ class FactTable:
 
     # --- choosing the rows a call can match ----------------------------------------
 
-    def candidates(self, args: tuple) -> tuple[Row, ...]:
+    def candidates(self, args: tuple[RTerm, ...]) -> tuple[Row, ...]:
         """The rows that may match a call with arguments ``args``, in order."""
         rows = self.rows
         if rows is None:
@@ -173,7 +173,7 @@ class FactTable:
 
     # --- matching one fact --------------------------------------------------------------
 
-    def match(self, row: tuple, args: tuple) -> bool:
+    def match(self, row: tuple, args: tuple[RTerm, ...]) -> bool:
         """Unify the call's arguments with fact ``row`` (bindings on the trail)."""
         nvars = row[0]
         unify = self.unify
@@ -183,13 +183,13 @@ class FactTable:
                     return False
             return True
         values = row[1]
-        frame: list = [None] * nvars
+        frame: list[RTerm | None] = [None] * nvars
         for a, pat in zip(args, values):
             if not self._match(a, pat, frame):
                 return False
         return True
 
-    def _match(self, x: Any, pat: Term, frame: list) -> bool:
+    def _match(self, x: RTerm, pat: Term, frame: list[RTerm | None]) -> bool:
         """``x`` against head pattern ``pat``, as the generated head code does it."""
         if type(pat) is Var:
             seen = frame[pat.slot]
@@ -222,7 +222,7 @@ class FactTable:
         return same_constant(x, pat)
 
 
-def same_constant(x: Any, c: Any) -> bool:
+def same_constant(x: RTerm, c: Term) -> bool:
     """Whether bound term ``x`` is the constant ``c``: same type and value, and for 0.0 the
     same sign (Prolog tells -0.0 from 0.0).
     """

@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
-from typing import Any
+from typing import TypeAlias
 
 from posplan.compiler.terms import CONS, Str, Struct, Term, Var
 from posplan.errors import PosplanError
 
 __all__ = [
+    "RTerm",
     "Ref",
     "Trail",
     "build",
@@ -43,18 +44,25 @@ class Ref:
     __slots__ = ("val", "age")
 
     def __init__(self) -> None:
-        self.val: Any = None
+        self.val: RTerm | None = None
         self.age = _serial()
 
     def __repr__(self) -> str:
         return f"Ref({self.val!r})" if self.val is not None else f"_R{id(self) % 100000}"
 
 
+#: A run-time term: a :class:`Ref` cell (unbound, or bound to another run-time term), an atom
+#: ``str``, a number ``int``/``float``, a string :class:`~posplan.compiler.terms.Str`, or a
+#: compound term as a tuple ``(name, arg1, ..., argN)`` of its name and run-time terms. Never
+#: a compiled :class:`~posplan.compiler.terms.Struct` or :class:`~posplan.compiler.terms.Var`
+#: (:func:`build` makes those into tuples and Refs). Written out only for type checkers.
+RTerm: TypeAlias = "Ref | Str | str | int | float | tuple[RTerm, ...]"
+
 #: The type of the trail: every variable bound since the oldest choice point, in order.
 Trail = list
 
 
-def deref(t: Any) -> Any:
+def deref(t: RTerm) -> RTerm:
     """``t`` with bound variables followed to their values."""
     while type(t) is Ref:
         v = t.val
@@ -68,7 +76,9 @@ def deref(t: Any) -> Any:
 CHECK_EVERY = 1 << 20
 
 
-def make_unify(trail: list, check: Callable[[], None] | None = None) -> Callable[[Any, Any], bool]:
+def make_unify(
+    trail: list[Ref], check: Callable[[], None] | None = None
+) -> Callable[[RTerm, RTerm], bool]:
     """A unifier that records its bindings on ``trail`` (no occurs check, as in Prolog).
 
     Arguments of compound terms are unified iteratively with an explicit stack, so long
@@ -77,7 +87,7 @@ def make_unify(trail: list, check: Callable[[], None] | None = None) -> Callable
     """
     push = trail.append
 
-    def unify(a: Any, b: Any) -> bool:
+    def unify(a: RTerm, b: RTerm) -> bool:
         stack = None
         pairs = 0
         while True:
@@ -127,13 +137,13 @@ def make_unify(trail: list, check: Callable[[], None] | None = None) -> Callable
     return unify
 
 
-def undo(trail: list, mark: int) -> None:
+def undo(trail: list[Ref], mark: int) -> None:
     """Unbind every variable bound since the trail had length ``mark``."""
     while len(trail) > mark:
         trail.pop().val = None
 
 
-def build(term: Term, frame: list) -> Any:
+def build(term: Term, frame: list[RTerm | None]) -> RTerm:
     """The run-time form of a compiled term, its variable slots taken from ``frame`` (a
     list of Refs or None, filled in with fresh Refs where None).
     """
@@ -157,7 +167,7 @@ def build(term: Term, frame: list) -> Any:
     return term
 
 
-def resolve(t: Any, names: dict[int, Var] | None = None) -> Term:
+def resolve(t: RTerm, names: dict[int, Var] | None = None) -> Term:
     """A fully dereferenced copy of a run-time term as a compiled term. Unbound variables
     become :class:`Var` numbered in order of first appearance (shared through ``names``,
     keyed by ``id`` of the Ref, so several answers can be resolved consistently).
@@ -212,7 +222,7 @@ def resolve(t: Any, names: dict[int, Var] | None = None) -> Term:
     return results[0]
 
 
-def type_rank(t: Any) -> int:
+def type_rank(t: RTerm) -> int:
     """The standard order of terms as SWI-Prolog 9 has it: Var < Number < String < Atom <
     Compound (its strings sort before its atoms).
     """
@@ -228,7 +238,7 @@ def type_rank(t: Any) -> int:
     return 5
 
 
-def compare(a: Any, b: Any) -> int:
+def compare(a: RTerm, b: RTerm) -> int:
     """-1, 0 or 1 as ``a`` is before, equal to or after ``b`` in the standard order.
 
     Numbers compare by value, an integer after an equal float (as in SWI-Prolog), -0.0
@@ -255,7 +265,7 @@ def compare(a: Any, b: Any) -> int:
     return 0
 
 
-def _compare_top(a: Any, b: Any) -> int | None:
+def _compare_top(a: RTerm, b: RTerm) -> int | None:
     if a is b:
         return 0
     ra, rb = type_rank(a), type_rank(b)
