@@ -17,6 +17,7 @@ from typing import Any
 from posplan.compiler.program import Clause, Origin
 from posplan.compiler.terms import Term
 from posplan.compiler.writer import pretty
+from posplan.engine.runtime import RTerm
 
 
 @dataclass(eq=False)
@@ -28,7 +29,7 @@ class GoalNode:
     """
 
     kind: str
-    term: Any
+    term: RTerm | Term
     origin: Origin | None
     depth: int
     how: str = ""

@@ -14,15 +14,15 @@ from collections.abc import Iterable, Iterator
 from typing import Any
 
 from posplan.compiler.lower import ClauseScope
-from posplan.compiler.terms import Term
+from posplan.compiler.terms import Term, Var
 from posplan.dsl import ast
 from posplan.dsl.parser import parse_text
-from posplan.engine.runtime import Ref, build, resolve
+from posplan.engine.runtime import Ref, RTerm, build, resolve
 from posplan.errors import UsageError
 from posplan.plugins import PluginSpec, plugins
 
 
-def fact_key(t: Any) -> str:
+def fact_key(t: RTerm) -> str:
     """``name/arity`` of a run-time term (the world's index key)."""
     while type(t) is Ref and t.val is not None:
         t = t.val
@@ -47,8 +47,8 @@ class SimulatedWorld:
         environment: Any = None,
     ) -> None:
         # indicator -> {fact: the time point of the action that made it true, or None}
-        self._facts: dict[str, dict[Any, Any]] = {}
-        self._log: list[tuple[str, Any, Any]] = []
+        self._facts: dict[str, dict[RTerm, RTerm | None]] = {}
+        self._log: list[tuple[str, RTerm, RTerm | None]] = []
         if relations is None:
             relations = {}
             for key, spec in plugins.items():
@@ -79,7 +79,7 @@ class SimulatedWorld:
 
     # --- changes (logged for backtracking) ---------------------------------------------
 
-    def add(self, fact: Any, producer: Any = None) -> bool:
+    def add(self, fact: RTerm, producer: RTerm | None = None) -> bool:
         """Add a ground run-time fact, made true by the action ending at time point
         ``producer`` (None: true from the start); False if it was already there.
         """
@@ -90,7 +90,7 @@ class SimulatedWorld:
         self._log.append(("+", fact, None))
         return True
 
-    def remove(self, fact: Any) -> bool:
+    def remove(self, fact: RTerm) -> bool:
         """Remove a ground fact; False if it was not there."""
         table = self._facts.get(fact_key(fact))
         if table is None or fact not in table:
@@ -113,13 +113,13 @@ class SimulatedWorld:
 
     # --- questions ---------------------------------------------------------------------
 
-    def facts(self, key: str) -> list[Any]:
+    def facts(self, key: str) -> list[RTerm]:
         """The facts with indicator ``key``, as a list: the caller may change the world
         while it goes through them.
         """
         return list(self._facts.get(key, ()))
 
-    def producer(self, fact: Any) -> Any:
+    def producer(self, fact: RTerm) -> RTerm | None:
         """The time point at whose action's end ``fact`` became true (None: initially)."""
         return self._facts.get(fact_key(fact), {}).get(fact)
 
@@ -127,11 +127,13 @@ class SimulatedWorld:
         """Every fact as a compiled term (for reports)."""
         return [resolve(f) for table in self._facts.values() for f in table]
 
-    def answers(self, spec: PluginSpec, args: tuple) -> Iterator[tuple[Term, ...]]:
+    def answers(
+        self, spec: PluginSpec, args: tuple[RTerm | Term, ...]
+    ) -> Iterator[tuple[Term, ...]]:
         """What a plug-in relation answers for run-time ``args``: each answer is a tuple of
         argument values to unify with ``args`` (a True answer is ``args`` themselves).
         """
-        names: dict[int, Any] = {}
+        names: dict[int, Var] = {}
         resolved = tuple(resolve(a, names) for a in args)
         result = spec.implementation(self, *resolved)  # type: ignore[misc]
         if result is True:

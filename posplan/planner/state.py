@@ -6,12 +6,12 @@ search and the errors that end it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, TypeAlias
+from typing import TypeAlias
 
 from posplan.compiler.program import Origin
 from posplan.compiler.terms import Str
 from posplan.engine.errors import Budgets
-from posplan.engine.runtime import Ref, deref
+from posplan.engine.runtime import Ref, RTerm, deref
 from posplan.errors import PosplanError
 from posplan.planner.records import Explanation, GoalNode
 
@@ -58,12 +58,12 @@ class Goal:
     """
 
     kind: str
-    term: Any
+    term: RTerm
     negated: bool
     origin: Origin | None
     parent: GoalNode
     depth: int
-    agent: Any = None
+    agent: RTerm | None = None
 
 
 #: The goal queue (*CurrGoals*): the next goal consed onto the rest, None when empty. The
@@ -78,11 +78,11 @@ class Protected:
     ``start`` to ``end``; ``goal`` is what to achieve again if it is retracted.
     """
 
-    fluent: Any
-    start: Any
-    end: Any
+    fluent: RTerm
+    start: RTerm
+    end: RTerm
     goal: Goal
-    agent: Any
+    agent: RTerm | None
     node: GoalNode
     restored_by: tuple[str, ...] = ()
 
@@ -91,15 +91,15 @@ class Protected:
 class Action:
     """An action of *CurrPlan*: the primitive's term and its time points."""
 
-    term: Any
+    term: RTerm
     primitive: str
-    start: Any
-    end: Any
+    start: RTerm
+    end: RTerm
     origin: Origin | None
     node: GoalNode
 
 
-def runtime_first_key(t: Any) -> str | None:
+def runtime_first_key(t: RTerm) -> str | None:
     """:func:`~posplan.compiler.terms.first_arg_key` of a run-time compound term."""
     if type(t) is not tuple or len(t) < 2:
         return None

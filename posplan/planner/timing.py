@@ -9,11 +9,10 @@ is read as a linear expression over such points and becomes one bounded differen
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Hashable
 
 from posplan.engine.arith import EvalError, evaluate
-from posplan.engine.runtime import Ref, deref
+from posplan.engine.runtime import Ref, RTerm, deref
 from posplan.planner.temporal import ORIGIN, Difference, SimpleTemporalNetwork
 
 TIME = "$t"
@@ -23,7 +22,7 @@ class OrderingError(Exception):
     """An ordering the network cannot represent (not a difference of two time points)."""
 
 
-def is_time(t: Any) -> bool:
+def is_time(t: RTerm) -> bool:
     return type(t) is tuple and len(t) == 2 and t[0] == TIME
 
 
@@ -35,7 +34,7 @@ class Clock:
         self._push = push
         self._next = 0
 
-    def point(self, t: Any) -> Any:
+    def point(self, t: RTerm) -> RTerm:
         """The time point ``t`` is or is bound to; an unbound variable gets a new one
         (at or after the origin; the network keeps every point there).
         """
@@ -52,15 +51,15 @@ class Clock:
             raise OrderingError(f"{t!r} is not a time point")
         return t
 
-    def new_point(self) -> Any:
+    def new_point(self) -> RTerm:
         return self.point(Ref())
 
     @staticmethod
-    def key(point: Any) -> Any:
+    def key(point: RTerm) -> Hashable:
         return point[1]
 
 
-def linear(t: Any, clock: Clock, sign: float, out: dict[Any, float]) -> float:
+def linear(t: RTerm, clock: Clock, sign: float, out: dict[Hashable, float]) -> float:
     """Add ``sign`` times expression ``t`` to the coefficients ``out`` (point -> coef);
     return its constant part in seconds. Unbound variables become new points.
     """
@@ -80,9 +79,9 @@ def linear(t: Any, clock: Clock, sign: float, out: dict[Any, float]) -> float:
         raise OrderingError(f"{e.message} in a temporal ordering") from None
 
 
-def ordering(op: str, left: Any, right: Any, clock: Clock) -> Difference:
+def ordering(op: str, left: RTerm, right: RTerm, clock: Clock) -> Difference:
     """The bounded difference that ``left op right`` states."""
-    coefs: dict[Any, float] = {}
+    coefs: dict[Hashable, float] = {}
     const = linear(left, clock, 1.0, coefs) + linear(right, clock, -1.0, coefs)
     terms = {k: c for k, c in coefs.items() if c != 0}
     plus = [k for k, c in terms.items() if c == 1]
