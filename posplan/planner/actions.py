@@ -14,12 +14,12 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from posplan.compiler.program import Literal, Primitive
 from posplan.compiler.writer import pretty
 from posplan.engine.arith import EvalError, evaluate
-from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.runtime import Ref, RTerm, build, deref, resolve
 from posplan.planner.asking import ask, holds
 from posplan.planner.simulated_world import fact_key
 from posplan.planner.solver import variables_of
@@ -76,17 +76,17 @@ def step_action(state: SearchState, goal: Goal, rest: Queue) -> Iterator[None]:
     state.restore(mark)
 
 
-def _variant(a: Any, b: Any) -> bool:
+def _variant(a: RTerm, b: RTerm) -> bool:
     """The same term, variable for variable (resolved with one numbering)."""
     names: dict = {}
     return resolve(a, names) == resolve(b, names)
 
 
-def _duration(state: SearchState, prim: Primitive, act: Any, goal: Goal) -> float:
+def _duration(state: SearchState, prim: Primitive, act: RTerm, goal: Goal) -> float:
     props = dict(prim.properties)
     if "duration" not in props:
         return 0.0
-    frame: list[Any] = [None] * len(prim.var_names)
+    frame: list[RTerm | None] = [None] * len(prim.var_names)
     mark = len(state.trail)
     state.unify(build(prim.pattern, frame), act)
     value = build(props["duration"], frame)
@@ -143,7 +143,7 @@ def apply_effects(state: SearchState, action: Action, prim: Primitive) -> None:
     """Step 1 (direct effects): conditions are judged in the world before the action;
     then what it terminates goes, and what it initiates comes, stamped with its end.
     """
-    frame: list[Any] = [None] * len(prim.var_names)
+    frame: list[RTerm | None] = [None] * len(prim.var_names)
     mark = len(state.trail)
     state.unify(build(prim.pattern, frame), action.term)
     ending, starting = [], []
@@ -170,24 +170,24 @@ def _goal_of(action: Action) -> Goal:
     return Goal("action", action.term, False, action.origin, action.node, action.node.depth)
 
 
-def _condition(state: SearchState, lit: Literal, frame: list[Any]) -> bool:
+def _condition(state: SearchState, lit: Literal, frame: list[RTerm | None]) -> bool:
     term = build(lit.term, frame)
     held = holds(state, term[1] if _is_holdat(term) else term)
     return held != lit.negated
 
 
-def _is_holdat(t: Any) -> bool:
+def _is_holdat(t: RTerm) -> bool:
     return type(t) is tuple and t[0] == "holdat" and len(t) == 3
 
 
-def forward_chain(state: SearchState, producer: Any) -> None:
+def forward_chain(state: SearchState, producer: RTerm | None) -> None:
     """Step 1 (deduced effects): the deduction rules, forward-chained to a fixpoint; what
     they conclude is added to the world (and stays, as any effect does).
     """
     for _ in range(MAX_CHAIN_ROUNDS):
         new = []
         for clause in state.program.deductions:
-            frame: list[Any] = [None] * clause.nvars
+            frame: list[RTerm | None] = [None] * clause.nvars
             head = build(clause.head, frame)
             body = [build(lit.term, frame) for lit in clause.body]
             for _ in _conjunction(state, body, [lit.negated for lit in clause.body]):
@@ -210,7 +210,7 @@ def _replace_value(state: SearchState, fact: tuple) -> None:
             state.world.remove(old)
 
 
-def _conjunction(state: SearchState, goals: list, negated: list) -> Iterator[None]:
+def _conjunction(state: SearchState, goals: list[RTerm], negated: list[bool]) -> Iterator[None]:
     if not goals:
         yield None
         return

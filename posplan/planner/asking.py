@@ -9,12 +9,12 @@ one solution, its bindings on the shared trail; the caller undoes them.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from posplan.compiler.terms import Var
 from posplan.engine.arith import compare_numbers, evaluate
 from posplan.engine.errors import EngineError
-from posplan.engine.runtime import Ref, build, compare, deref, resolve
+from posplan.engine.runtime import Ref, RTerm, build, compare, deref, resolve
 from posplan.planner.simulated_world import fact_key
 from posplan.planner.state import Goal
 
@@ -25,7 +25,7 @@ COMPARISONS = frozenset({"<", "=<", ">", ">=", "=:=", "=\\="})
 ORDER = {"==": 0, "\\==": 0, "@<": -1, "@>": 1, "@=<": -1, "@>=": 1}
 
 
-def ask(state: SearchState, term: Any, goal: Goal | None = None) -> Iterator[None]:
+def ask(state: SearchState, term: RTerm, goal: Goal | None = None) -> Iterator[None]:
     """Each way ``term`` holds now; an engine error becomes a planning error at ``goal``."""
     term = deref(term)
     key = fact_key(term)
@@ -50,7 +50,7 @@ def ask(state: SearchState, term: Any, goal: Goal | None = None) -> Iterator[Non
         names: dict[int, Var] = {}
         resolved = tuple(resolve(a, names) for a in args)
         # An answer may echo the call's variables: map them back to the caller's.
-        frame: list[Any] = [None] * len(names)
+        frame: list[RTerm | None] = [None] * len(names)
         for ref_id, var in names.items():
             frame[var.slot] = _ref_by_id(args, ref_id)
         for answer in state.world.answers(spec, resolved):
@@ -60,7 +60,7 @@ def ask(state: SearchState, term: Any, goal: Goal | None = None) -> Iterator[Non
             state.undo_to(mark)
 
 
-def _ref_by_id(args: tuple, ref_id: int) -> Ref | None:
+def _ref_by_id(args: tuple[RTerm, ...], ref_id: int) -> Ref | None:
     stack = list(args)
     while stack:
         t = deref(stack.pop())
@@ -72,7 +72,7 @@ def _ref_by_id(args: tuple, ref_id: int) -> Ref | None:
     return None
 
 
-def holds(state: SearchState, term: Any, goal: Goal | None = None) -> bool:
+def holds(state: SearchState, term: RTerm, goal: Goal | None = None) -> bool:
     """Whether ``term`` holds now, leaving no binding behind."""
     mark = len(state.trail)
     answers = ask(state, term, goal)
@@ -83,7 +83,7 @@ def holds(state: SearchState, term: Any, goal: Goal | None = None) -> bool:
         state.undo_to(mark)
 
 
-def builtin(state: SearchState, term: Any) -> bool:
+def builtin(state: SearchState, term: RTerm) -> bool:
     """A Prolog built-in of a planning rule: ``=``, ``\\=``, ``==``, ``\\==``, the standard
     order, ``is`` and the arithmetic comparisons (bindings stay on the trail).
     """

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from posplan.compiler.terms import Var
 from posplan.compiler.writer import pretty
-from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.runtime import Ref, RTerm, build, deref, resolve
 from posplan.planner.simulated_world import fact_key
 from posplan.planner.solver import Constraint, ConstraintGroup, Unsatisfiable
 from posplan.planner.state import Goal, Queue
@@ -39,12 +40,12 @@ class Deferred:
     """A deferred constraint: the goal it came from and its (run-time) constraint term."""
 
     goal: Goal
-    term: Any
-    agent: Any
-    interval: Any
+    term: RTerm
+    agent: RTerm | None
+    interval: RTerm | None
 
 
-def refs_in(term: Any, out: dict[int, Ref]) -> dict[int, Ref]:
+def refs_in(term: RTerm, out: dict[int, Ref]) -> dict[int, Ref]:
     """The unbound variables of a run-time term, by identity."""
     stack = [term]
     while stack:
@@ -71,7 +72,7 @@ def step_defer(
     state.restore(mark)
 
 
-def deferrable(state: SearchState, term: Any) -> bool:
+def deferrable(state: SearchState, term: RTerm) -> bool:
     """A query nothing answers may be deferred when its relation declares output
     parameters (``-Position``) that are still unbound and no plug-in implements it.
     """
@@ -125,7 +126,7 @@ def solve_group(state: SearchState, group: list, queue: Queue) -> Iterator[None]
     """Hand a ready group to the first solver that accepts it; each candidate it yields
     binds the group's variables and lets the plan go on.
     """
-    names: dict[int, Any] = {}
+    names: dict[int, Var] = {}
     constraints = []
     for deferred, _ in group:
         agent = resolve(deferred.agent, names) if deferred.agent is not None else None

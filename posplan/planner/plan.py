@@ -20,11 +20,12 @@ from typing import Any
 
 from posplan.compiler.profiles import apply_profiles
 from posplan.compiler.program import Literal, Program
+from posplan.compiler.terms import Var
 from posplan.compiler.writer import pretty
 from posplan.engine.arith import EvalError
 from posplan.engine.deep import depth_allowed
 from posplan.engine.engine import Engine
-from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.runtime import Ref, RTerm, build, deref, resolve
 from posplan.errors import PosplanError
 from posplan.planner import actions, constraints, reduce
 from posplan.planner.asking import builtin, holds
@@ -79,8 +80,8 @@ class Planner(SearchState):
         """
         task, term, names = self.parse_task(text)
         self.begin()
-        frame: list[Any] = [None] * len(task.var_names)
-        user: list[Any] = [None] * len(names)
+        frame: list[RTerm | None] = [None] * len(task.var_names)
+        user: list[RTerm | None] = [None] * len(names)
         self.reset()
         start = self.save()
         head = build(task.pattern, frame)
@@ -102,7 +103,7 @@ class Planner(SearchState):
         self.begin()
         self.reset()
         start = self.save()
-        frame: list[Any] = [None] * len(var_names)
+        frame: list[RTerm | None] = [None] * len(var_names)
         self.bindings_of = [(n, None) for n in var_names]
         for i, n in enumerate(var_names):
             frame[i] = Ref()
@@ -110,7 +111,9 @@ class Planner(SearchState):
         self.task_names = tuple(var_names)
         yield from self._run(body, frame, start)
 
-    def _run(self, body: Sequence[Literal], frame: list[Any], start: tuple) -> Iterator[PlanResult]:
+    def _run(
+        self, body: Sequence[Literal], frame: list[RTerm | None], start: tuple
+    ) -> Iterator[PlanResult]:
         """Plan for ``body``; when the caller is done, every change since ``start`` (a
         :meth:`save`) is undone, so the world is as it was before planning.
         """
@@ -190,7 +193,7 @@ class Planner(SearchState):
             reason = f"?{self.text(term)} has no answer {by}"
             self.fail(goal, f"{reason}: {cause}" if cause else reason, cause=cause)
 
-    def why_not(self, term: Any) -> str | None:
+    def why_not(self, term: RTerm) -> str | None:
         """The world's reason, in plain words, why the relation ``term`` does not hold:
         what the implementation's ``why_not(world, *args)`` says, if it has one (a plug-in
         may offer it; :mod:`posplan.world.relations` does for the physical limits).
@@ -199,7 +202,7 @@ class Planner(SearchState):
         explain = getattr(getattr(spec, "implementation", None), "why_not", None)
         if explain is None or type(term) is not tuple:
             return None
-        names: dict[int, Any] = {}
+        names: dict[int, Var] = {}
         args = tuple(resolve(a, names) for a in term[1:])
         try:
             return explain(self.world, *args)
@@ -258,7 +261,7 @@ class Planner(SearchState):
         "achieved": reduce.step_achieved,
     }
 
-    def text(self, t: Any) -> str:
+    def text(self, t: RTerm) -> str:
         return pretty(resolve(t), max_chars=160)
 
 

@@ -12,9 +12,9 @@ equate them (``[T, T]``).
 from __future__ import annotations
 
 from collections.abc import Generator, Iterator
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from posplan.engine.runtime import Ref, build, deref
+from posplan.engine.runtime import Ref, RTerm, build, deref
 from posplan.planner import constraints
 from posplan.planner.asking import ask, holds
 from posplan.planner.records import GoalNode
@@ -64,11 +64,11 @@ def _reduce(
     state: SearchState,
     goal: Goal,
     rest: Queue,
-    agent: Any,
-    inner: Any,
-    times: tuple[Any, Any],
-    achieve_term: Any,
-    rule_times: tuple[Any, Any] | None = None,
+    agent: RTerm,
+    inner: RTerm,
+    times: tuple[RTerm, RTerm],
+    achieve_term: RTerm | None,
+    rule_times: tuple[RTerm, RTerm] | None = None,
 ) -> Iterator[None]:
     alternatives: list[tuple[str, str]] = []
     # 2.3: the condition already holds in the world; protect it.
@@ -104,7 +104,7 @@ def _reduce(
         clause = state.program.clauses[cid]
         name = clause.name or f"rule at {clause.origin}"
         mark = state.save()
-        frame: list[Any] = [None] * clause.nvars
+        frame: list[RTerm | None] = [None] * clause.nvars
         if not state.unify(build(clause.head, frame), call):
             alternatives.append((name, "its head does not match"))
             state.restore(mark)
@@ -127,7 +127,7 @@ def _reduce(
         state.last_reason = f"no alternative achieves {state.text(inner)} ({tried})"
 
 
-def _follow_up(kind: str, term: Any, goal: Goal, parent: GoalNode, agent: Any) -> Goal:
+def _follow_up(kind: str, term: RTerm, goal: Goal, parent: GoalNode, agent: RTerm) -> Goal:
     """A goal the planner adds after ``goal`` (the protection of what a rule achieved)."""
     return Goal(kind, term, False, goal.origin, parent, goal.depth, agent)
 
@@ -139,7 +139,7 @@ def _note_rejected(state: SearchState, node: GoalNode, alternatives: list[tuple[
             state.note(node, f"tried first: {name} ({why})")
 
 
-def _is_constraint(state: SearchState, inner: Any) -> bool:
+def _is_constraint(state: SearchState, inner: RTerm) -> bool:
     """A goal without rules is deferred if it names a constraint, or nothing known (a
     solver may know it); a relation or fluent of the world that does not hold fails.
     """
@@ -151,7 +151,7 @@ def _is_constraint(state: SearchState, inner: Any) -> bool:
 
 
 def each_answer(
-    state: SearchState, goal: Goal, term: Any, rest: Queue
+    state: SearchState, goal: Goal, term: RTerm, rest: Queue
 ) -> Generator[None, None, bool]:
     """For each way ``term`` holds now, the rest of the plan; returns whether it held."""
     answered = False
@@ -164,7 +164,7 @@ def each_answer(
     return answered
 
 
-def _horn_goal(state: SearchState, goal: Goal, term: Any, rest: Queue) -> Iterator[None]:
+def _horn_goal(state: SearchState, goal: Goal, term: RTerm, rest: Queue) -> Iterator[None]:
     if not (yield from each_answer(state, goal, term, rest)):
         state.fail(goal, f"{state.text(term)} has no solution")
 
@@ -184,7 +184,7 @@ def step_achieved(state: SearchState, goal: Goal, rest: Queue) -> Iterator[None]
     state.restore(mark)
 
 
-def goal_key_of(inner: Any) -> tuple[str, str | None]:
+def goal_key_of(inner: RTerm) -> tuple[str, str | None]:
     """The index key of an achieve goal's condition, and its first-argument key."""
     inner = deref(inner)
     if type(inner) is tuple:

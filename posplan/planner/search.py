@@ -18,7 +18,7 @@ from posplan.compiler.terms import Struct, Term
 from posplan.compiler.writer import pretty
 from posplan.dsl.parser import parse_goal
 from posplan.engine.engine import Engine
-from posplan.engine.runtime import Ref, build, deref, resolve
+from posplan.engine.runtime import Ref, RTerm, build, deref, resolve
 from posplan.planner.budget import UNITS, BudgetSpent
 from posplan.planner.fluents import changed_fluents, functional_fluents
 from posplan.planner.records import (
@@ -87,7 +87,7 @@ class SearchState:
         self.last_reason: str | None = None
         #: The physical cause of the latest failure that had one (see :meth:`fail`).
         self.last_cause: str | None = None
-        self.bindings_of: list[tuple[str, Any]] = []
+        self.bindings_of: list[tuple[str, RTerm | None]] = []
         self.task_names: tuple[str, ...] = ()
         # id of a rule variable -> (the variable, its name in the rule); the variable is
         # kept so that its id cannot be reused by another object.
@@ -273,10 +273,10 @@ class SearchState:
     def push_body(
         self,
         body: Sequence[Literal],
-        frame: list[Any],
+        frame: list[RTerm | None],
         parent: GoalNode,
         rest: Queue,
-        agent: Any,
+        agent: RTerm | None,
         var_names: Sequence[str] = (),
     ) -> Queue:
         """Cons the body's literals, in order, onto ``rest`` (the rest is shared, not
@@ -308,7 +308,7 @@ class SearchState:
 
     # --- time ----------------------------------------------------------------------------------
 
-    def interval_items(self, interval: Any) -> tuple[Any, Any] | None:
+    def interval_items(self, interval: RTerm) -> tuple[RTerm, RTerm] | None:
         """The two time terms of an interval ``[T1, T2]``, as they are (maybe unbound)."""
         interval = deref(interval)
         if not (type(interval) is tuple and interval[0] == "[|]"):
@@ -319,7 +319,12 @@ class SearchState:
         return first, tail[1]
 
     def protect(
-        self, fluent: Any, times: tuple[Any, Any], goal: Goal, agent: Any, node: GoalNode
+        self,
+        fluent: RTerm,
+        times: tuple[RTerm, RTerm],
+        goal: Goal,
+        agent: RTerm | None,
+        node: GoalNode,
     ) -> bool:
         """Table 6 step 2.3: the matched condition must hold over ``times`` (time terms,
         bound to points here). A fact an action of the plan made true holds only after
@@ -336,7 +341,7 @@ class SearchState:
         self.protections = (*self.protections, Protected(fluent, start, end, goal, agent, node))
         return True
 
-    def point(self, t: Any, goal: Goal) -> Any:
+    def point(self, t: RTerm, goal: Goal) -> RTerm:
         """The time point of time term ``t`` (a new one for an unbound variable; a number
         is a point fixed at that many seconds).
         """
@@ -351,7 +356,7 @@ class SearchState:
         except OrderingError as e:
             raise self.error(goal, f"{e}: a time is a variable or a number of seconds") from None
 
-    def same_time(self, a: Any, b: Any) -> bool:
+    def same_time(self, a: RTerm, b: RTerm) -> bool:
         """Make time terms ``a`` and ``b`` the same time: unify them, or, if both are
         points already, make the network hold them equal.
         """
