@@ -45,7 +45,6 @@ from posplan.world.discovery import discover
 from posplan.world.environment import Environment
 from posplan.world.plan_world import PlanWorld
 from posplan.world.planned import environment_of
-from posplan.world.scene import Part
 
 Answers = list[tuple[Term, ...]]
 
@@ -185,15 +184,7 @@ def own_parts(env: Environment, term: Term, point: np.ndarray) -> tuple[str, ...
     """The keys of the parts that do not hide a goal from view: the object's it names, or
     those the point [m] lies inside (an object's centre, as goal-position-of gives it).
     """
-    return tuple(p.key for p in env.scene.parts if p.object == term or _inside(p, point))
-
-
-def _inside(part: Part, point: np.ndarray) -> bool:
-    lo, hi = part.bounds
-    if not np.all((lo <= point) & (point <= hi)):
-        return False
-    mesh = part.world_mesh
-    return bool(mesh.contains(point[None, :])[0]) if mesh.is_watertight else True
+    return tuple(p.key for p in env.scene.parts if p.object == term or p.holds(point))
 
 
 def feet_under(env: Environment, foot: str, condition: Struct) -> list[np.ndarray]:

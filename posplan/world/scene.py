@@ -97,6 +97,21 @@ class Part:
             return np.array([centre - reach, centre + reach])
         return np.asarray(self.world_mesh.bounds, dtype=float)
 
+    def holds(self, point: np.ndarray) -> bool:
+        """Whether ``point`` [m] lies in the part: inside its box, and inside its surface
+        when that surface is closed (a mesh that is not watertight is judged by its box).
+        """
+        lo, hi = self.bounds
+        if not np.all((lo - 1e-6 <= point) & (point <= hi + 1e-6)):
+            return False
+        mesh = self.world_mesh
+        return bool(mesh.contains(point[None, :])[0]) if mesh.is_watertight else True
+
+    @cached_property
+    def box_volume(self) -> float:
+        """The volume of :attr:`bounds` [m³]: how much room the part takes, roughly."""
+        return float(np.prod(self.bounds[1] - self.bounds[0]))
+
 
 @dataclass(frozen=True, eq=False)
 class SceneObject:

@@ -278,12 +278,12 @@ def _at(c: GroundCandidate) -> str:
 
 
 def target_object(env: Environment, goal: np.ndarray) -> str | None:
-    """The object whose box holds the goal point (the one the hand goes to), if any."""
-    for obj in env.scene.objects:
-        for p in obj.parts:
-            if np.all(goal >= p.bounds[0] - 1e-6) and np.all(goal <= p.bounds[1] + 1e-6):
-                return obj.name
-    return None
+    """The object the hand goes to: the one whose part holds the goal point, the smallest
+    such part when several do (a block under a table held in a fused table mesh's box, or
+    by a rotated wall's box, is the block), or None.
+    """
+    holding = [(p.box_volume, p.object) for p in env.scene.parts if p.holds(goal)]
+    return min(holding)[1] if holding else None
 
 
 def head_clearance(env: Environment, ignore: tuple[str, ...]) -> list[Clearance]:
