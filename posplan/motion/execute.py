@@ -24,8 +24,9 @@ import numpy as np
 from posplan.body import Pose
 from posplan.body.joint_speeds import peak_speeds
 from posplan.motion.executed import Cycle, Execution, Frame
+from posplan.motion.floor_field import with_floor
 from posplan.motion.footsteps import FootPlacement, FootstepError
-from posplan.motion.frame_solve import FrameSolver, Stance
+from posplan.motion.frame_solve import FRAME_CLEARANCE, FrameSolver, Stance
 from posplan.motion.guide import Guide
 from posplan.motion.holding import Holding
 from posplan.motion.monitor import SPEED_SHARE, check_frame, off_the_floor, too_fast, trouble
@@ -240,6 +241,9 @@ class Executor:
         if not goals:  # nothing to solve: the feet and the pelvis stay exactly where they are
             start = np.where(self.guide.lower_body, before.q, start)
         field = self.holding.field(self.schedule, t)
+        swinging = [side for side in ("left", "right") if side not in stance.sides]
+        if swinging:  # the floor is part of the scene for a foot off it
+            field = with_floor(field, swinging, FRAME_CLEARANCE)
         anchors = {side: a for side, a in self.anchors.items() if side in stance.sides}
         solution = self.solver.solve(
             q, goals, stance, field, BALANCING_JOINTS, start, anchors, self.rate

@@ -39,6 +39,10 @@ FRAME_CLEARANCE = 0.005
 STANDING = ("feet fixed", "balance", "joint limits", "clearance")
 #: Descent iterations per frame (warm-started, the goals a frame's motion away).
 FRAME_ITERATIONS = 60
+#: A frame's descent ends once the standing constraints hold and its steps lower the sum by
+#: less than this share each: what is left of the goals is a frame's lag, taken up by the
+#: next frames (the monitor judges the lag), not worth more iterations now.
+FRAME_STALL = 0.05
 
 
 @dataclass(frozen=True)
@@ -97,7 +101,9 @@ class FrameSolver:
     :func:`~posplan.solvers.body_clearance.scene_capsule_field`).
     """
 
-    def __init__(self, body: Body, iterations: int = FRAME_ITERATIONS) -> None:
+    def __init__(
+        self, body: Body, iterations: int = FRAME_ITERATIONS, stall: float = FRAME_STALL
+    ) -> None:
         self.body = body
         self.ik = ScipyIK(
             restarts=0,
@@ -107,6 +113,7 @@ class FrameSolver:
             # Not rooted at a foot: the descent may start where the feet are off their
             # places (a guided seed), and the constraint rows bring them back.
             rooted=False,
+            stall=stall,
         )
 
     def constraints(self, stance: Stance, field: CapsuleField | None) -> list:

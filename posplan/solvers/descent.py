@@ -50,21 +50,36 @@ class Descent:
 
 #: The longest step [rad or m] any parameter takes in one iteration.
 MAX_STEP = 1.0
+#: How many slow steps in a row end a descent given a ``stall`` share (:func:`descend`).
+PATIENCE = 3
+#: How many times its tolerance a goal may miss by when a ``stall`` ends a descent.
+LOOSE = 3.0
 
 
 def met(pot: Potentials, terms: list[TermValue]) -> bool:
     """Every goal within its tolerance and every penalty within its constraint's tolerance."""
+    return goals_met(pot, terms) and constraints_met(pot, terms)
+
+
+def goals_met(pot: Potentials, terms: list[TermValue], scale: float = 1.0) -> bool:
+    """Every goal within its tolerance (times ``scale``)."""
     problem = pot.problem
     for goal, term in zip(problem.goals, terms):
         if isinstance(goal, PointGoal):
-            limit = np.sqrt(goal.weight) * goal.tolerance * 0.999
+            limit = np.sqrt(goal.weight) * goal.tolerance * 0.999 * scale
             if float(term.r @ term.r) > limit * limit:
                 return False
         else:
             # The residual is a chord, ‖v − d‖ = 2 sin(θ/2); the tolerance is on the angle θ.
             chord = np.sqrt(float(term.r @ term.r)) / (np.sqrt(goal.weight) * VECTOR_SCALE)
-            if 2.0 * np.arcsin(min(1.0, chord / 2.0)) > goal.tolerance * 0.999:
+            if 2.0 * np.arcsin(min(1.0, chord / 2.0)) > goal.tolerance * 0.999 * scale:
                 return False
+    return True
+
+
+def constraints_met(pot: Potentials, terms: list[TermValue]) -> bool:
+    """Every constraint's penalty within its tolerance (the goals aside)."""
+    problem = pot.problem
     tolerance = {c.name: getattr(c, "tolerance", 1e-4) for c in problem.constraints}
     feet = next((c.tolerance for c in problem.constraints if isinstance(c, FeetFixed)), 1e-3)
     hard = np.sqrt(HARD)
@@ -90,15 +105,20 @@ def descend(
     x0: np.ndarray,
     remedy: bool = False,
     max_iterations: int = 200,
+    stall: float | None = None,
 ) -> Descent:
     """Descend from ``x0`` until everything is met, the steps vanish, or no step lowers the
-    sum (a minimum, perhaps a local one); see the module docstring.
+    sum (a minimum, perhaps a local one); see the module docstring. With ``stall``, the
+    descent also ends once the constraints are met, every goal is within :data:`LOOSE`
+    times its tolerance, and :data:`PATIENCE` steps in a row have each lowered the sum by
+    less than that share of it: a tracker given goals a frame away from the last, whose
+    small shortfall the next frames take up.
     """
     lower, upper = pot.problem.lower, pot.problem.upper
     x = np.clip(np.asarray(x0, dtype=float), lower, upper)
     terms = pot.evaluate(x)
     cost = pot.cost(terms)
-    evaluations, iterations, damping = 1, 0, 1e-4
+    evaluations, iterations, damping, slow = 1, 0, 1e-4, 0
     done = met(pot, terms)
     systems: tuple[System, ...] = (_remedied, _plain) if remedy else (_plain,)
     while not done and iterations < max_iterations:
@@ -118,9 +138,12 @@ def descend(
             # The remedy has done its work once its steps stall: the competing forces no
             # longer trap the descent, and the plain model converges faster from here.
             systems = (_plain,)
+        slow = slow + 1 if stall is not None and cost - found[2] < stall * cost else 0
         x, terms, cost = found
         done = met(pot, terms)
         if moved < 1e-13:
+            break
+        if slow >= PATIENCE and constraints_met(pot, terms) and goals_met(pot, terms, LOOSE):
             break
     return Descent(x, terms, cost, done, iterations, evaluations)
 

@@ -45,7 +45,8 @@ class ScipyIK(Positioner):
     ``remedy`` switches the §3.3 joint allocation on or off; ``restarts`` bounds the random
     restarts; ``polish`` enables the L-BFGS-B stage; ``seed`` fixes the restarts' random
     postures; ``max_iterations`` bounds each descent; ``comfort_iterations`` bounds the
-    comfort polish (0 turns it off).
+    comfort polish (0 turns it off); ``stall`` ends a descent whose steps have stalled
+    once its constraints hold (:func:`~posplan.solvers.descent.descend`; None: never).
     """
 
     key = "scipy-ik"
@@ -60,8 +61,10 @@ class ScipyIK(Positioner):
         max_iterations: int = 200,
         rooted: bool = True,
         comfort_iterations: int = 12,
+        stall: float | None = None,
     ) -> None:
         self.remedy = remedy
+        self.stall = stall
         self.restarts = restarts
         self.polish = polish
         self.seed = seed
@@ -74,7 +77,7 @@ class ScipyIK(Positioner):
         pot = Potentials(problem, rooted=self.rooted)
         active = list(problem.active)
         x0 = problem.seed[active]
-        best = descend(pot, x0, self.remedy, self.max_iterations)
+        best = descend(pot, x0, self.remedy, self.max_iterations, self.stall)
         iterations, evaluations, restarts = best.iterations, best.evaluations, 0
         rng = None
         while not best.met and restarts < self.restarts:
@@ -82,7 +85,7 @@ class ScipyIK(Positioner):
             rng = rng or np.random.default_rng(self.seed)
             spread = min(1.0, 0.25 * restarts)
             start_x = _scattered(problem, x0, rng, spread)
-            trial = descend(pot, start_x, self.remedy, self.max_iterations)
+            trial = descend(pot, start_x, self.remedy, self.max_iterations, self.stall)
             iterations += trial.iterations
             evaluations += trial.evaluations
             if (not trial.met, trial.cost) < (not best.met, best.cost):

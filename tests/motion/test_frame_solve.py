@@ -217,3 +217,31 @@ def test_every_capsule_keeps_clear_of_the_scene() -> None:
     clearance, _ = least_clearance(Pose(BODY, q), field)
     assert clearance >= FRAME_CLEARANCE - 1e-3
     assert not solved.ok  # the goal is inside the block: not met
+
+
+def test_a_stalled_frame_ends_early_only_near_its_goal() -> None:
+    """A frame whose goal is a hair out of reach stops once its steps stall, its standing
+    constraints met; a goal far out of reach is not given up so soon.
+    """
+    from posplan.solvers.descent import LOOSE
+
+    stalling, patient = FrameSolver(BODY, stall=0.05), FrameSolver(BODY, stall=0.0)
+    reach = NEUTRAL.point("right_hand") + (1.5, 0.0, 0.3)
+    near = NEUTRAL.point("right_hand") + (0.02, 0.0, 0.0)
+    # Beyond the arm's reach with the feet fixed: the descent can only creep toward it.
+    far_goal = PointGoal("right_hand", tuple(reach), name="reach")
+    a = stalling.solve(REST, [far_goal], Stance(), None, BALANCING_JOINTS)
+    b = patient.solve(REST, [far_goal], Stance(), None, BALANCING_JOINTS)
+    assert a.standing and b.standing
+    # Far from its goal: the stall never ends it (more than LOOSE tolerances away).
+    gap = np.linalg.norm(Pose(BODY, a.q).point("right_hand") - reach)
+    assert gap > LOOSE * far_goal.tolerance
+    assert a.placement.iterations == b.placement.iterations
+    # A goal a tolerance or so out of reach of the rate bound: the stall ends it early.
+    rate = np.full(len(REST), 1e-3)
+    goal = PointGoal("right_hand", tuple(near), name="reach", tolerance=0.01)
+    c = stalling.solve(REST, [goal], Stance(), None, BALANCING_JOINTS, rate=rate)
+    d = patient.solve(REST, [goal], Stance(), None, BALANCING_JOINTS, rate=rate)
+    assert c.standing and d.standing
+    assert not c.ok and not d.ok  # the rate bound holds the hand short of it
+    assert c.placement.iterations < d.placement.iterations / 2
