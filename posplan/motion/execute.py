@@ -31,6 +31,7 @@ from posplan.motion.guide import Guide
 from posplan.motion.holding import Holding
 from posplan.motion.monitor import SPEED_SHARE, check_frame, off_the_floor, too_fast, trouble
 from posplan.motion.schedule import Motion
+from posplan.motion.step_reach import walk_long_steps
 from posplan.motion.stepping import (
     StepTrack,
     WalkTrack,
@@ -108,6 +109,7 @@ class Executor:
         self.solve_seconds: list[float] = []
         self.barrier = 0  # frames before it belong to an earlier cycle: never undone
         self.attempts: dict[tuple[str, int | str], int] = {}
+        self.walked: set[int] = set()  # the steps found too long and walked instead
 
     # -- the loop ---------------------------------------------------------------------------
 
@@ -129,6 +131,7 @@ class Executor:
                 if (k + 1) * self.dt > self.end() + 1e-9
                 else k * self.dt
             )
+            walk_long_steps(self, self.frames[-1].time, t)
             pose, stance, running, found = self._frame(t, self.poses[-1])
             if found is None:
                 self._record(t, pose, stance, running)

@@ -14,6 +14,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from posplan.body import Body, Pose
+from posplan.motion.executed import Cycle
 from posplan.motion.guide import Guide
 from posplan.motion.holding import Holding
 from posplan.motion.schedule import Motion
@@ -40,5 +41,7 @@ class ExecutorState(Protocol):
     guide: Guide
     height_only: set[int]
     keyed_paths: set[int]
+    walked: set[int]
+    cycles: list[Cycle]
 
     def running(self, t: float) -> list[Motion]: ...
