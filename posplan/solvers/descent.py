@@ -50,9 +50,16 @@ class Descent:
 
 #: The longest step [rad or m] any parameter takes in one iteration.
 MAX_STEP = 1.0
+#: The singular values of the constraint rows below this share of the largest count as
+#: zero: the feet's rows are dependent (three points fix six degrees of freedom), and two
+#: balance rows at a corner of the support polygon can be nearly in their span, with a
+#: singular value 1e-7 to 1e-9 of the largest whose inverse would throw the step a third of
+#: a radian away. The genuine ones are above 1e-2 of the largest.
+RANK_CUT = 1e-5
 #: How many slow steps in a row end a descent given a ``stall`` share (:func:`descend`).
 PATIENCE = 3
-#: How many times its tolerance a goal may miss by when a ``stall`` ends a descent.
+#: How many times its tolerance a point goal may miss by when a ``stall`` ends a descent
+#: (a vector goal's tolerance is not loosened: a degree is already a fair share of a turn).
 LOOSE = 3.0
 
 
@@ -62,7 +69,7 @@ def met(pot: Potentials, terms: list[TermValue]) -> bool:
 
 
 def goals_met(pot: Potentials, terms: list[TermValue], scale: float = 1.0) -> bool:
-    """Every goal within its tolerance (times ``scale``)."""
+    """Every goal within its tolerance, a point goal's times ``scale``."""
     problem = pot.problem
     for goal, term in zip(problem.goals, terms):
         if isinstance(goal, PointGoal):
@@ -72,7 +79,7 @@ def goals_met(pot: Potentials, terms: list[TermValue], scale: float = 1.0) -> bo
         else:
             # The residual is a chord, ‖v − d‖ = 2 sin(θ/2); the tolerance is on the angle θ.
             chord = np.sqrt(float(term.r @ term.r)) / (np.sqrt(goal.weight) * VECTOR_SCALE)
-            if 2.0 * np.arcsin(min(1.0, chord / 2.0)) > goal.tolerance * 0.999 * scale:
+            if 2.0 * np.arcsin(min(1.0, chord / 2.0)) > goal.tolerance * 0.999:
                 return False
     return True
 
@@ -109,16 +116,17 @@ def descend(
 ) -> Descent:
     """Descend from ``x0`` until everything is met, the steps vanish, or no step lowers the
     sum (a minimum, perhaps a local one); see the module docstring. With ``stall``, the
-    descent also ends once the constraints are met, every goal is within :data:`LOOSE`
-    times its tolerance, and :data:`PATIENCE` steps in a row have each lowered the sum by
-    less than that share of it: a tracker given goals a frame away from the last, whose
-    small shortfall the next frames take up.
+    descent also ends once the constraints are met, every point goal is within
+    :data:`LOOSE` times its tolerance (a vector goal within its own), and
+    :data:`PATIENCE` steps in a row have each lowered the sum by less than that share of
+    it: a tracker given goals a frame away from the last, whose small shortfall the next
+    frames take up.
     """
     lower, upper = pot.problem.lower, pot.problem.upper
     x = np.clip(np.asarray(x0, dtype=float), lower, upper)
     terms = pot.evaluate(x)
     cost = pot.cost(terms)
-    evaluations, iterations, damping, slow = 1, 0, 1e-4, 0
+    evaluations, iterations, damping, slow, restored = 1, 0, 1e-4, 0, False
     done = met(pot, terms)
     systems: tuple[System, ...] = (_remedied, _plain) if remedy else (_plain,)
     while not done and iterations < max_iterations:
@@ -131,6 +139,16 @@ def descend(
             evaluations += spent
             if found is not None:
                 break
+        if found is None and stall is not None and not restored and not constraints_met(pot, terms):
+            # A tracker's frame that starts a hair outside a constraint (the frame before
+            # ended on its boundary) may find no step that lowers the sum: step back onto
+            # the constraints first, the goals left where they fall, and descend from there.
+            restored = True
+            back = restore(pot, x)
+            if back is not x:
+                x, terms = back, pot.evaluate(back)
+                cost, evaluations = pot.cost(terms), evaluations + 1
+                continue
         if found is None:
             break
         moved = float(np.max(np.abs(found[0] - x)))
@@ -333,7 +351,7 @@ def _constrained_step(
     """δ minimising ½ δᵀ(H + λI)δ + gᵀδ subject to C δ = −c, by the null-space method: the
     least-norm δ₀ with C δ₀ = −c, plus the best step within C's null space. The feet's rows
     depend on each other (three points fix a foot's six degrees of freedom), so C's rank is
-    taken from its singular values.
+    taken from its singular values (:data:`RANK_CUT`).
     """
     n = len(g)
     # Levenberg's damping, λ I, not Marquardt's λ diag(JᵀJ): the goals' scales are alike,
@@ -346,7 +364,7 @@ def _constrained_step(
         _, step, info = dposv(A, g)
         return -step if info == 0 else -np.linalg.lstsq(A, g, rcond=None)[0]
     U, S, Vt = np.linalg.svd(C, full_matrices=True)
-    rank = int(np.sum(S > S[0] * 1e-9)) if len(S) and S[0] > 0 else 0
+    rank = int(np.sum(S > S[0] * RANK_CUT)) if len(S) and S[0] > 0 else 0
     particular = -(Vt[:rank].T @ ((U[:, :rank].T @ c) / S[:rank]))
     N = Vt[rank:].T
     if N.shape[1] == 0:
