@@ -4,8 +4,10 @@ goes).
 
 From the start of the hand's reach to the object (its last ``move`` before the ``grasp``) until
 the object is released, the scene's clearance leaves out the grasp's contact
-(:mod:`posplan.world.grasp`); the fingers close over the ``grasp`` and open over the
-``release``; from the end of the grasp the object moves rigidly with the hand.
+(:mod:`posplan.world.grasp`); the reach makes a final approach to the object, so that the
+palm goes no deeper into it on the way than at the grasp (:mod:`posplan.motion.approach`);
+the fingers close over the ``grasp`` and open over the ``release``; from the end of the
+grasp the object moves rigidly with the hand.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 
 from posplan.body import Body, Pose
 from posplan.body.geometry import capsules, world_capsules
+from posplan.motion.approach import Approach, plan_approach
 from posplan.motion.executed import Held
 from posplan.motion.monitor import Trouble
 from posplan.motion.profiles import progress
@@ -72,6 +75,41 @@ class Holding:
             if begin - 1e-9 <= t <= end + 1e-9:
                 return g
         return None
+
+    def approach(self, schedule: Sequence[Motion], m: Motion, pose: Pose) -> Approach | None:
+        """The final approach of ``m``, the figure being ``pose`` as it starts, when ``m`` is
+        a hand's reach to a grasp: the hand's last move before the grasp (none in between),
+        ending within :data:`CHAINED` of its start, its goal within the hand's radius of the
+        object's box. None for any other motion, and for a hand already at its goal.
+        """
+        hand = str(m.part)
+        if m.primitive != "move" or m.point is None or hand not in _HAND_JOINTS:
+            return None
+        grasp = next(
+            (
+                g
+                for g in sorted(schedule, key=lambda g: g.start)
+                if g.primitive == "grasp" and g.part == hand and g.start >= m.end - CHAINED
+            ),
+            None,
+        )
+        found = self.env.object_named(grasp.obj) if grasp and grasp.obj else None
+        if grasp is None or found is None:
+            return None
+        between = [
+            o
+            for o in schedule
+            if o.primitive == "move" and o.part == hand and m.end < o.end <= grasp.start + 1e-9
+        ]
+        if between or grasp.start > m.end + CHAINED:
+            return None
+        goal = np.asarray(m.point, dtype=float)
+        radius = capsules(pose.body)[self._palm_capsule(pose.body, hand)].radius
+        lo, hi = found.bounds
+        outside = float(np.linalg.norm(goal - np.clip(goal, lo, hi)))
+        if outside > radius or np.linalg.norm(pose.point(hand) - goal) < radius:
+            return None
+        return plan_approach(self.env.geometry, found, goal, pose.point(hand), radius)
 
     def field(
         self, schedule: Sequence[Motion], t: float, pose: Pose | None = None

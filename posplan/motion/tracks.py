@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from posplan.body import Body, Pose
+from posplan.motion.approach import Approach
 from posplan.motion.profiles import progress, slerp
 from posplan.motion.schedule import Motion
 from posplan.solvers.goals import Goal, PointGoal, VectorGoal
@@ -55,7 +56,8 @@ def pivot_point(pose: Pose, pivot: str | None) -> np.ndarray | None:
 @dataclass
 class Track:
     """A motion being executed: what its part was when it started (``origin``: the point
-    [m] or the unit vector, and the pivot's point ``pivot_origin`` [m]).
+    [m] or the unit vector, and the pivot's point ``pivot_origin`` [m]); a reach's final
+    ``approach`` to its grasp (None: straight to the goal).
     """
 
     motion: Motion
@@ -65,6 +67,7 @@ class Track:
     path: Callable[[float], np.ndarray | None] | None = None
     height_only: bool = False
     given: tuple[float, np.ndarray] | None = None
+    approach: Approach | None = None
 
     @property
     def is_vector(self) -> bool:
@@ -84,6 +87,24 @@ class Track:
             return self.origin + np.array([0.0, 0.0, self.lift * s])
         if m.primitive != "move" or m.point is None:  # grasp, release: held where it is
             return self.origin
+        a = self.approach
+        if a is not None and not self.height_only:
+            # Where the way ends (the key postures' way may end short of the goal), and the
+            # pre-grasp point off it.
+            end = self._toward(m.end, pose)
+            pregrasp = end + a.standoff * np.asarray(a.normal)
+            split = a.split(m.start, m.end)
+            if t >= split:  # the straight way in, from the pre-grasp point
+                return pregrasp + progress(t, split, m.end) * (end - pregrasp)
+            # The way to the goal run over [start, split], bent to end at the pre-grasp point.
+            early = m.start + (t - m.start) * (m.end - m.start) / max(split - m.start, 1e-9)
+            return self._toward(early, pose) + self.share(early) * (pregrasp - end)
+        return self._toward(t, pose)
+
+    def _toward(self, t: float, pose: Pose) -> np.ndarray:
+        """A move's point [m] at ``t`` on its way to the goal (module docstring)."""
+        m, s = self.motion, self.share(t)
+        assert m.point is not None
         if self.path is not None:  # the key postures' way (a whole-figure move)
             on_path = self.path(min(t, m.end))
             if on_path is not None:
@@ -128,12 +149,18 @@ class Track:
         return float(np.linalg.norm(pose.point(str(self.motion.part)) - target))
 
 
-def start_track(motion: Motion, pose: Pose, lift: float = LIFT_HEIGHT) -> Track:
-    """The track of ``motion`` from the figure ``pose`` at its start."""
+def start_track(
+    motion: Motion, pose: Pose, lift: float = LIFT_HEIGHT, approach: Approach | None = None
+) -> Track:
+    """The track of ``motion`` from the figure ``pose`` at its start (``lift``: how high
+    [m] a ``lift`` raises the hand; ``approach``: a reach's final approach to its grasp,
+    :meth:`posplan.motion.holding.Holding.approach`).
+    """
     part = str(motion.part)
     if motion.primitive == "orient":
         return Track(motion, pose.vector(part))
-    return Track(motion, pose.point(part), pivot_point(pose, motion.pivot), lift=lift)
+    origin, pivot = pose.point(part), pivot_point(pose, motion.pivot)
+    return Track(motion, origin, pivot, lift=lift, approach=approach)
 
 
 def finger_params(body: Body, side: str) -> list[int]:
