@@ -7,6 +7,7 @@ the current frame). It is generic over the arithmetic it uses (:class:`NumpyOps`
 :class:`~posplan.body.symbolic.CasadiOps` for the symbolic model), so that the numeric and the
 symbolic kinematics cannot drift apart.
 
+For numpy, :class:`WalkLayout` computes the same frames for many joints at once.
 :class:`Pose` evaluates it numerically for a posture and gives world positions of control
 points and vectors, their analytic Jacobians with respect to the posture parameters (for a
 rotation about world axis a through point c, ∂x/∂θ = a × (x − c); for a translation along a,
@@ -55,21 +56,14 @@ class NumpyOps:
         known = self._axes.get(key)
         if known is None:
             column, sign = _principal(axis)
-            outer = np.outer(axis, axis)
-            x, y, z = axis
-            skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+            outer, skew = np.outer(axis, axis), np.cross(axis, np.eye(3)).T  # skew: [a]ₓ
             known = self._axes[key] = (column, sign, (outer, np.eye(3) - outer, skew))
         column, sign, (outer, rest, skew) = known
-        c, s = cos(angle), sin(angle) * sign
         # About ±x, ±y or ±z the matrix is written out; any other axis takes Rodrigues'
         # formula regrouped, R = a aᵀ + cos θ (I − a aᵀ) + sin θ [a]ₓ.
-        if column == 0:
-            return np.array(((1.0, 0.0, 0.0), (0.0, c, -s), (0.0, s, c)))
-        if column == 1:
-            return np.array(((c, 0.0, s), (0.0, 1.0, 0.0), (-s, 0.0, c)))
-        if column == 2:
-            return np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
-        return outer + c * rest + sin(angle) * skew
+        if column >= 0:
+            return self.principal_rotation(column, sign, angle)
+        return outer + cos(angle) * rest + sin(angle) * skew
 
     def principal_rotation(self, column: int, sign: float, angle: float) -> np.ndarray:
         """A rotation about ``sign`` times the x, y or z axis (``column`` 0, 1 or 2)."""
@@ -92,80 +86,117 @@ class NumpyOps:
     def scale(self, v: np.ndarray, s: float) -> np.ndarray:
         return v * s
 
-    def joint_turns(
-        self, body: Body, joints: tuple[int, ...], theta: np.ndarray
-    ) -> dict[int, tuple[np.ndarray, np.ndarray, list[int]]]:
-        """For each joint whose degrees of freedom are all rotations: the product of its
-        rotations, R = R₁ R₂ R₃, and each degree of freedom's axis in the joint's frame
-        before it turns (a₁, R₁ a₂, R₁ R₂ a₃, as columns), computed for all joints at once.
-        """
-        if len(joints) < BATCH_FROM:
-            return {}  # for a short chain the batch costs more than it saves
-        layout = _turn_layout(body, joints)
-        if layout is None:
-            return {}
-        owners, dof_ids, slots, outer, rest, skew, local_axes = layout
-        angles = np.append(np.asarray(theta, dtype=float), 0.0)[slots]  # padding reads 0
-        c, s = np.cos(angles)[..., None, None], np.sin(angles)[..., None, None]
-        turns = outer + c * rest + s * skew  # joints × 3 × 3 × 3
-        first, second, third = turns[:, 0], turns[:, 1], turns[:, 2]
-        two = first @ second
-        product = two @ third
-        axes = np.stack(
-            [
-                local_axes[:, 0],
-                np.einsum("jik,jk->ji", first, local_axes[:, 1]),
-                np.einsum("jik,jk->ji", two, local_axes[:, 2]),
-            ],
-            axis=2,
-        )
-        return {
-            j: (product[i], axes[i][:, : len(ids)], ids)
-            for i, (j, ids) in enumerate(zip(owners, dof_ids))
-        }
 
-
-#: The number of joints from which :meth:`NumpyOps.joint_turns` batches their rotations.
+#: The number of joints from which :func:`walk` does numpy's arithmetic on arrays
+#: (:class:`WalkLayout`) rather than joint by joint.
 BATCH_FROM = 8
 
 
-def _turn_layout(body: Body, joints: tuple[int, ...]) -> tuple | None:
-    """The constant arrays :meth:`NumpyOps.joint_turns` needs for ``joints``, kept per body:
-    each joint's rotation degrees of freedom padded to three with a zero-angle slot, and
-    Rodrigues' three matrices for each slot's axis.
+class WalkLayout:
+    """:func:`walk` for the joints ``joints`` (topological order; each one's parent walked
+    before it, in ``known`` or none) as index arrays, for numpy to walk them all at once.
+
+    A joint's own degrees of freedom (padded with slots that turn by I; translations before
+    rotations) give its transform in its parent's frame: R = R₁ R₂ … by Rodrigues' formula,
+    the offset plus the translations. The world frames follow by pointer jumping: each
+    transform, relative to an ancestor, is composed with that ancestor's, T ← T_anc ∘ T, and
+    the ancestor becomes the ancestor's, ⌈log₂ depth⌉ rounds in all.
     """
-    cache = body.__dict__.setdefault("_turn_layouts", {})
-    if joints in cache:
-        return cache[joints]
-    plan = _plan(body)
-    owners, dof_ids, slot_rows = [], [], []
-    for j in joints:
-        dofs = plan[j][2]
-        if not dofs or not all(rotates for _, _, rotates, _, _ in dofs) or len(dofs) > 3:
-            continue
-        owners.append(j)
-        dof_ids.append([d for d, *_ in dofs])
-        slot_rows.append([d for d, *_ in dofs] + [-1] * (3 - len(dofs)))
-    if not owners:
-        cache[joints] = None
-        return None
-    slots = np.array(slot_rows)
-    axes = np.where((slots >= 0)[..., None], body.dof_axis[np.maximum(slots, 0)], 0.0)
-    outer = np.einsum("jsi,jsk->jsik", axes, axes)
-    eye = np.broadcast_to(np.eye(3), outer.shape)
-    rest = np.where((slots >= 0)[..., None, None], eye - outer, 0.0)
-    outer = np.where((slots >= 0)[..., None, None], outer, eye)  # a padded slot turns by I
-    x, y, z = axes[..., 0], axes[..., 1], axes[..., 2]
-    zero = np.zeros_like(x)
-    skew = np.stack(
-        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2
-    )
-    theta_slots = np.where(slots >= 0, slots, len(body.dofs))  # the padding reads a zero
-    layout = (owners, dof_ids, theta_slots, outer, rest, skew, axes)
-    if len(cache) >= 64:
-        cache.pop(next(iter(cache)))
-    cache[joints] = layout
-    return layout
+
+    def __init__(self, body: Body, joints: tuple[int, ...], known: tuple[int, ...] = ()) -> None:
+        plan = _plan(body)
+        self.joints, self.known = joints, known
+        n, world = len(joints), len(joints) + len(known)
+        row = {j: i for i, j in enumerate((*joints, *known))}
+        parent = np.array([row.get(plan[j][0], world) for j in joints], dtype=int)
+        for j, p in zip(joints, parent):  # a parent is walked before, known, or none
+            if plan[j][0] >= 0 and (p >= row[j] if p < n else plan[j][0] not in known):
+                raise ValueError(f"walk: joint {j}'s parent is neither walked before it nor known")
+        self.parent = parent
+        width = max([len(plan[j][2]) for j in joints] + [1])
+        slots = np.full((n, width), len(body.dofs))  # the padding reads a zero angle
+        axes, turning, moving = np.zeros((n, width, 3)), np.zeros((n, width), bool), []
+        for i, j in enumerate(joints):
+            dofs = plan[j][2]
+            kinds = [rotates for _, _, rotates, _, _ in dofs]
+            if kinds != sorted(kinds):
+                raise ValueError(f"walk: joint {j} translates after it rotates")
+            for s, (d, axis, rotates, _, _) in enumerate(dofs):
+                slots[i, s], axes[i, s], turning[i, s] = d, axis, rotates
+                moving.append((d, i, s))
+        self.slots, self.axes = slots, axes
+        self.translating = np.where(turning, 0.0, 1.0)
+        self.translates = bool(np.any(~turning & (slots < len(body.dofs))))
+        outer = np.einsum("jsi,jsk->jsik", axes, axes)
+        eye = np.broadcast_to(np.eye(3), outer.shape)
+        on = turning[..., None, None]
+        self.outer = np.where(on, outer, eye)  # a padded or translating slot turns by I
+        self.rest = np.where(on, eye - outer, 0.0)
+        # [a]ₓ, column k being a × e_k.
+        skew = np.swapaxes(np.cross(axes[..., None, :], np.eye(3)), -1, -2)
+        self.skew = np.where(on, skew, 0.0)
+        self.offsets = np.array([plan[j][1] if plan[j][0] >= 0 else np.zeros(3) for j in joints])
+        self.dofs = np.array([d for d, _, _ in moving], dtype=int)
+        self.dof_rows = np.array([i for _, i, _ in moving], dtype=int)
+        self.dof_slots = np.array([s for _, _, s in moving], dtype=int)
+        # The pointer-jumping rounds: the rows still short of the known frames, and their
+        # ancestors in that round.
+        anc = np.append(parent, np.full(len(known) + 1, world))
+        self.rounds: list[tuple[np.ndarray, np.ndarray]] = []
+        while np.any(anc[:n] != world):
+            sel = np.flatnonzero(anc[:n] != world)
+            self.rounds.append((sel, anc[sel].copy()))
+            anc[sel] = anc[anc[sel]]
+
+    def local(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per joint: the product of its own rotations (n, 3, 3), its degrees of freedom's
+        axes in its parent's frame (n, 3, slots) and its origin there (n, 3) [m].
+        """
+        angles = np.append(np.asarray(theta, dtype=float), 0.0)[self.slots]
+        c, s = np.cos(angles)[..., None, None], np.sin(angles)[..., None, None]
+        turns = self.outer + c * self.rest + s * self.skew  # joints × slots × 3 × 3
+        product, axes = turns[:, 0], np.empty((len(self.joints), 3, self.slots.shape[1]))
+        axes[:, :, 0] = self.axes[:, 0]
+        for k in range(1, self.slots.shape[1]):
+            axes[:, :, k] = np.einsum("jik,jk->ji", product, self.axes[:, k])
+            product = product @ turns[:, k]
+        origin = self.offsets
+        if self.translates:  # the pelvis's x, y and z, along the axes of the world
+            origin = origin + np.einsum("jis,js->ji", axes, angles * self.translating)
+        return product, axes, origin
+
+    def frames(
+        self, theta: np.ndarray, known_rot: np.ndarray | None = None, known_pos=None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """World rotations (n, 3, 3) and origins (n, 3) [m] of the joints, the world axes and
+        anchors (its joint's origin) [m] of their degrees of freedom (dofs, 3) in the order of
+        :attr:`dofs`, from the ``known`` joints' world rotations (k, 3, 3) and origins (k, 3).
+        """
+        turns, axes, origin = self.local(theta)
+        n, k = len(self.joints), len(self.known)
+        rot, pos = np.empty((n + k + 1, 3, 3)), np.empty((n + k + 1, 3))
+        rot[:n], pos[:n], rot[n + k], pos[n + k] = turns, origin, np.eye(3), 0.0
+        if k:
+            rot[n : n + k], pos[n : n + k] = known_rot, known_pos
+        for sel, anc in self.rounds:
+            ra = rot[anc]
+            pos[sel] = pos[anc] + np.einsum("jik,jk->ji", ra, pos[sel])
+            rot[sel] = ra @ rot[sel]
+        before = rot[self.parent]  # each joint's frame before its own degrees of freedom
+        world_axes = before[self.dof_rows] @ axes[self.dof_rows, :, self.dof_slots][..., None]
+        return rot[:n], pos[:n], world_axes[..., 0], pos[self.dof_rows]
+
+
+def walk_layout(body: Body, joints: tuple[int, ...], known: tuple[int, ...] = ()) -> WalkLayout:
+    """The :class:`WalkLayout` of ``joints`` from ``known``, kept per body (the last 64)."""
+    cache = body.__dict__.setdefault("_walk_layouts", {})
+    key = (joints, known)
+    found = cache.get(key)
+    if found is None:
+        if len(cache) >= 64:
+            cache.pop(next(iter(cache)))
+        found = cache[key] = WalkLayout(body, joints, known)
+    return found
 
 
 NUMPY = NumpyOps()
@@ -187,13 +218,12 @@ def walk(
     (dof → world axis, world point on the axis) with the axis taken in the frame the degree
     of freedom acts in.
     """
+    joints = tuple(joints)
+    if isinstance(ops, NumpyOps) and len(joints) >= BATCH_FROM:
+        return _walk_arrays(body, np.asarray(theta, dtype=float), joints, known or {})
     frames: dict[int, tuple[Any, Any]] = dict(known or {})
     axes: dict[int, tuple[Any, Any]] = {}
     plan = _plan(body)
-    joints = tuple(joints)
-    # Numeric arithmetic may turn every joint's own rotations at once (the same products,
-    # batched); each joint then costs two products with its parent's frame.
-    batched = ops.joint_turns(body, joints, theta) if hasattr(ops, "joint_turns") else {}
     for j in joints:
         parent, offset, dofs = plan[j]
         if parent < 0:
@@ -201,14 +231,6 @@ def walk(
         else:
             prot, ppos = frames[parent]
             rot, pos = prot, ops.add(ppos, ops.apply(prot, offset))
-        turn = batched.get(j)
-        if turn is not None:
-            local, local_axes, ids = turn
-            world_axes = ops.compose(rot, local_axes)
-            for i, d in enumerate(ids):
-                axes[d] = (world_axes[:, i], pos)
-            frames[j] = (ops.compose(rot, local), pos)
-            continue
         for d, axis, rotates, column, sign in dofs:
             # A principal axis's world direction is a column of the frame's rotation.
             world_axis = ops.apply(rot, axis) if column < 0 else rot[:, column] * sign
@@ -226,6 +248,21 @@ def walk(
     return frames, axes
 
 
+def _walk_arrays(
+    body: Body, theta: np.ndarray, joints: tuple[int, ...], known: dict[int, tuple[Any, Any]]
+) -> tuple[dict[int, tuple[Any, Any]], dict[int, tuple[Any, Any]]]:
+    """:func:`walk` for numpy, through the :class:`WalkLayout` of ``joints``."""
+    outside = tuple(sorted({int(body.parent[j]) for j in joints} - {*joints, -1}))
+    layout = walk_layout(body, joints, outside)
+    given = [known[j] for j in outside]
+    rot, pos, axes, anchors = layout.frames(
+        theta, np.array([r for r, _ in given]), np.array([p for _, p in given])
+    )
+    frames = dict(known)
+    frames.update(zip(joints, zip(rot, pos)))
+    return frames, dict(zip(layout.dofs.tolist(), zip(axes, anchors)))
+
+
 def _plan(
     body: Body,
 ) -> list[tuple[int, np.ndarray, list[tuple[int, np.ndarray, bool, int, float]]]]:
@@ -237,23 +274,16 @@ def _plan(
     if cached is None:
         by_joint = _dofs_by_joint(body)
         cached = [
-            (
-                int(body.parent[j]),
-                body.offsets[j],
-                [
-                    (
-                        d,
-                        body.dof_axis[d],
-                        bool(body.dof_is_rotation[d]),
-                        *_principal(body.dof_axis[d]),
-                    )
-                    for d in by_joint[j]
-                ],
-            )
+            (int(body.parent[j]), body.offsets[j], [_dof_entry(body, d) for d in by_joint[j]])
             for j in range(len(body.joints))
         ]
         body.__dict__["_walk_plan"] = cached
     return cached
+
+
+def _dof_entry(body: Body, d: int) -> tuple[int, np.ndarray, bool, int, float]:
+    axis = body.dof_axis[d]
+    return (d, axis, bool(body.dof_is_rotation[d]), *_principal(axis))
 
 
 def _principal(axis: np.ndarray) -> tuple[int, float]:
@@ -298,16 +328,10 @@ class Pose:
         self.q = np.asarray(q, dtype=float)
         theta = body.coupling @ self.q
         count = len(body.joints) if hands else body.body_joints
-        frames, axes = walk(body, theta, NUMPY, range(count))
-        self.rotations = np.array([frames[j][0] for j in range(count)])
-        self.positions = np.array([frames[j][1] for j in range(count)])
-        n_dofs = len(body.dofs)
-        self.axes = np.zeros((n_dofs, 3))
-        self.anchors = np.zeros((n_dofs, 3))
-        for d, (axis, anchor) in axes.items():
-            self.axes[d], self.anchors[d] = axis, anchor
-
-    # -- positions ------------------------------------------------------------------------
+        layout = walk_layout(body, tuple(range(count)))
+        self.rotations, self.positions, axes, anchors = layout.frames(theta)
+        self.axes, self.anchors = np.zeros((len(body.dofs), 3)), np.zeros((len(body.dofs), 3))
+        self.axes[layout.dofs], self.anchors[layout.dofs] = axes, anchors
 
     def local_point(self, joint: int, offset: Sequence[float]) -> np.ndarray:
         return self.positions[joint] + self.rotations[joint] @ np.asarray(offset, dtype=float)
@@ -334,8 +358,6 @@ class Pose:
             total += s.mass * self.local_point(s.joint, s.com)
         return total / self.body.total_mass
 
-    # -- Jacobians ------------------------------------------------------------------------
-
     def _dof_jacobian(self, joint: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         dofs = ancestor_dofs(self.body)[joint]
         axes = self.axes[dofs]
@@ -356,9 +378,7 @@ class Pose:
         cv = self.body.vector(name)
         if cv.between is not None:
             a, b = cv.between
-            d = self.point(b) - self.point(a)
-            length = np.linalg.norm(d)
-            u = d / length
+            u, length = self.vector(name), np.linalg.norm(self.point(b) - self.point(a))
             jd = self.point_jacobian(b, params) - self.point_jacobian(a, params)
             return (np.eye(3) - np.outer(u, u)) @ jd / length
         dofs = ancestor_dofs(self.body)[cv.joint]

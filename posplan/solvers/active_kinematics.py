@@ -1,16 +1,22 @@
 """Forward kinematics restricted to what one placement problem moves (paper §3.2).
 
 A positioner evaluates the same few control points hundreds of times while only the active
-parameters change. :class:`ActiveKinematics` runs :func:`~posplan.body.kinematics.walk` once
-over every joint the problem needs, keeps the frames of the joints that no active parameter
-moves, and from then on walks only the moving joints, so that a 7-DOF arm costs seven rotations
-rather than the whole figure's ninety.
+parameters change. :class:`ActiveKinematics` computes once the frames of the joints that no
+active parameter moves, and from then on walks only the moving joints, all of them at once
+(:class:`~posplan.body.kinematics.WalkLayout`), so that a 7-DOF arm costs seven rotations
+rather than the whole figure's ninety. What depends on the problem's shape alone (the walks'
+index arrays, which active degree of freedom moves which joint) is kept per body and shared
+by the problems of that shape, such as one execution's frames.
 
 Rooted at a foot (``root_foot``), it is the paper's formulation (§3.3: "the figure is modeled
 as a branched joint chain typically rooted at one of the feet"): that foot stays exactly where
 the base posture puts it, the pelvis's six parameters are no longer free but follow from the
 leg's joints, and a degree of freedom on the path from the foot to the pelvis turns the rest of
 the body the other way about its axis (∂x/∂θ = −a × (x − c) for the points it carries).
+
+Jacobians: for a rotation k about world axis a_k through c_k, ∂x/∂θ_k = s_jk a_k × (x − c_k),
+for a translation s_jk a_k, where s_jk is +1 when k moves joint j's frame, −1 when it turns
+the rest of the body about the support leg, 0 otherwise; then ∂/∂q = ∂/∂θ · B (the coupling).
 """
 
 from __future__ import annotations
@@ -20,7 +26,75 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from posplan.body import Body
-from posplan.body.kinematics import NUMPY, walk
+from posplan.body.kinematics import NUMPY, walk, walk_layout
+
+
+class _Shape:
+    """What an :class:`ActiveKinematics` needs of a problem's shape alone (its active
+    parameters, the joints it reads, its root), computed once per body and shape.
+    """
+
+    def __init__(
+        self, body: Body, active: tuple[int, ...], needed: frozenset[int], root_foot: int | None
+    ) -> None:
+        is_active = np.isin(body.dof_param, np.array(active, dtype=int))
+        self.path: frozenset[int] = frozenset()
+        if root_foot is not None:
+            is_active &= body.dof_joint != 0  # the pelvis follows from the support leg
+            self.path = body.ancestors[root_foot] - {0}
+            self.leg = walk_layout(body, tuple(sorted(body.ancestors[root_foot])))
+            self.foot_row = self.leg.joints.index(root_foot)
+            self.root_dofs = np.flatnonzero(body.dof_joint == 0)
+        moving_joints = set(body.dof_joint[is_active].tolist())
+        moved_by = {j for j in needed if body.ancestors[j] & moving_joints}
+        if root_foot is not None and moving_joints & self.path:
+            moved_by = set(needed)  # the support leg moves the pelvis and all above it
+        self.static = tuple(sorted(needed - moved_by))
+        self.moving = tuple(sorted(moved_by))
+        self.active_dofs = np.flatnonzero(is_active)
+        self.coupling = body.coupling[self.active_dofs][:, list(active)]
+        self.coupling_all = np.ascontiguousarray(body.coupling[:, list(active)])
+        self.rotation = body.dof_is_rotation[self.active_dofs]
+        rooted = root_foot is not None and not self.static
+        walked = tuple(j for j in self.moving if j != 0) if rooted else self.moving
+        outside = {int(body.parent[j]) for j in walked} - set(walked) - {-1}
+        self.known = tuple(sorted(outside))
+        self.layout = walk_layout(body, walked, self.known)
+        self.walked = np.array(walked, dtype=int)
+        # Where each active degree of freedom's axis is in the walk's (−1: not walked, as
+        # one that moves none of the problem's points).
+        where = {d: i for i, d in enumerate(self.layout.dofs.tolist())}
+        self.dof_at = np.array([where.get(d, -1) for d in self.active_dofs.tolist()], dtype=int)
+        self.signs = np.zeros((len(body.joints), len(self.active_dofs)))
+        owners = body.dof_joint[self.active_dofs]
+        for j in needed:
+            above = body.ancestors[j]
+            for k, owner in enumerate(owners.tolist()):
+                if owner in self.path:
+                    self.signs[j, k] = 0.0 if owner in above else -1.0
+                elif owner in above:
+                    self.signs[j, k] = 1.0
+        segments = body.segments
+        self.com_joints = np.array([s.joint for s in segments], dtype=int)
+        self.com_offsets = np.array([s.com for s in segments])
+        self.com_masses = np.array([s.mass for s in segments])
+        # Segments × active dofs: ±m_s/M where the degree of freedom moves the segment.
+        self.com_weights = (
+            self.signs[self.com_joints] * (self.com_masses / body.total_mass)[:, None]
+        )
+
+
+def _shape(
+    body: Body, active: tuple[int, ...], needed: frozenset[int], root_foot: int | None
+) -> _Shape:
+    cache: dict = body.__dict__.setdefault("_active_shapes", {})
+    key = (active, needed, root_foot)
+    found = cache.get(key)
+    if found is None:
+        if len(cache) >= 64:
+            cache.pop(next(iter(cache)))
+        found = cache[key] = _Shape(body, active, needed, root_foot)
+    return found
 
 
 class ActiveKinematics:
@@ -43,35 +117,39 @@ class ActiveKinematics:
         needed: set[int] = set()
         for j in (*joints, *(() if root_foot is None else (root_foot,))):
             needed |= body.ancestors[j]
-        is_active = np.isin(body.dof_param, self.active)
-        if root_foot is not None:
-            is_active &= body.dof_joint != 0  # the pelvis follows from the support leg
-            base_frames, _ = walk(body, body.coupling @ self.base, NUMPY, sorted(needed))
-            self.foot_pose = base_frames[root_foot]
-            self.path = body.ancestors[root_foot] - {0}
-            self._leg_order = sorted(body.ancestors[root_foot])
-            self._root_dofs = np.flatnonzero(body.dof_joint == 0)
-        moving_joints = set(body.dof_joint[is_active].tolist())
-        moved_by = {j for j in needed if body.ancestors[j] & moving_joints}
-        if root_foot is not None and moving_joints & self.path:
-            moved_by = set(needed)  # the support leg moves the pelvis and all above it
-        self.static = _static_frames(body, self.base, frozenset(needed - moved_by))
-        self.moving = sorted(moved_by)
-        self._above_root = [j for j in self.moving if j != 0]
-        self.active_dofs = np.flatnonzero(is_active)
-        self._coupling = body.coupling[self.active_dofs][:, self.active]
-        self._per_joint: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self.frames: dict[int, tuple[np.ndarray, np.ndarray]] = dict(self.static)
-        self.axes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._last: bytes | None = None
+        shape = self._shape = _shape(
+            body, tuple(self.active.tolist()), frozenset(needed), root_foot
+        )
         self._theta_base = body.coupling @ self.base
-        self._coupling_all = np.ascontiguousarray(body.coupling[:, self.active])
+        self.static = shape.static
+        self.moving = list(shape.moving)
+        self.active_dofs = shape.active_dofs
+        # Every joint's world rotation and origin [m]; the rows of the joints the problem
+        # reads are kept current.
+        self.R = np.zeros((len(body.joints), 3, 3))
+        self.P = np.zeros((len(body.joints), 3))
+        if root_foot is not None:
+            base_frames, _ = walk(body, self._theta_base, NUMPY, sorted(needed))
+            self.foot_pose = base_frames[root_foot]
+        if shape.static:
+            frames = _static_frames(body, self.base, frozenset(shape.static))
+            for j in shape.static:
+                self.R[j], self.P[j] = frames[j]
+        self._known = (self.R[list(shape.known)], self.P[list(shape.known)])
+        self._readable = sorted(needed)
+        self._last: bytes | None = None
         self._base_active = self.base[self.active]
         #: When false, Jacobians come back as zeros: a trial step only needs the residuals.
         self.want_jacobians = True
-        self._com_weights: np.ndarray | None = None
         self._zeros = np.zeros((3, len(self.active)))
         self._zeros.setflags(write=False)
+        self._axis_cols = np.zeros((3, len(self.active_dofs)))
+        self._anchor_cols = np.zeros((3, len(self.active_dofs)))
+
+    @property
+    def frames(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        """Joint → (world rotation, world origin [m]) of the joints the problem reads."""
+        return {j: (self.R[j], self.P[j]) for j in self._readable}
 
     def update(self, x: np.ndarray) -> None:
         """Recompute the moving joints' frames for active parameter values ``x``."""
@@ -79,157 +157,106 @@ class ActiveKinematics:
         if key == self._last:
             return
         self._last = key
-        theta = self._theta_base + self._coupling_all @ (x - self._base_active)
-        if self.root_foot is None or self.static:
-            self.frames, self.axes = walk(self.body, theta, NUMPY, self.moving, self.static)
-            self._gather()
-            return
-        # Walk the support leg from a pelvis at the origin to find where the pelvis must be
-        # for the foot to land on its fixed pose, T = T_foot · T_rel⁻¹; then walk the figure
-        # from there.
-        theta[self._root_dofs] = 0.0
-        leg, _ = walk(self.body, theta, NUMPY, self._leg_order)
-        foot_rot, foot_pos = self.foot_pose
-        rel_rot, rel_pos = leg[self.root_foot]
-        rot = foot_rot @ rel_rot.T
-        root = {0: (rot, foot_pos - rot @ rel_pos)}
-        self.frames, self.axes = walk(self.body, theta, NUMPY, self._above_root, root)
-        self._gather()
-
-    def _gather(self) -> None:
-        """The active degrees of freedom's world axes and anchors as two arrays."""
-        # A degree of freedom that moves none of the problem's points is never walked.
-        pairs = [self.axes.get(d, _UNUSED) for d in self.active_dofs]
-        if pairs:
-            # Stored as columns (3 × dofs), so that a Jacobian is one product away.
-            both = np.array(pairs)
-            self._axis_cols = both[:, 0].T
-            self._anchor_cols = both[:, 1].T
+        shape = self._shape
+        theta = self._theta_base + shape.coupling_all @ (x - self._base_active)
+        known = self._known
+        if self.root_foot is not None and not shape.static:
+            # Walk the support leg from a pelvis at the origin to find where the pelvis must
+            # be for the foot to land on its fixed pose, T = T_foot · T_rel⁻¹; then walk the
+            # figure from there.
+            theta[shape.root_dofs] = 0.0
+            rots, poss, _, _ = shape.leg.frames(theta)
+            foot_rot, foot_pos = self.foot_pose
+            rel_rot, rel_pos = rots[shape.foot_row], poss[shape.foot_row]
+            rot = foot_rot @ rel_rot.T
+            self.R[0], self.P[0] = rot, foot_pos - rot @ rel_pos
+            known = (self.R[None, 0], self.P[None, 0])
+        rot, pos, axes, anchors = shape.layout.frames(theta, *known)
+        self.R[shape.walked], self.P[shape.walked] = rot, pos
+        # The active degrees of freedom's world axes and anchors, as columns (3 × dofs), so
+        # that a Jacobian is one product away; one not walked keeps zeros.
+        at = shape.dof_at
+        if len(at) and at.min() >= 0:
+            self._axis_cols, self._anchor_cols = axes[at].T, anchors[at].T
+        elif len(at):
+            self._axis_cols = np.where(at >= 0, axes[at].T, 0.0)
+            self._anchor_cols = np.where(at >= 0, anchors[at].T, 0.0)
 
     def root_posture(self) -> np.ndarray:
         """The pelvis's six parameters (x, y, z [m], yaw, pitch, roll [rad]) of the frames
         last computed: R = R_z(yaw) R_y(pitch) R_x(roll).
         """
-        rot, pos = self.frames[0]
+        rot, pos = self.R[0], self.P[0]
         pitch = float(np.arcsin(np.clip(-rot[2, 0], -1.0, 1.0)))
         yaw = float(np.arctan2(rot[1, 0], rot[0, 0]))
         roll = float(np.arctan2(rot[2, 1], rot[2, 2]))
         return np.array([*pos, yaw, pitch, roll])
 
     def point(self, joint: int, offset: np.ndarray) -> np.ndarray:
-        rot, pos = self.frames[joint]
-        return pos + rot @ offset
+        """The world position [m] of the point at ``offset`` [m] in ``joint``'s frame."""
+        return self.P[joint] + self.R[joint] @ offset
+
+    def points(self, joints: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """World positions (m, 3) [m] of points at ``offsets`` (m, 3) in ``joints`` (m,)."""
+        return self.P[joints] + np.einsum("mij,mj->mi", self.R[joints], offsets)
 
     def rotation(self, joint: int) -> np.ndarray:
-        return self.frames[joint][0]
-
-    def _dofs_of(self, joint: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The active degrees of freedom that move a point on ``joint`` (as rows of the
-        active list), their coupling rows, the sign of their effect (−1 on the support leg's
-        path) and whether each is a rotation.
-        """
-        cached = self._per_joint.get(joint)
-        if cached is None:
-            above = self.body.ancestors[joint]
-            rows, signs = [], []
-            for k, d in enumerate(self.active_dofs):
-                owner = int(self.body.dof_joint[d])
-                if self.root_foot is not None and owner in self.path:
-                    if owner not in above:
-                        rows.append(k)
-                        signs.append(-1.0)
-                elif owner in above:
-                    rows.append(k)
-                    signs.append(1.0)
-            idx = np.array(rows, dtype=int)
-            rotation = self.body.dof_is_rotation[self.active_dofs[idx]]
-            # The sign folds into the coupling rows; all rows taken need no index at all.
-            every = len(idx) == len(self.active_dofs)
-            cached = (
-                slice(None) if every else idx,
-                self._coupling[idx] * np.array(signs)[:, None],
-                True if rotation.all() else rotation,
-                len(idx),
-            )
-            self._per_joint[joint] = cached
-        return cached
+        return self.R[joint]
 
     def point_jacobian(self, joint: int, x: np.ndarray) -> np.ndarray:
         """∂x/∂q_active of world point ``x`` fixed in ``joint``'s frame (3 × n)."""
         if not self.want_jacobians:
             return self._zeros
-        rows, coupling, rotation, count = self._dofs_of(joint)
-        if count == 0:
-            return np.zeros((3, len(self.active)))
-        axes = self._axis_cols[:, rows]
-        moment = _cross_cols(axes, x[:, None] - self._anchor_cols[:, rows])
-        cols = moment if rotation is True else np.where(rotation, moment, axes)
-        return cols @ coupling
+        axes = self._axis_cols
+        moment = _cross_cols(axes, x[:, None] - self._anchor_cols)
+        cols = np.where(self._shape.rotation, moment, axes) * self._shape.signs[joint]
+        return cols @ self._shape.coupling
+
+    def point_jacobians(self, joints: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """∂x_i/∂q_active of world points ``x`` (m, 3) fixed in ``joints`` (m,): (m, 3, n)."""
+        if not self.want_jacobians:
+            return np.zeros((len(joints), 3, len(self.active)))
+        return np.swapaxes(self._columns(joints, x), 1, 2) @ self._shape.coupling
+
+    def gradient_rows(self, joints: np.ndarray, x: np.ndarray, grad: np.ndarray) -> np.ndarray:
+        """∇f_i · ∂x_i/∂q_active for world points ``x`` (m, 3) fixed in ``joints`` (m,) and
+        gradients ``grad`` (m, 3) with respect to them: (m × n).
+        """
+        if not self.want_jacobians:
+            return np.zeros((len(joints), len(self.active)))
+        per_dof = np.einsum("mkc,mc->mk", self._columns(joints, x), grad)
+        return per_dof @ self._shape.coupling
+
+    def _columns(self, joints: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """∂x_i/∂θ_k (m, dofs, 3) of world points ``x`` (m, 3) fixed in ``joints``."""
+        axes = self._axis_cols.T  # dofs × 3
+        moment = _cross_last(axes[None], x[:, None] - self._anchor_cols.T[None])
+        cols = np.where(self._shape.rotation[None, :, None], moment, axes[None])
+        return cols * self._shape.signs[joints][..., None]
 
     def direction_jacobian(self, joint: int, v: np.ndarray) -> np.ndarray:
         """∂v/∂q_active of a world direction ``v`` fixed in ``joint``'s frame (3 × n)."""
         if not self.want_jacobians:
             return self._zeros
-        rows, coupling, rotation, count = self._dofs_of(joint)
-        if count == 0:
-            return np.zeros((3, len(self.active)))
-        cols = _cross_cols(self._axis_cols[:, rows], v[:, None]) * rotation
-        return cols @ coupling
+        cols = _cross_cols(self._axis_cols, v[:, None]) * self._shape.rotation
+        return (cols * self._shape.signs[joint]) @ self._shape.coupling
 
     def com(self) -> tuple[np.ndarray, np.ndarray]:
         """The whole-body centre of mass [m] and its Jacobian (3 × n), all segments at once:
         ∂c/∂θ_k = a_k × (Σ_s w_sk x_s − W_k c_k) with w_sk = ±m_s/M for the segments that
         degree of freedom k moves (and W_k = Σ_s w_sk).
         """
-        body = self.body
-        if self._com_weights is None:
-            self._com_setup()
-        joints, offsets, masses = self._com_segments
-        rots = np.array([self.frames[j][0] for j in joints])
-        poss = np.array([self.frames[j][1] for j in joints])
-        points = poss + np.einsum("sij,sj->si", rots, offsets)
-        c = masses @ points / body.total_mass
+        shape = self._shape
+        points = self.points(shape.com_joints, shape.com_offsets)
+        c = shape.com_masses @ points / self.body.total_mass
         if not self.want_jacobians:
             return c, self._zeros
-        w = self._com_weights  # segments × active dofs
+        w = shape.com_weights  # segments × active dofs
         pulled = (w.T @ points).T  # 3 × dofs
         total = w.sum(axis=0)
         moment = _cross_cols(self._axis_cols, pulled - total * self._anchor_cols)
-        cols = np.where(self._com_rotation, moment, self._axis_cols * total)
-        return c, cols @ self._coupling
-
-    def _com_setup(self) -> None:
-        body = self.body
-        segments = body.segments
-        joints = [s.joint for s in segments]
-        self._com_segments = (
-            joints,
-            np.array([s.com for s in segments]),
-            np.array([s.mass for s in segments]),
-        )
-        w = np.zeros((len(segments), len(self.active_dofs)))
-        for i, seg in enumerate(segments):
-            rows, _, _, _ = self._dofs_of(seg.joint)
-            signs = self._signs_of(seg.joint)
-            idx = np.arange(len(self.active_dofs))[rows]
-            w[i, idx] = seg.mass / body.total_mass * signs
-        self._com_weights = w
-        self._com_rotation = body.dof_is_rotation[self.active_dofs][None, :]
-
-    def _signs_of(self, joint: int) -> np.ndarray:
-        above = self.body.ancestors[joint]
-        out = []
-        for d in self.active_dofs:
-            owner = int(self.body.dof_joint[d])
-            if self.root_foot is not None and owner in self.path:
-                if owner not in above:
-                    out.append(-1.0)
-            elif owner in above:
-                out.append(1.0)
-        return np.array(out)
-
-
-_UNUSED = (np.zeros(3), np.zeros(3))
+        cols = np.where(shape.rotation, moment, self._axis_cols * total)
+        return c, cols @ shape.coupling
 
 
 def _cross_cols(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -240,6 +267,15 @@ def _cross_cols(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product a × b over the last axis (of length 3), broadcast."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return out
 
 

@@ -25,7 +25,7 @@ it, every other capsule may not. Lengths are metres.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
@@ -40,7 +40,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CUTOFF",
+    "CapsuleSet",
     "call_capsule_field",
+    "capsule_set",
     "clearance_capsules",
     "clearance_rows",
     "clearance_shortfall",
@@ -69,6 +71,34 @@ def clearance_capsules(body: Body, c: BodyClearance) -> tuple[Capsule, ...]:
         wanted = set(c.segments)
         return tuple(k for k in caps if k.name in wanted)
     return tuple(caps)
+
+
+class CapsuleSet(NamedTuple):
+    """The capsules a :class:`BodyClearance` keeps clear, as arrays: each one's joint (k,),
+    axis ends ``a`` and ``b`` in that joint's frame (k, 3) [m], radius (k,) [m] and name.
+    """
+
+    joints: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    radius: np.ndarray
+    names: list[str]
+
+
+def capsule_set(body: Body, c: BodyClearance) -> CapsuleSet:
+    """:func:`clearance_capsules` of ``c`` as a :class:`CapsuleSet`, kept per body."""
+    cache: dict = body.__dict__.setdefault("_capsule_sets", {})
+    found = cache.get(c.segments)
+    if found is None:
+        caps = clearance_capsules(body, c)
+        found = cache[c.segments] = CapsuleSet(
+            np.array([k.joint for k in caps], dtype=int),
+            np.array([k.a for k in caps], dtype=float).reshape(-1, 3),
+            np.array([k.b for k in caps], dtype=float).reshape(-1, 3),
+            np.array([k.radius for k in caps], dtype=float),
+            [k.name for k in caps],
+        )
+    return found
 
 
 def scene_capsule_field(
@@ -120,20 +150,20 @@ def call_capsule_field(
 
 
 def clearance_rows(
-    c: BodyClearance, caps: Sequence[Capsule], kin: ActiveKinematics
+    c: BodyClearance, caps: CapsuleSet, kin: ActiveKinematics
 ) -> tuple[np.ndarray, np.ndarray]:
     """The rows g (n,) [m] and their Jacobian G (n × active parameters) at the posture
     ``kin`` last computed (module docstring); a capsule with no part within the cut-off, or
     on a joint no active parameter moves, has a zero Jacobian row.
     """
-    A = np.array([kin.point(k.joint, np.asarray(k.a)) for k in caps])
-    B = np.array([kin.point(k.joint, np.asarray(k.b)) for k in caps])
-    r = np.array([k.radius for k in caps])
-    d, grad, point = call_capsule_field(c, A, B, r, [k.name for k in caps])
-    G = np.zeros((len(caps), len(kin.active)))
+    A = kin.points(caps.joints, caps.a)
+    B = kin.points(caps.joints, caps.b)
+    d, grad, point = call_capsule_field(c, A, B, caps.radius, caps.names)
+    G = np.zeros((len(caps.joints), len(kin.active)))
     if kin.want_jacobians:
-        for i in np.flatnonzero(np.any(grad != 0.0, axis=1)):
-            G[i] = -(grad[i] @ kin.point_jacobian(caps[i].joint, point[i]))
+        near = np.flatnonzero(np.any(grad != 0.0, axis=1))
+        if len(near):
+            G[near] = -kin.gradient_rows(caps.joints[near], point[near], grad[near])
     return c.margin - d, G
 
 

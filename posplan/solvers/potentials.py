@@ -27,7 +27,7 @@ import numpy as np
 
 from posplan.body.comfort import comfort_scales
 from posplan.solvers.active_kinematics import ActiveKinematics
-from posplan.solvers.body_clearance import clearance_capsules, clearance_rows
+from posplan.solvers.body_clearance import capsule_set, clearance_rows
 from posplan.solvers.checks import call_distance
 from posplan.solvers.goals import VECTOR_SCALE, BodyClearance, Clearance, PointGoal, VectorGoal
 from posplan.solvers.problem import PlacementProblem
@@ -95,12 +95,10 @@ class Potentials:
             elif isinstance(c, Clearance):
                 joints.update(body.point(n).joint for n in c.points)
         self._capsules = {
-            id(c): clearance_capsules(body, c)
-            for c in problem.constraints
-            if isinstance(c, BodyClearance)
+            id(c): capsule_set(body, c) for c in problem.constraints if isinstance(c, BodyClearance)
         }
         for caps in self._capsules.values():
-            joints.update(k.joint for k in caps)
+            joints.update(caps.joints.tolist())
         self.uses_com = problem.support is not None or any(
             isinstance(g, PointGoal) and g.point == "com" for g in problem.goals
         )
@@ -119,6 +117,13 @@ class Potentials:
             for g in problem.goals
             if isinstance(g, PointGoal)
         }
+        # Each fixed foot's sole points as arrays: their joint (repeated), offsets [m] and
+        # targets [m], flattened.
+        self._feet = [
+            (side, np.full(len(offsets), joint), np.asarray(offsets), np.ravel(targets))
+            for side, (joint, offsets, targets) in problem.feet.items()
+        ]
+        self._points: dict[str, tuple[int, np.ndarray]] = {}
 
     def posture(self, x: np.ndarray) -> np.ndarray:
         """The full posture for active values ``x``; rooted at a foot, the pelvis's
@@ -143,10 +148,10 @@ class Potentials:
         self.kin.want_jacobians = jacobians
         out = [self._goal(g) for g in self.problem.goals]
         w = np.sqrt(HARD)
-        for side, (joint, offsets, targets) in self.problem.feet.items():
-            pts = [self.kin.point(joint, o) for o in offsets]
-            r = w * (np.concatenate(pts) - targets.ravel())
-            J = w * np.vstack([self.kin.point_jacobian(joint, p) for p in pts])
+        for side, joints, offsets, targets in self._feet:
+            pts = self.kin.points(joints, offsets)
+            r = w * (pts.ravel() - targets)
+            J = w * self.kin.point_jacobians(joints, pts).reshape(len(r), self.n)
             out.append(TermValue(f"{side} foot fixed", False, r, J))
         for side, (joint, offset, low, high) in self.problem.heels.items():
             heel = self.kin.point(joint, offset)
@@ -203,9 +208,13 @@ class Potentials:
     def _point(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         if name == "com":
             return self.com()
-        cp = self.problem.body.point(name)
-        x = self.kin.point(cp.joint, np.asarray(cp.offset))
-        return x, self.kin.point_jacobian(cp.joint, x)
+        found = self._points.get(name)
+        if found is None:
+            cp = self.problem.body.point(name)
+            found = self._points[name] = (cp.joint, np.asarray(cp.offset, dtype=float))
+        joint, offset = found
+        x = self.kin.point(joint, offset)
+        return x, self.kin.point_jacobian(joint, x)
 
     def _goal(self, goal: PointGoal | VectorGoal) -> TermValue:
         w = np.sqrt(goal.weight)
