@@ -11,16 +11,17 @@ stand-off:
 
 - the candidate directions are the outward normal of the object's face the hand comes to
   (the face whose normal is nearest the direction from the grasp point toward the hand),
-  that direction itself, the same turned about the vertical by ±45° and ±90°, straight up,
-  and the object's other faces; none comes from below (the direction toward the hand is
-  projected onto the horizontal when it points down): the support, or the floor, is there;
+  then, nearest that direction first, the direction itself, eight level ones (its level
+  part turned about the vertical by multiples of 45°), straight up and the object's other
+  faces; none comes from below (the direction toward the hand is projected onto the
+  horizontal when it points down): the support, or the floor, is there;
 - the pre-grasp point lies along the direction, beyond the object's surface by the object's
   largest extent kept within :data:`STANDOFF_RANGE` (6 to 10 cm: a bigger object, a wider
   open hand);
-- the hand's way in, from the pre-grasp point to the object's surface, must keep
-  :data:`CLEAR` beyond the hand's radius from every other part of the scene and from the
-  floor: the first candidate that does is the approach; when none does (a board above, a
-  wall behind, a corner), the clearest one.
+- the hand's way in, from the pre-grasp point to where the palm's capsule touches the
+  object's surface, must keep :data:`CLEAR` beyond the hand's radius from every other part
+  of the scene and from the floor: the first candidate that does is the approach; when
+  none does (a board above, a wall behind, a corner), the clearest one.
 
 :class:`Approach` says where the hand is along that way at each share of the reach's
 interval: to the pre-grasp point over the first ``1 − share`` of it, and straight in over
@@ -45,9 +46,10 @@ STANDOFF_RANGE = (0.06, 0.10)
 #: The share of the reach's interval the straight way in takes (the last part of it).
 APPROACH_SHARE = 0.35
 #: How much room [m] beyond the hand's radius the way in must keep from the scene.
-CLEAR = 0.01
-#: The turns [deg] about the vertical of the direction toward the hand that are candidates.
-TURNS = (45.0, -45.0, 90.0, -90.0)
+CLEAR = 0.005
+#: The turns [deg] about the vertical of the level direction toward the hand that are
+#: candidates.
+TURNS = (0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)
 #: How many points along the way in (the pre-grasp point to the surface) are checked.
 SAMPLES = 9
 #: Two candidate directions closer than this [rad] are one.
@@ -102,7 +104,7 @@ def plan_approach(
     for n in approach_normals(obj, grasp, np.asarray(hand, dtype=float)):
         surface = exit_distance(geometry.scene, obj.name, grasp, n)
         standoff = surface + gap
-        way = grasp + np.linspace(surface, standoff, SAMPLES)[:, None] * n
+        way = grasp + np.linspace(surface + radius, standoff, SAMPLES)[:, None] * n
         clearance = float(np.min(room(way))) - radius
         found = Approach(_triple(grasp), _triple(n), float(standoff), share, clearance)
         if clearance >= CLEAR:
@@ -115,10 +117,10 @@ def plan_approach(
 
 def approach_normals(obj: SceneObject, grasp: np.ndarray, hand: np.ndarray) -> list[np.ndarray]:
     """The candidate approach directions (unit vectors out of the object), best first: the
-    outward normal of the face of ``obj`` the hand at ``hand`` [m] comes to, the direction
-    from ``grasp`` [m] toward the hand (projected onto the horizontal when it points down),
-    that turned about the vertical by :data:`TURNS`, straight up, then the object's other
-    faces; none points down.
+    outward normal of the face of ``obj`` the hand at ``hand`` [m] comes to; then, nearest
+    the direction from ``grasp`` [m] toward the hand first (projected onto the horizontal
+    when it points down), that direction, its level part turned about the vertical by
+    :data:`TURNS`, straight up and the object's other faces; none points down.
     """
     toward = np.asarray(hand, dtype=float) - np.asarray(grasp, dtype=float)
     if toward[2] < 0.0:
@@ -126,9 +128,12 @@ def approach_normals(obj: SceneObject, grasp: np.ndarray, hand: np.ndarray) -> l
     toward = _unit(toward)
     faces = [f for f in face_normals(obj, toward) if f[2] > -1e-9]
     first = max(faces, key=lambda f: float(f @ toward)) if faces else toward
-    turned = [_turn(toward, np.radians(a)) for a in TURNS] if abs(toward[2]) < 1.0 - 1e-9 else []
+    level = np.array([toward[0], toward[1], 0.0])
+    level = level / np.linalg.norm(level) if np.linalg.norm(level) > 1e-9 else np.array([1.0, 0, 0])
+    turned = [_turn(level, np.radians(a)) for a in TURNS]
+    rest = sorted([toward, *turned, _UP, *faces], key=lambda n: -float(_unit(n) @ toward))
     out: list[np.ndarray] = []
-    for n in [first, toward, *turned, _UP, *faces]:
+    for n in [first, *rest]:
         n = _unit(n)
         if n[2] < -1e-9:
             continue
