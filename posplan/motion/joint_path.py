@@ -103,13 +103,16 @@ def plan_joint_path(
     max_seconds: float = 2.0,
     resolution: float = 0.02,
     shortcuts: int = SHORTCUTS,
+    sampler: Callable[[np.random.Generator], np.ndarray] | None = None,
 ) -> JointPath | None:
     """A free path from ``start`` to ``goal`` (n,) [rad] ([m] for a translation parameter)
     within ``lower``–``upper`` by RRT-Connect and shortcut smoothing (module docstring), or
     ``None`` when none was found within ``max_samples`` tree nodes and ``max_seconds`` [s].
     The straight edge is tried first. ``step`` [rad] is the longest extension (Euclidean),
     ``resolution`` [rad] the edge checks' spacing (max-norm), ``shortcuts`` the smoothing's
-    tries; ``seed`` seeds the numpy Generator that draws the samples and the shortcuts.
+    tries; ``seed`` seeds the numpy Generator that draws the samples and the shortcuts;
+    ``sampler``, when given, draws the samples from that Generator instead of uniformly in
+    the box (they are clipped into it).
 
     Raises :class:`JointPathError` on bad input and :class:`EndInCollision` when the start
     or the goal is not free.
@@ -125,8 +128,15 @@ def plan_joint_path(
         path = [start, goal]
     else:
         rng = np.random.default_rng(seed)
+        draw = sampler or (lambda g: g.uniform(lower, upper))
         found = _rrt_connect(
-            search, start, goal, lower, upper, rng, step, max_samples, began + max_seconds
+            search,
+            start,
+            goal,
+            lambda: np.clip(draw(rng), lower, upper),
+            step,
+            max_samples,
+            began + max_seconds,
         )
         if found is None:
             return None
@@ -266,9 +276,7 @@ def _rrt_connect(
     search: _Search,
     start: np.ndarray,
     goal: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    rng: np.random.Generator,
+    draw: Callable[[], np.ndarray],
     step: float,
     max_samples: int,
     deadline: float,
@@ -277,7 +285,7 @@ def _rrt_connect(
     a, b = _Tree(start, max_samples), _Tree(goal, max_samples)
     a_from_start, last = True, -1
     while search.samples < max_samples and time.perf_counter() < deadline:
-        status, new = _extend(search, a, rng.uniform(lower, upper), step)
+        status, new = _extend(search, a, draw(), step)
         if status != _TRAPPED:
             target = a.nodes[new]
             status = _ADVANCED

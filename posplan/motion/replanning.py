@@ -29,23 +29,13 @@ from dataclasses import replace
 import numpy as np
 
 from posplan.body import Pose
-from posplan.body.balance import margin, support_polygon
 from posplan.motion.executed import Cycle
 from posplan.motion.executor_state import ExecutorState
-from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_checker
-from posplan.motion.monitor import DANGER, Trouble
-from posplan.motion.profiles import minimum_jerk
-from posplan.motion.schedule import Motion, delay_later
-from posplan.solvers.goals import (
-    Balance,
-    BodyClearance,
-    FeetFixed,
-    JointLimits,
-    PointGoal,
-    VectorGoal,
-)
-from posplan.solvers.problem import ProblemError, placement_problem
-from posplan.solvers.scipy_ik import ScipyIK
+from posplan.motion.joint_space_cycle import delay as _delay
+from posplan.motion.joint_space_cycle import joint_space
+from posplan.motion.joint_space_cycle import stop as _stop
+from posplan.motion.monitor import Trouble
+from posplan.motion.schedule import Motion
 
 #: How many times a motion that falls behind is given more time, and by how much.
 SLOWER_TRIES, SLOWER = 2, 1.6
@@ -57,8 +47,9 @@ AVOID_SPEED, SHORTEST, LONGEST = 0.5, 0.4, 1.5
 VIA_DISTANCES = (0.06, 0.1, 0.16, 0.24)
 #: How far [m] the part's point keeps from the scene along a leg (about a hand's thickness).
 LEG_CLEARANCE = 0.04
-#: The speed [rad/s] of a joint-space path's fastest joint, and its shortest time [s].
-JOINT_SPEED, SHORTEST_PATH = 1.0, 0.5
+#: How soon [s] after the cycle's time a step must begin for the balance lost in the
+#: look-ahead to be its trouble (the look-ahead's frames and one more).
+STEP_AHEAD = 0.2
 
 
 def replan(ex: ExecutorState, found: Trouble, t: float, trouble_pose: Pose) -> Cycle:
@@ -67,6 +58,14 @@ def replan(ex: ExecutorState, found: Trouble, t: float, trouble_pose: Pose) -> C
     """
     started = time.perf_counter()
     stepping = [m for m in ex.running(t + ex.dt) if m.primitive in ("step", "walk")]
+    ahead = [] if stepping or found.kind != "balance" else _steps_ahead(ex, t)
+    if ahead:  # the balance lost as a step's weight shift begins: the step's trouble
+        from posplan.motion.walking_instead import walk_instead
+
+        added, why = walk_instead(ex, ahead[0], t)
+        seconds = time.perf_counter() - started
+        reason = found.detail if added else f"{found.detail}; {why}"
+        return Cycle(t, reason, found.part, "footsteps", added, seconds, bool(added))
     if stepping and found.kind not in ("collision", "blocked"):
         m = stepping[0]
         key = ("slower", m.planned if m.planned is not None else m.action)
@@ -109,7 +108,7 @@ def replan(ex: ExecutorState, found: Trouble, t: float, trouble_pose: Pose) -> C
             return Cycle(
                 t, found.detail, found.part, "avoid", added, time.perf_counter() - started, True
             )
-    added, why = _joint_space(ex, motion, t)
+    added, why = joint_space(ex, motion, t)
     return Cycle(
         t,
         found.detail if added else f"{found.detail}; {why}",
@@ -119,6 +118,20 @@ def replan(ex: ExecutorState, found: Trouble, t: float, trouble_pose: Pose) -> C
         time.perf_counter() - started,
         bool(added),
     )
+
+
+def _steps_ahead(ex: ExecutorState, t: float) -> list[Motion]:
+    """The steps and walks that begin within :data:`STEP_AHEAD` [s] after ``t``, the first
+    first: the look-ahead's frames may be theirs.
+    """
+    ahead = [
+        m
+        for m in ex.schedule
+        if m.primitive in ("step", "walk")
+        and t - 1e-9 <= m.start <= t + STEP_AHEAD
+        and m.end > m.start + 1e-9
+    ]
+    return sorted(ahead, key=lambda m: (m.start, m.index))
 
 
 def _key_postures_way(ex: ExecutorState, m: Motion, t: float) -> tuple[str, ...]:
@@ -238,108 +251,3 @@ def _leg_clear(distance, a: np.ndarray, b: np.ndarray) -> bool:
     d, _ = distance(points)
     # The goal end may touch what it grasps: only the way there must be clear.
     return bool(np.all(d[:-1] >= LEG_CLEARANCE) and d[-1] >= -1e-3)
-
-
-def _joint_space(ex: ExecutorState, m: Motion, t: float) -> tuple[tuple[str, ...], str]:
-    """The goal posture solved clear of the scene and a joint-space path to it over the
-    motion's chain (module docstring): the actions added, or () and why not.
-    """
-    pose = ex.poses[-1]
-    body = ex.body
-    pivot = m.pivot if m.pivot not in (None, "toes", "feet") else "pelvis"
-    goal = (
-        VectorGoal(str(m.part), m.direction, pivot=pivot)
-        if m.primitive == "orient" and m.direction is not None
-        else PointGoal(str(m.part), tuple(m.point or pose.point(str(m.part))), pivot=pivot)
-    )
-    field = ex.holding.field(ex.schedule, t)
-    constraints = [FeetFixed(), Balance(), JointLimits()]
-    if field is not None:
-        constraints.append(BodyClearance("clearance", field, margin=0.01))
-    try:
-        problem = placement_problem(body, [goal], constraints, seed=pose.q)
-    except ProblemError as exc:
-        return (), f"the goal posture cannot be posed: {exc}"
-    placement = ScipyIK(restarts=6, comfort_iterations=0, seed=ex.seed).solve(problem)
-    if not placement.ok:
-        return (), f"no posture meets the goal clear of the scene ({placement.message})"
-    chain = list(problem.active)
-    if field is None:
-        return (), "the scene is empty: nothing to plan around"
-    clear = posture_checker(body, pose.q, chain, field, margin=DANGER)
-    polygon = support_polygon(pose)
-
-    def is_free(x: np.ndarray) -> bool:  # clear of the scene, and balanced (§3.3)
-        if not clear(x):
-            return False
-        q = pose.q.copy()
-        q[chain] = x
-        return margin(Pose(body, q, hands=False).com()[:2], polygon) >= -1e-6
-
-    try:
-        path = plan_joint_path(
-            pose.q[chain],
-            placement.posture[chain],
-            problem.lower,
-            problem.upper,
-            is_free,
-            seed=ex.seed,
-            max_seconds=3.0,
-        )
-    except JointPathError as exc:
-        return (), f"the joint-space path planner cannot start: {exc}"
-    if path is None:
-        return (), "the joint-space path planner found no path"
-    waypoints = path.waypoints
-    legs = np.max(np.abs(np.diff(waypoints, axis=0)), axis=1)
-    duration = max(SHORTEST_PATH, float(legs.sum()) / JOINT_SPEED)
-    along = np.concatenate([[0.0], np.cumsum(legs)]) / max(float(legs.sum()), 1e-12)
-    index = len(ex.schedule)
-    moved = replace(
-        m,
-        index=index,
-        start=t,
-        end=t + duration,
-        origin="replanned",
-        action=f"{m.action} (joint space)",
-    )
-
-    def at(time_now: float) -> tuple[list[int], np.ndarray]:
-        s = minimum_jerk((time_now - t) / duration)
-        values = np.array([np.interp(s, along, waypoints[:, j]) for j in range(len(chain))])
-        return chain, values
-
-    ex.paths[index] = at
-    resumed = []
-    for other in ex.running(t + ex.dt):
-        if other.index == m.index or other.primitive in ("step", "walk"):
-            continue
-        _stop(ex, other, t)
-        resumed.append(other)
-    _stop(ex, m, t)
-    _delay(ex, t, t + duration - m.end)
-    ex.schedule.append(moved)
-    for other in resumed:
-        remaining = max(other.end - t, SHORTEST) if other.end > t else SHORTEST
-        again = replace(
-            other,
-            index=len(ex.schedule),
-            start=t + duration,
-            end=t + duration + remaining,
-            origin="replanned",
-        )
-        ex.schedule.append(again)
-    return (moved.action, *(o.action for o in resumed)), ""
-
-
-def _stop(ex: ExecutorState, m: Motion, t: float) -> None:
-    """End motion ``m`` at ``t`` in the executed chart (it ran up to there)."""
-    ex.schedule[m.index] = replace(ex.schedule[m.index], end=max(t, ex.schedule[m.index].start))
-    ex.tracks.pop(m.index, None)
-
-
-def _delay(ex: ExecutorState, t: float, dt: float) -> None:
-    """Move every motion that starts at or after ``t`` later by ``dt`` [s] (if positive);
-    a joint-space path keeps its time.
-    """
-    delay_later(ex.schedule, t, dt, keep=ex.paths)

@@ -56,34 +56,14 @@ def walk_instead(ex: ExecutorState, step: Motion, t: float) -> tuple[tuple[str, 
     goal = 0.5 * (left + right)
     pelvis = pose.point("pelvis")
     end_of_run = max(m.end for m in run)
-    agent = ex.env.agent
     # The pelvis as high as the run's own moves take it (standing up to walk), else held.
     heights = [m.point[2] for m in run if m.primitive == "move" and m.point is not None]
     height = float(max(heights, default=pelvis[2]))
-    added: list[Motion] = []
     standing = ex.guide.standing_pelvis()
     height = min(height, standing)  # no higher than it stands upright
-    mid = 0.5 * (np.asarray(feet["left"].position) + np.asarray(feet["right"].position))
-    if pelvis[2] < CROUCHED * standing:  # as high as the legs reach over the feet
-        height = min(standing, pelvis_ceiling(pose, mid) - CEILING_ROOM)
-        # Up to the standing height, the pelvis's ground point left to the balance (out of
-        # a deep squat the ankles allow no straight way forward): a height goal.
-        up = (float(mid[0]), float(mid[1]), height)
-        ex.height_only.add(len(ex.schedule))
-        shown = ", ".join(f"{v:.3f}" for v in up)
-        added.append(
-            Motion(
-                len(ex.schedule),
-                "move",
-                f"move({agent}, {agent}.toes, {agent}.pelvis, [{shown}])",
-                t,
-                t + STAND_UP_SECONDS,
-                "pelvis",
-                "toes",
-                up,
-                origin="replanned",
-            )
-        )
+    added = _rise(ex, t)
+    if added:
+        height = float(added[0].point[2])  # type: ignore[index]
     begin = t + (STAND_UP_SECONDS if added else 0.0)
     facing = (float(np.cos(heading)), float(np.sin(heading)), 0.0)
     walks = route_walks(
@@ -101,6 +81,40 @@ def walk_instead(ex: ExecutorState, step: Motion, t: float) -> tuple[tuple[str, 
     delay_later(ex.schedule, end_of_run, walks[-1].end - end_of_run, keep=[m.index for m in run])
     ex.schedule += [*added, *walks]
     return tuple(m.action for m in (*added, *walks)), ""
+
+
+def _rise(ex: ExecutorState, t: float) -> list[Motion]:
+    """The rise out of a crouch before walking from ``t`` [s]: a move of the pelvis up to as
+    high as the legs reach over the feet (no higher than it stands upright) over
+    :data:`STAND_UP_SECONDS`, when the pelvis is below :data:`CROUCHED` of its standing
+    height; else none.
+    """
+    pose = ex.poses[-1]
+    standing = ex.guide.standing_pelvis()
+    if pose.point("pelvis")[2] >= CROUCHED * standing:
+        return []
+    feet = [foot_placement(pose, side).position for side in ("left", "right")]
+    mid = 0.5 * (np.asarray(feet[0]) + np.asarray(feet[1]))
+    height = min(standing, pelvis_ceiling(pose, mid) - CEILING_ROOM)
+    # Up to the standing height, the pelvis's ground point left to the balance (out of a
+    # deep squat the ankles allow no straight way forward): a height goal.
+    up = (float(mid[0]), float(mid[1]), height)
+    ex.height_only.add(len(ex.schedule))
+    shown = ", ".join(f"{v:.3f}" for v in up)
+    agent = ex.env.agent
+    return [
+        Motion(
+            len(ex.schedule),
+            "move",
+            f"move({agent}, {agent}.toes, {agent}.pelvis, [{shown}])",
+            t,
+            t + STAND_UP_SECONDS,
+            "pelvis",
+            "toes",
+            up,
+            origin="replanned",
+        )
+    ]
 
 
 def _run_of(schedule: list[Motion], step: Motion) -> list[Motion]:
@@ -135,14 +149,20 @@ def walk_round(ex: ExecutorState, walk: Motion, t: float) -> tuple[tuple[str, ..
     if ex.attempts[key] > ROUND_TRIES or walk.point is None:
         return (), f"no way round for {walk.action} keeps the body clear of the scene"
     here = ex.poses[-1].point("pelvis")
-    walks = route_walks(ex, here[:2], walk.point, walk.direction, t, 0, walk.planned)
+    rise = _rise(ex, t)
+    begin = t + (STAND_UP_SECONDS if rise else 0.0)
+    walks = route_walks(ex, here[:2], walk.point, walk.direction, begin, len(rise), walk.planned)
     if walks is None:
+        ex.height_only.discard(len(ex.schedule))
         return (), f"the floor has no way to where {walk.action} goes"
-    ex.schedule[walk.index] = replace(walk, end=max(walk.start, t))
+    end = walk.end
+    ex.schedule[walk.index] = replace(
+        walk, start=min(walk.start, t), end=max(min(walk.start, t), min(walk.end, t))
+    )
     ex.steps.pop(walk.index, None)
-    delay_later(ex.schedule, walk.end, walks[-1].end - walk.end, keep=[walk.index])
-    ex.schedule += walks
-    return tuple(m.action for m in walks), ""
+    delay_later(ex.schedule, end, walks[-1].end - end, keep=[walk.index])
+    ex.schedule += [*rise, *walks]
+    return tuple(m.action for m in (*rise, *walks)), ""
 
 
 def route_walks(

@@ -1,0 +1,99 @@
+"""Postures projected onto the standing feet (paper §3.3: the feet fixed on the ground; the
+constraint a whole-figure joint-space path keeps, :mod:`posplan.motion.whole_body_path`).
+
+:class:`FeetProjection` moves a posture onto its feet planted by a few Gauss–Newton steps of
+the feet's constraint rows (three sole points a foot, where the feet stand), over the
+pelvis's and the legs' parameters, the least-norm step each time: the rest of the figure keeps
+its values, and a posture whose feet already stand is left as it is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from posplan.body import Body, Pose
+from posplan.motion.joint_path import JointPathError
+from posplan.solvers.goals import FeetFixed, PointGoal
+from posplan.solvers.potentials import Potentials
+from posplan.solvers.problem import ProblemError, placement_problem
+
+__all__ = ["FEET_TOLERANCE", "FeetProjection"]
+
+#: How far [m] a sole point of a planted foot may be from where it stands on a path.
+FEET_TOLERANCE = 2e-4
+#: Gauss–Newton steps a projection onto the feet fixed may take.
+PROJECTION_STEPS = 8
+
+
+class FeetProjection:
+    """Projection of the figure ``body`` onto its feet planted: the parameters ``params`` of
+    a posture (the rest as in ``base_q``) moved, by Gauss–Newton on the feet's constraint rows
+    over the pelvis's and the legs' parameters, until every sole point of each foot in
+    ``anchors`` ((3, 3) [m] a side; by default where ``base_q`` stands them) is within
+    :data:`FEET_TOLERANCE` of its place.
+    """
+
+    def __init__(
+        self,
+        body: Body,
+        base_q: np.ndarray,
+        params: list[int],
+        anchors: Mapping[str, np.ndarray] | None = None,
+    ) -> None:
+        self.body, self.params = body, list(params)
+        self.base = np.array(base_q, dtype=float)
+        pelvis = Pose(body, self.base, hands=False).point("pelvis")
+        try:
+            problem = placement_problem(
+                body,
+                [PointGoal("pelvis", tuple(float(v) for v in pelvis))],
+                [FeetFixed()],
+                active=self.params,
+                seed=self.base,
+            )
+        except ProblemError as exc:
+            raise JointPathError(f"the feet cannot be planted: {exc}") from exc
+        self.lower, self.upper = np.array(problem.lower), np.array(problem.upper)
+        self.feet = [
+            (joint, offsets, np.asarray((anchors or {}).get(side, targets), dtype=float).ravel())
+            for side, (joint, offsets, targets) in problem.feet.items()
+        ]
+        self._kin = Potentials(problem).kin
+        names = [body.params[i].name.split(".")[0] for i in self.params]
+        self._legs = [
+            k for k, n in enumerate(names) if n == "Hips" or n.endswith(("UpLeg", "Leg", "Foot"))
+        ]
+
+    def residual(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The sole points' offsets from their places (18,) [m] at ``x``, and their Jacobian
+        over the pelvis's and the legs' parameters.
+        """
+        self._kin.update(x)
+        rows, jac = [], []
+        for joint, offsets, targets in self.feet:
+            points = [self._kin.point(joint, o) for o in offsets]
+            rows.append(np.concatenate(points) - targets)
+            jac += [self._kin.point_jacobian(joint, p)[:, self._legs] for p in points]
+        return np.concatenate(rows), np.vstack(jac)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray | None:
+        """``x`` with the feet planted (a new array), or None when a few steps do not plant
+        them or the result leaves the joint limits.
+        """
+        x = np.array(x, dtype=float)
+        for _ in range(PROJECTION_STEPS + 1):
+            r, J = self.residual(x)
+            if float(np.max(np.abs(r))) <= FEET_TOLERANCE:
+                inside = np.all(x >= self.lower - 1e-9) and np.all(x <= self.upper + 1e-9)
+                return x if inside else None
+            step, *_ = np.linalg.lstsq(J, -r, rcond=1e-8)
+            x[self._legs] += step
+        return None
+
+    def posture(self, x: np.ndarray) -> np.ndarray:
+        """The whole posture with the path's parameters at ``x``."""
+        q = self.base.copy()
+        q[self.params] = x
+        return q

@@ -1,0 +1,246 @@
+"""The joint-space replanning cycle (paper §3.2: "dropping down to the joint space formulation
+occurs only when further planning using the task space measurements is no longer feasible";
+the path planner of Ching & Badler; §3.3: balance).
+
+:func:`joint_space` replaces the motion in trouble from time ``t`` by a path in joint space:
+
+- **the whole figure**, when the motion ends in a key posture of the plan
+  (:mod:`posplan.motion.guide`): the key posture, its feet put where the figure stands now,
+  is the goal (the planner's own posture: balanced and clear), and the path runs over the
+  legs, the pelvis, the spine, the neck and both arms with the standing feet planted
+  (:func:`~posplan.motion.whole_body_path.plan_whole_body_path`);
+- **the motion's chain**, else (or when the whole figure finds no path): the goal posture is
+  solved clear of the scene and balanced, and a path to it searched over the chain from the
+  motion's pivot (:func:`~posplan.motion.joint_path.plan_joint_path`).
+
+One motion gets at most :data:`TRIES` joint-space cycles: a path that brought the figure to
+its goal and met the same trouble after it would only be planned again.
+The other motions running then stop and run again after the path, from where it leaves them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from posplan.body import Pose
+from posplan.body.balance import margin, support_polygon
+from posplan.body.joint_speeds import peak_speeds
+from posplan.motion.executor_state import ExecutorState
+from posplan.motion.feet_projection import FEET_TOLERANCE
+from posplan.motion.guide import KEY_REACH
+from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_checker
+from posplan.motion.monitor import DANGER
+from posplan.motion.profiles import minimum_jerk
+from posplan.motion.schedule import Motion, delay_later
+from posplan.motion.stepping import soles
+from posplan.motion.whole_body_path import plan_whole_body_path
+from posplan.solvers.goals import (
+    Balance,
+    BodyClearance,
+    FeetFixed,
+    JointLimits,
+    PointGoal,
+    VectorGoal,
+)
+from posplan.solvers.problem import ProblemError, placement_problem
+from posplan.solvers.scipy_ik import ScipyIK
+
+#: How many joint-space cycles one motion gets.
+TRIES = 2
+#: The speed [rad/s] of a chain path's fastest joint, and the shortest path [s].
+JOINT_SPEED, SHORTEST_PATH = 1.0, 0.5
+#: The wall time [s] a path search may take.
+SEARCH_SECONDS = 3.0
+#: The shortest time [s] a motion stopped for the path runs again after it.
+SHORTEST = 0.4
+
+Path = Callable[[float], tuple[list[int], np.ndarray]]
+
+
+def joint_space(ex: ExecutorState, m: Motion, t: float) -> tuple[tuple[str, ...], str]:
+    """A joint-space path for motion ``m`` from ``t`` [s] (module docstring): the actions
+    put in, or () and why not.
+    """
+    key = ("joint-space", m.planned if m.planned is not None else m.action)
+    ex.attempts[key] = ex.attempts.get(key, 0) + 1
+    if ex.attempts[key] > TRIES:
+        return (), f"joint space was tried {TRIES} times for {m.action} already"
+    why_whole = ""
+    if ex.guide.guided(m) and m.planned is not None:
+        found = _whole_figure(ex, m, t)
+        if isinstance(found, str):
+            why_whole = found
+        else:
+            return schedule_path(ex, m, t, *found), ""
+    found = _chain(ex, m, t)
+    if isinstance(found, str):
+        return (), f"{why_whole}; {found}" if why_whole else found
+    return schedule_path(ex, m, t, *found), ""
+
+
+def _whole_figure(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] | str:
+    """The whole figure's path to the key posture ``m`` ends in (its duration [s] and its
+    postures by time), or why there is none.
+    """
+    pose = ex.poses[-1]
+    body = ex.body
+    goal = _key_where_the_feet_are(pose, ex.guide.keys[int(m.planned)])  # type: ignore[arg-type]
+    if m.primitive == "move" and m.point is not None and m.part in body.points:
+        off = float(np.linalg.norm(Pose(body, goal, hands=False).point(str(m.part)) - m.point))
+        if off > KEY_REACH:
+            return f"the key posture, where the feet stand, is {1e3 * off:.0f} mm off the goal"
+    try:
+        path = plan_whole_body_path(
+            body,
+            pose.q,
+            goal,
+            ex.holding.field(ex.schedule, t),
+            soles(pose),
+            peak_speeds(body),
+            seed=ex.seed,
+            max_seconds=SEARCH_SECONDS,
+        )
+    except JointPathError as exc:
+        return f"the whole figure's path cannot start: {exc}"
+    if path is None:
+        return "the whole figure's path planner found no path"
+    params = list(path.params)
+
+    def at(time_now: float) -> tuple[list[int], np.ndarray]:
+        return params, path.values((time_now - t) / path.duration)
+
+    return path.duration, at
+
+
+def _key_where_the_feet_are(pose: Pose, key: np.ndarray) -> np.ndarray:
+    """The key posture ``key`` moved level so that its feet's midpoint is where ``pose``'s
+    is (a replanned walk may have put the feet elsewhere than the plan did).
+    """
+    q = np.array(key, dtype=float)
+    there = Pose(pose.body, q, hands=False)
+    mid_key = 0.5 * (there.point("left_foot") + there.point("right_foot"))
+    mid_now = 0.5 * (pose.point("left_foot") + pose.point("right_foot"))
+    shift = mid_now - mid_key
+    if float(np.hypot(shift[0], shift[1])) > FEET_TOLERANCE:
+        index = pose.body.param_index
+        q[index["Hips.x"]] += shift[0]
+        q[index["Hips.y"]] += shift[1]
+    return q
+
+
+def _chain(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] | str:
+    """The goal posture solved clear of the scene and a path to it over the motion's chain:
+    its duration [s] and postures by time, or why there is none.
+    """
+    pose = ex.poses[-1]
+    body = ex.body
+    pivot = m.pivot if m.pivot not in (None, "toes", "feet") else "pelvis"
+    goal = (
+        VectorGoal(str(m.part), m.direction, pivot=pivot)
+        if m.primitive == "orient" and m.direction is not None
+        else PointGoal(str(m.part), tuple(m.point or pose.point(str(m.part))), pivot=pivot)
+    )
+    field = ex.holding.field(ex.schedule, t)
+    constraints = [FeetFixed(), Balance(), JointLimits()]
+    if field is not None:
+        constraints.append(BodyClearance("clearance", field, margin=0.01))
+    try:
+        problem = placement_problem(body, [goal], constraints, seed=pose.q)
+    except ProblemError as exc:
+        return f"the goal posture cannot be posed: {exc}"
+    placement = ScipyIK(restarts=6, comfort_iterations=0, seed=ex.seed).solve(problem)
+    if not placement.ok:
+        return f"no posture meets the goal clear of the scene ({placement.message})"
+    chain = list(problem.active)
+    if field is None:
+        return "the scene is empty: nothing to plan around"
+    clear = posture_checker(body, pose.q, chain, field, margin=DANGER)
+    polygon = support_polygon(pose)
+
+    def is_free(x: np.ndarray) -> bool:  # clear of the scene, and balanced (§3.3)
+        if not clear(x):
+            return False
+        q = pose.q.copy()
+        q[chain] = x
+        return margin(Pose(body, q, hands=False).com()[:2], polygon) >= -1e-6
+
+    try:
+        path = plan_joint_path(
+            pose.q[chain],
+            placement.posture[chain],
+            problem.lower,
+            problem.upper,
+            is_free,
+            seed=ex.seed,
+            max_seconds=SEARCH_SECONDS,
+        )
+    except JointPathError as exc:
+        return f"the joint-space path planner cannot start: {exc}"
+    if path is None:
+        return "the joint-space path planner found no path"
+    waypoints = path.waypoints
+    legs = np.max(np.abs(np.diff(waypoints, axis=0)), axis=1)
+    duration = max(SHORTEST_PATH, float(legs.sum()) / JOINT_SPEED)
+    along = np.concatenate([[0.0], np.cumsum(legs)]) / max(float(legs.sum()), 1e-12)
+
+    def at(time_now: float) -> tuple[list[int], np.ndarray]:
+        s = minimum_jerk((time_now - t) / duration)
+        return chain, np.array([np.interp(s, along, waypoints[:, j]) for j in range(len(chain))])
+
+    return duration, at
+
+
+def schedule_path(
+    ex: ExecutorState, m: Motion, t: float, duration: float, at: Path
+) -> tuple[str, ...]:
+    """Put the path ``at`` of ``duration`` [s] in for motion ``m`` from ``t`` [s]: ``m``
+    and the other motions running then (steps and walks apart) stop, the path runs, the
+    others run again after it (at least :data:`SHORTEST`), what was to follow moves later.
+    The actions put in.
+    """
+    index = len(ex.schedule)
+    moved = replace(
+        m,
+        index=index,
+        start=t,
+        end=t + duration,
+        origin="replanned",
+        action=m.action if m.action.endswith("(joint space)") else f"{m.action} (joint space)",
+    )
+    ex.paths[index] = at
+    resumed = []
+    for other in ex.running(t + ex.dt):
+        if other.index == m.index or other.primitive in ("step", "walk"):
+            continue
+        stop(ex, other, t)
+        resumed.append(other)
+    stop(ex, m, t)
+    delay(ex, t, t + duration - m.end)
+    ex.schedule.append(moved)
+    for other in resumed:
+        remaining = max(other.end - t, SHORTEST) if other.end > t else SHORTEST
+        again = replace(
+            other,
+            index=len(ex.schedule),
+            start=t + duration,
+            end=t + duration + remaining,
+            origin="replanned",
+        )
+        ex.schedule.append(again)
+    return (moved.action, *(o.action for o in resumed))
+
+
+def stop(ex: ExecutorState, m: Motion, t: float) -> None:
+    """End motion ``m`` at ``t`` in the executed chart (it ran up to there)."""
+    ex.schedule[m.index] = replace(ex.schedule[m.index], end=max(t, ex.schedule[m.index].start))
+    ex.tracks.pop(m.index, None)
+
+
+def delay(ex: ExecutorState, t: float, dt: float) -> None:
+    """Move every motion that starts at or after ``t`` later by ``dt`` [s] (if positive);
+    a joint-space path keeps its time.
+    """
+    delay_later(ex.schedule, t, dt, keep=ex.paths)

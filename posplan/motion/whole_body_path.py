@@ -1,0 +1,335 @@
+"""A joint-space path of the whole figure with its feet planted (paper §3.2: the fall-back to
+"a full-fledged robot motion planner, e.g., a path planner (Ching 1991) that finds a sequence
+of postures that satisfy ... collision avoidance constraints"; §3.3: the centre of mass over
+the support polygon of the standing feet).
+
+The last motions of a reach under a table bend the whole figure: the pelvis goes down, the
+torso forward, the head under the table's edge, the hand to the object. A path over one chain
+cannot do that, so :func:`plan_whole_body_path` searches over every parameter of the figure
+but the fingers' and the toes' (the pelvis's six, the legs', the spine's, the neck's, both
+arms'), from the last good posture to a goal posture (the key posture the planner computed,
+which is balanced and clear), with the standing feet as constraints:
+
+- **Feet planted.** Every configuration ``x`` the search visits is projected onto the feet
+  fixed (:class:`FeetProjection`): a few Gauss–Newton steps of the feet's constraint rows
+  (:mod:`posplan.motion.feet_projection`). A configuration whose feet do not come within
+  its tolerance, or whose projection leaves the joint limits, is not free.
+- **Balanced and clear.** The projected posture keeps its centre of mass
+  :data:`BALANCE_MARGIN` [m] inside the support polygon of the standing feet and every
+  capsule (the fingers left out, the grasp's contact left out by the field)
+  :data:`CLEARANCE` [m] from the scene.
+- **Straight first.** The straight edge in joint space (projected) is tried first, then
+  RRT-Connect (:func:`~posplan.motion.joint_path.plan_joint_path`) in the box the start and
+  the goal span, widened by :data:`PAD`; its path is shortened by random shortcuts.
+- **Timed by the joints' speeds.** The projected path is sampled every
+  :data:`~posplan.motion.joint_path.plan_joint_path` resolution; its length is counted in
+  seconds of each parameter at its allowed speed (the least of :data:`SPEED_SHARE` of the
+  published peak, :mod:`posplan.body.joint_speeds`, and an everyday :data:`EVERYDAY` speed),
+  and a minimum-jerk profile over :data:`PEAK_RATIO` times that length keeps every
+  parameter within its allowed speed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from posplan.body import Body, Pose
+from posplan.body.balance import margin
+from posplan.motion.feet_projection import FeetProjection
+from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_checker
+from posplan.motion.profiles import minimum_jerk
+from posplan.solvers.goals import CapsuleField
+
+__all__ = [
+    "WholeBodyPath",
+    "figure_params",
+    "plan_whole_body_path",
+]
+
+#: The centre of mass's least margin [m] inside the support polygon on the path (above the
+#: frame positioner's 5 mm, so that the executed frames keep the path's postures).
+BALANCE_MARGIN = 0.007
+#: Every capsule's least clearance [m] from the scene on the path (above the frame
+#: positioner's 5 mm).
+CLEARANCE = 0.008
+#: How far beyond the start and the goal the search's box reaches: [rad] for a rotation,
+#: [m] for the pelvis's translation.
+PAD, PAD_TRANSLATION = 0.35, 0.12
+#: The share of the published peak speed a path's joint may reach, and the everyday speed
+#: [rad/s] ([m/s] for the pelvis's translation) no joint of it exceeds.
+SPEED_SHARE, EVERYDAY, EVERYDAY_TRANSLATION = 0.6, 1.2, 0.4
+#: A minimum-jerk profile's peak rate over its mean (15/8).
+PEAK_RATIO = 1.875
+#: The shortest time [s] a path takes.
+SHORTEST = 0.5
+#: The staged ways tried after the straight edge, before the search: the groups of
+#: parameters that go to their goal values first, stage by stage (the rest go last): down
+#: first and then forward under an edge, or back out first and then up.
+STAGES = (
+    (("legs",),),
+    (("legs", "trunk"),),
+    (("legs",), ("trunk",)),
+    (("arms", "neck"),),
+    (("arms", "neck", "trunk"),),
+    (("arms", "neck"), ("trunk",)),
+)
+#: The spacing (max-norm, [rad] or [m]) of the edge checks and of the timed samples.
+RESOLUTION = 0.02
+#: The search's coarser spacing (its path is checked again at :data:`RESOLUTION`), and the
+#: spread of its samples about the straight way, as a share of the box.
+SEARCH_RESOLUTION, TUBE = 0.04, 0.25
+
+_FINGERS = ("Index", "Middle", "Ring", "Pinky", "Thumb")
+_TRANSLATIONS = ("Hips.x", "Hips.y", "Hips.z")
+
+
+def figure_params(body: Body) -> list[int]:
+    """The indices of the parameters a whole-figure path moves: all but the fingers' and the
+    toes' (the feet stay flat where they stand).
+    """
+    out = []
+    for i, p in enumerate(body.params):
+        joint = p.name.split(".")[0]
+        if "ToeBase" in joint or any(f in joint for f in _FINGERS):
+            continue
+        out.append(i)
+    return out
+
+
+@dataclass(frozen=True)
+class WholeBodyPath:
+    """A whole-figure path: the parameters ``params`` it moves, its projected postures
+    ``postures`` (k, n) sampled at most :data:`RESOLUTION` apart, start first and goal last,
+    and ``elapsed`` (k,) the time [s] each sample is reached at the allowed speeds; its
+    ``duration`` [s] under a minimum-jerk profile; how it was found (``straight`` or
+    ``rrt-connect``), the tree nodes, the free-checks, the wall time [s].
+    """
+
+    params: tuple[int, ...]
+    postures: np.ndarray
+    elapsed: np.ndarray
+    duration: float
+    way: str
+    samples: int
+    checks: int
+    seconds: float
+    projection: FeetProjection
+
+    def values(self, tau: float) -> np.ndarray:
+        """The path's parameters at the share ``tau`` ∈ [0, 1] of its duration (minimum
+        jerk along the timed length), the feet planted.
+        """
+        s = minimum_jerk(float(np.clip(tau, 0.0, 1.0)))
+        at = s * float(self.elapsed[-1])
+        x = np.array([np.interp(at, self.elapsed, col) for col in self.postures.T])
+        planted = self.projection(x)
+        return x if planted is None else planted
+
+
+def plan_whole_body_path(
+    body: Body,
+    start_q: np.ndarray,
+    goal_q: np.ndarray,
+    field: CapsuleField | None,
+    polygon: np.ndarray,
+    peaks: np.ndarray,
+    *,
+    anchors: Mapping[str, np.ndarray] | None = None,
+    seed: int = 0,
+    max_seconds: float = 3.0,
+) -> WholeBodyPath | None:
+    """A path of the whole figure (module docstring) from posture ``start_q`` to ``goal_q``
+    (the goal's feet planted where the start's stand, or at ``anchors``), balanced over
+    ``polygon`` (k, 2) [m] and clear of the scene by ``field``, timed by the parameters'
+    ``peaks`` [rad/s]; None when no path was found within ``max_seconds`` [s]. Raises
+    :class:`~posplan.motion.joint_path.JointPathError` naming why when the start or the
+    goal posture breaks a constraint.
+    """
+    params = figure_params(body)
+    start_q = np.asarray(start_q, dtype=float)
+    project = FeetProjection(body, start_q, params, anchors)
+    goal_x = np.asarray(goal_q, dtype=float)[params]
+    clear = (
+        (lambda x: True)
+        if field is None
+        else posture_checker(body, start_q, params, field, margin=CLEARANCE)
+    )
+    poly = np.asarray(polygon, dtype=float)
+
+    def why_not(x: np.ndarray) -> str:
+        planted = project(x)
+        if planted is None:
+            return "its feet cannot stay where they stand within the joint limits"
+        com = Pose(body, project.posture(planted), hands=False).com()
+        off = margin(com[:2], poly)
+        if off < BALANCE_MARGIN:
+            return f"its centre of mass is {1e3 * off:.0f} mm inside the support"
+        if not clear(planted):
+            return f"a capsule comes within {1e3 * CLEARANCE:.0f} mm of the scene"
+        return ""
+
+    start_x = project(start_q[params])
+    planted_goal = project(goal_x)
+    for end, x in (("start", start_x), ("goal", planted_goal)):
+        why = "its feet cannot be planted" if x is None else why_not(x)
+        if why:
+            raise JointPathError(f"the {end} posture is not on a free path: {why}")
+    lower, upper = _box(body, params, project, start_x, planted_goal)
+    began = time.perf_counter()
+    staged = _staged(body, params, start_x, planted_goal, lower, upper, lambda x: not why_not(x))
+    if staged is not None:
+        waypoints, way, samples, checks = staged
+    else:
+        path = plan_joint_path(
+            start_x,
+            planted_goal,
+            lower,
+            upper,
+            lambda x: not why_not(x),
+            seed=seed,
+            step=0.3,
+            max_samples=1500,
+            max_seconds=max(0.1, max_seconds - (time.perf_counter() - began)),
+            resolution=SEARCH_RESOLUTION,
+            sampler=_tube(start_x, planted_goal, upper - lower),
+        )
+        if path is None:
+            return None
+        waypoints, way, samples, checks = path.waypoints, "rrt-connect", path.samples, path.checks
+    postures = _samples(waypoints, project)
+    if any(why_not(x) for x in postures[1:-1]):  # the search's edges, checked finer
+        return None
+    rate = _allowed_speeds(body, params, peaks)
+    legs = np.max(np.abs(np.diff(postures, axis=0)) / rate, axis=1)
+    elapsed = np.concatenate([[0.0], np.cumsum(legs)])
+    duration = max(SHORTEST, PEAK_RATIO * float(elapsed[-1]))
+    postures.setflags(write=False)
+    elapsed.setflags(write=False)
+    return WholeBodyPath(
+        tuple(params),
+        postures,
+        elapsed,
+        duration,
+        way,
+        samples,
+        checks,
+        time.perf_counter() - began,
+        project,
+    )
+
+
+def _staged(
+    body: Body,
+    params: list[int],
+    a: np.ndarray,
+    b: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    is_free: Callable[[np.ndarray], bool],
+) -> tuple[np.ndarray, str, int, int] | None:
+    """The first of the straight edge and the staged ways (:data:`STAGES`: one group of
+    parameters goes to the goal first, then the next) whose every edge is free: its
+    waypoints, its name, 0 tree nodes and the checks it took; None when none is.
+    """
+    group = [_group(body.params[i].name) for i in params]
+    checks = 0
+    for stages in ((), *STAGES):
+        points, x = [a], a.copy()
+        for stage in stages:
+            mask = np.array([g in stage for g in group])
+            x = np.where(mask, b, x)
+            points.append(x)
+        points.append(b)
+        ok = True
+        for p, q in zip(points[:-1], points[1:]):
+            if np.array_equal(p, q):
+                continue
+            try:
+                edge = plan_joint_path(p, q, lower, upper, is_free, max_samples=0, shortcuts=0)
+            except JointPathError:
+                edge = None
+            checks += 1 + math.ceil(float(np.max(np.abs(q - p))) / RESOLUTION)
+            if edge is None:
+                ok = False
+                break
+        if ok:
+            name = (
+                "straight"
+                if not stages
+                else "staged: " + ", then ".join("+".join(s) for s in stages)
+            )
+            kept = [points[0]] + [
+                q for p, q in zip(points[:-1], points[1:]) if not np.array_equal(p, q)
+            ]
+            return np.array(kept), name, 0, checks
+    return None
+
+
+def _tube(
+    a: np.ndarray, b: np.ndarray, span: np.ndarray
+) -> Callable[[np.random.Generator], np.ndarray]:
+    """Samples about the straight way from ``a`` to ``b``: a uniform point of it moved by a
+    normal spread of :data:`TUBE` of the box's ``span`` in each parameter (in many
+    dimensions a uniform sample of the box lies far from any way a person would take).
+    """
+
+    def draw(rng: np.random.Generator) -> np.ndarray:
+        return a + rng.uniform() * (b - a) + rng.normal(0.0, TUBE, len(a)) * span
+
+    return draw
+
+
+def _group(name: str) -> str:
+    """The group of the parameter ``name`` for the staged ways."""
+    joint = name.split(".")[0]
+    if joint == "Hips" or joint.endswith(("UpLeg", "Leg", "Foot")):
+        return "legs"
+    if joint == "torso":
+        return "trunk"
+    if joint == "neck":
+        return "neck"
+    return "arms"
+
+
+def _allowed_speeds(body: Body, params: list[int], peaks: np.ndarray) -> np.ndarray:
+    """Each path parameter's allowed speed [rad/s] ([m/s] for the pelvis's translations):
+    the least of :data:`SPEED_SHARE` of its published peak and the everyday speed.
+    """
+    out = []
+    for i in params:
+        everyday = EVERYDAY_TRANSLATION if body.params[i].name in _TRANSLATIONS else EVERYDAY
+        out.append(min(SPEED_SHARE * float(peaks[i]), everyday))
+    return np.array(out)
+
+
+def _box(
+    body: Body, params: list[int], project: FeetProjection, a: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The search's box: the span of ``a`` and ``b`` widened by :data:`PAD` (the pelvis's
+    translations by :data:`PAD_TRANSLATION`), within the joint limits.
+    """
+    pad = np.array(
+        [PAD_TRANSLATION if body.params[i].name in _TRANSLATIONS else PAD for i in params]
+    )
+    lower = np.maximum(project.lower, np.minimum(a, b) - pad)
+    upper = np.minimum(project.upper, np.maximum(a, b) + pad)
+    return lower, np.maximum(upper, lower)
+
+
+def _samples(waypoints: np.ndarray, project: FeetProjection) -> np.ndarray:
+    """The path's edges sampled at most :data:`RESOLUTION` apart (max-norm), each sample
+    projected onto the feet planted (as the search checked it), ends included.
+    """
+    out = [waypoints[0]]
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        m = max(1, math.ceil(float(np.max(np.abs(b - a))) / RESOLUTION))
+        for k in range(1, m + 1):
+            x = a + (b - a) * (k / m)
+            planted = project(x)
+            out.append(x if planted is None else planted)
+    return np.array(out)
