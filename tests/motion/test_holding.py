@@ -5,15 +5,19 @@ object and its support; Table 6's ``carried``: a held object goes where the hand
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from posplan.body import Pose, build_body
-from posplan.motion.holding import LIFT_ROOM, Holding
+from posplan.motion.approach import CLEAR
+from posplan.motion.execute import execute
+from posplan.motion.holding import LIFT_ROOM, PALM_DEPTH, Holding
 from posplan.motion.schedule import Motion
 from posplan.motion.tracks import GRIP_SHARE, LIFT_HEIGHT, finger_params
 from posplan.world.environment import Environment
-from posplan.world.scene import Scene, SceneObject, box
+from posplan.world.scene import Scene, SceneObject, box, cylinder
 
 BODY = build_body()
 #: The table's top [m] and the cube's edge [m]: the cube sits on the table, right of the figure.
@@ -204,3 +208,63 @@ def test_an_object_grasped_again_is_held_from_the_second_grasps_end() -> None:
     assert holding.held(pose, schedule, 3.5) is None  # reaching, not yet holding
     assert holding.held(pose, schedule, 4.2) is None  # the fingers closing
     assert holding.held(pose, schedule, 4.6) is not None
+
+
+def test_only_a_hands_reach_to_a_grasp_makes_a_final_approach() -> None:
+    """The reach before the grasp comes in along a normal of the cube (from above: its
+    sides are too near the table for the palm), straight in from a clear pre-grasp point;
+    the other hand's wave, the put down before the release and the move after it go
+    straight.
+    """
+    holding = Holding(_env())
+    pose = Pose(BODY, BODY.neutral())
+    approach = holding.approach(SCHEDULE, SCHEDULE[0], pose)
+    assert approach is not None
+    np.testing.assert_allclose(approach.grasp, SCHEDULE[0].point)
+    np.testing.assert_allclose(approach.normal, (0.0, 0.0, 1.0), atol=1e-9)
+    assert approach.clearance >= CLEAR
+    assert approach.pregrasp[2] > CUBE_AT[2] + EDGE  # well off the cube
+    for m in SCHEDULE[1:]:
+        assert holding.approach(SCHEDULE, m, pose) is None, m.action
+    # A move before another move of the hand is no reach; a goal off the object neither.
+    two = [
+        Motion(0, "move", "approach", 0.0, 0.6, "right_hand", point=(0.3, -0.2, 0.9)),
+        Motion(1, "move", "reach", 0.6, 1.0, "right_hand", point=(0.45, -0.2, 0.78)),
+        Motion(2, "grasp", "grasp", 1.0, 1.5, "right_hand", obj="cube"),
+    ]
+    assert holding.approach(two, two[0], pose) is None
+    assert holding.approach(two, two[1], pose) is not None
+    away = [replace(two[1], point=(0.3, -0.2, 0.9)), two[2]]
+    assert holding.approach(away, away[0], pose) is None
+
+
+#: A narrow cup (2.5 cm in radius, 8 cm high: the palm's grip point in its middle leaves the
+#: forearm room) on the table, ahead and to the right of the figure.
+CUP_AT = (0.42, -0.22, TOP + 0.04)
+
+
+def test_a_hand_reaching_a_cup_goes_no_deeper_into_it_on_the_way_than_at_the_grasp() -> None:
+    """A standing reach about the pelvis to the cup's centre and its grasp, executed: every
+    frame of the reach has the palm no deeper in the cup than at the grasp (within
+    :data:`PALM_DEPTH`), and execution gets past the grasp.
+    """
+    table = SceneObject("table", (box("table", "top", (0.6, 0.8, 0.04), (0.5, 0.0, TOP - 0.02)),))
+    cup = SceneObject("cup", (cylinder("cup", "body", 0.025, 0.08, CUP_AT),))
+    env = _env(Scene((table, cup)))
+    chart = [
+        Motion(0, "move", "reach", 0.0, 1.2, "right_hand", pivot="pelvis", point=CUP_AT),
+        Motion(1, "grasp", "grasp", 1.2, 1.6, "right_hand", obj="cup"),
+    ]
+    done = execute(env, chart, fps=30)
+    assert "into the cup" not in (done.reason or ""), done.reason
+    grasping = [f for f in done.frames if f.time >= 1.2 - 1e-9]
+    assert grasping, f"execution stopped before the grasp: {done.reason}"
+    holding = Holding(env)
+    at_grasp = holding.capsule_depth(Pose(BODY, grasping[0].q), "right_hand", "cup")
+    for f in done.frames:
+        if f.time < 1.2 - 1e-9:
+            depth = holding.capsule_depth(Pose(BODY, f.q), "right_hand", "cup")
+            assert depth <= at_grasp + PALM_DEPTH, (
+                f"at {f.time:.2f} s the palm is {depth * 1000:.0f} mm in the cup, "
+                f"{at_grasp * 1000:.0f} mm at the grasp"
+            )
