@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from posplan.body import Pose, build_body
+from posplan.motion.approach import Approach
 from posplan.motion.profiles import minimum_jerk
 from posplan.motion.schedule import Motion
 from posplan.motion.tracks import (
@@ -196,3 +197,26 @@ def test_grip_closes_from_the_neutral_fingers_to_the_grip() -> None:
     others = np.setdiff1d(np.arange(len(q)), fingers)
     np.testing.assert_array_equal(closed[others], q[others])
     assert q[fingers[0]] == rest[fingers[0]]
+
+
+def test_an_approach_on_the_key_postures_way_comes_straight_in_to_where_that_way_ends() -> None:
+    """A reach that goes the key postures' way (a path ending short of the goal, where the
+    planner's posture has the hand) comes in along the approach's normal to the path's end,
+    from the stand-off off it; its first leg is the path bent to end at the pre-grasp point.
+    """
+    start, end = NEUTRAL.point("right_hand"), np.array([0.4, -0.25, 1.12])
+    track = start_track(_move(), NEUTRAL, approach=Approach(GOAL, (0.0, 0.0, 1.0), 0.1))
+    track.path = lambda at: start + minimum_jerk((at - 1.0) / 2.0) * (end - start)
+    split = track.approach.split(1.0, 3.0)  # type: ignore[union-attr]
+    pregrasp = end + (0.0, 0.0, 0.1)
+    np.testing.assert_allclose(track.target(1.0, NEUTRAL), start, atol=1e-12)
+    np.testing.assert_allclose(track.target(split, NEUTRAL), pregrasp, atol=1e-12)
+    np.testing.assert_allclose(track.target(3.0, NEUTRAL), end, atol=1e-12)
+    for t in np.linspace(split, 3.0, 7):
+        np.testing.assert_allclose(track.target(float(t), NEUTRAL)[:2], end[:2], atol=1e-12)
+    # Half-way through the first leg: the path's point there, moved by the share of the bend.
+    t = 1.0 + (split - 1.0) / 2.0
+    s = minimum_jerk(0.5)
+    np.testing.assert_allclose(
+        track.target(t, NEUTRAL), start + s * (end - start) + s * (pregrasp - end), atol=1e-12
+    )
