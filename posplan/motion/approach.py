@@ -50,7 +50,8 @@ CLEAR = 0.005
 #: The turns [deg] about the vertical of the level direction toward the hand that are
 #: candidates.
 TURNS = (0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)
-#: How many points along the way in (the pre-grasp point to the surface) are checked.
+#: How many points along the way in (from the pre-grasp point to where the palm's capsule
+#: touches the object) are checked.
 SAMPLES = 9
 #: Two candidate directions closer than this [rad] are one.
 SAME_DIRECTION = np.radians(10.0)
