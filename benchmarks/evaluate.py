@@ -2,7 +2,7 @@
 every descent iteration and every executed frame pays.
 
 Prints one JSON object (progress goes to stderr). For a few representative placement problems
-in the ``floor_object`` example's scene (a parcel on the floor 1 m ahead) it gives the median
+in the ``floor_object`` example's scene (a parcel on the floor, 0.55 m ahead) it gives the median
 milliseconds of
 
 - ``evaluate_ms``: :meth:`~posplan.solvers.potentials.Potentials.evaluate` with Jacobians;
@@ -18,8 +18,9 @@ active, the feet fixed, the balance, the joint limits and every capsule's cleara
 scene), the same with four goals, with the grasp's contact, rooted at the left foot (the
 planning positioner's formulation) and an arm alone (the rest of the figure static).
 
-Each problem is evaluated at ``--postures`` postures near its seed, drawn with a fixed seed,
-in turn (so that no evaluation finds its posture already computed), ``--repeats`` times.
+Each problem is evaluated at ``--postures`` postures, half near its seed (standing) and half
+near a stoop over the parcel, drawn with a fixed seed, in turn (so that no evaluation finds
+its posture already computed), ``--repeats`` times.
 ``--dump FILE`` also writes every evaluation's residuals and Jacobians (a pickle) so that two
 versions of the code can be compared number for number. It measures only: it is never part of
 the test run's pass or fail. Run it with ``python benchmarks/evaluate.py`` (under a minute).
@@ -35,6 +36,7 @@ import statistics
 import sys
 import time
 from functools import partial
+from math import radians
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +58,8 @@ from posplan.world.environment import Environment
 from posplan.world.grasp import grasp_contact
 
 TASK = Path(__file__).resolve().parents[1] / "examples" / "floor_object" / "task.toml"
+#: Where the figure stands [m]: 0.55 m short of the parcel's centre, within a bend's reach.
+STANDING = (0.45, 0.0)
 #: The joints an executed frame moves besides the goals' chains (the legs and the pelvis).
 BALANCING = ("Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot")
 
@@ -74,7 +78,7 @@ def problems(env: Environment) -> dict[str, tuple[object, bool]]:
     def standing(f) -> list:
         return [FeetFixed(), Balance(0.005), JointLimits(), BodyClearance("clearance", f, 0.005)]
 
-    hand = PointGoal("left_hand", (0.85, 0.15, 0.45))
+    hand = PointGoal("left_hand", (0.93, 0.06, 0.18))  # just above the parcel's near edge
     four = [
         hand,
         PointGoal("right_hand", (0.6, -0.25, 0.7)),
@@ -98,12 +102,27 @@ def problems(env: Environment) -> dict[str, tuple[object, bool]]:
     }
 
 
+#: A stoop over the parcel [deg]: its capsules near enough for the clearance rows to count.
+STOOP = {
+    "torso.flexion": 80.0,
+    "LeftArm.flexion": 60.0,
+    "RightArm.flexion": 60.0,
+    **{f"{side}{part}.flexion": 30.0 for side in ("Left", "Right") for part in ("UpLeg", "Leg")},
+}
+
+
 def postures(problem, count: int, rng: np.random.Generator) -> list[np.ndarray]:
-    """``count`` active values near the seed's, within the bounds."""
-    x0 = problem.seed[list(problem.active)]
+    """``count`` active values within the bounds: half near the seed's (standing), half near
+    :data:`STOOP` (several capsules within the clearance rows' reach of the parcel).
+    """
+    body, active = problem.body, list(problem.active)
+    stoop = problem.seed.copy()
+    for name, value in STOOP.items():
+        stoop[body.param_index[name]] = radians(value)
+    centres = [problem.seed[active], stoop[active]]
     return [
-        np.clip(x0 + rng.normal(0.0, 0.15, len(x0)), problem.lower, problem.upper)
-        for _ in range(count)
+        np.clip(centres[k % 2] + rng.normal(0.0, 0.05, len(active)), problem.lower, problem.upper)
+        for k in range(count)
     ]
 
 
@@ -123,7 +142,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=20, help="passes over the postures")
     parser.add_argument("--dump", type=Path, help="write every evaluation's terms (pickle)")
     args = parser.parse_args()
-    env = Environment.from_task(load_task(TASK))
+    env = Environment.from_task(load_task(TASK)).moved(STANDING)
     rng = np.random.default_rng(15)
     report: dict[str, object] = {
         "python": platform.python_version(),

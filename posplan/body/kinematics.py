@@ -5,9 +5,8 @@ each, places its origin at the parent's origin plus the parent's rotation of its
 applies its degrees of freedom in order (a translation along, or a rotation about, its axis in
 the current frame). It is generic over the arithmetic it uses (:class:`NumpyOps` here,
 :class:`~posplan.body.symbolic.CasadiOps` for the symbolic model), so that the numeric and the
-symbolic kinematics cannot drift apart.
+symbolic kinematics cannot drift apart; numpy walks many joints at once (:class:`WalkLayout`).
 
-For numpy, :class:`WalkLayout` computes the same frames for many joints at once.
 :class:`Pose` evaluates it numerically for a posture and gives world positions of control
 points and vectors, their analytic Jacobians with respect to the posture parameters (for a
 rotation about world axis a through point c, ∂x/∂θ = a × (x − c); for a translation along a,
@@ -48,22 +47,13 @@ class NumpyOps:
     def zero(self) -> np.ndarray:
         return np.zeros(3)
 
-    def __init__(self) -> None:
-        self._axes: dict[bytes, tuple[int, float, tuple[np.ndarray, ...]]] = {}
-
     def rotation(self, axis: np.ndarray, angle: float) -> np.ndarray:
-        key = axis.tobytes()
-        known = self._axes.get(key)
-        if known is None:
-            column, sign = _principal(axis)
-            outer, skew = np.outer(axis, axis), np.cross(axis, np.eye(3)).T  # skew: [a]ₓ
-            known = self._axes[key] = (column, sign, (outer, np.eye(3) - outer, skew))
-        column, sign, (outer, rest, skew) = known
-        # About ±x, ±y or ±z the matrix is written out; any other axis takes Rodrigues'
-        # formula regrouped, R = a aᵀ + cos θ (I − a aᵀ) + sin θ [a]ₓ.
+        column, sign = _principal(axis)
         if column >= 0:
             return self.principal_rotation(column, sign, angle)
-        return outer + cos(angle) * rest + sin(angle) * skew
+        # About any other axis, Rodrigues' formula regrouped: a aᵀ + cos θ (I − a aᵀ) + sin θ [a]ₓ.
+        outer, skew = np.outer(axis, axis), np.cross(axis, np.eye(3)).T
+        return outer + cos(angle) * (np.eye(3) - outer) + sin(angle) * skew
 
     def principal_rotation(self, column: int, sign: float, angle: float) -> np.ndarray:
         """A rotation about ``sign`` times the x, y or z axis (``column`` 0, 1 or 2)."""
@@ -96,14 +86,21 @@ class WalkLayout:
     """:func:`walk` for the joints ``joints`` (topological order; each one's parent walked
     before it, in ``known`` or none) as index arrays, for numpy to walk them all at once.
 
-    A joint's own degrees of freedom (padded with slots that turn by I; translations before
-    rotations) give its transform in its parent's frame: R = R₁ R₂ … by Rodrigues' formula,
-    the offset plus the translations. The world frames follow by pointer jumping: each
-    transform, relative to an ancestor, is composed with that ancestor's, T ← T_anc ∘ T, and
-    the ancestor becomes the ancestor's, ⌈log₂ depth⌉ rounds in all.
+    A joint's own degrees of freedom (translations before rotations) give its transform in
+    its parent's frame: R = R₁ R₂ R₃ by Rodrigues' formula (padded with slots that turn by
+    I), and the offset plus the translations. The world frames follow by pointer jumping on
+    4 × 4 transforms: each, relative to an ancestor, is composed with that ancestor's,
+    T ← T_anc T, and the ancestor becomes the ancestor's, ⌈log₂ depth⌉ rounds in all.
+    ``dofs`` (default: all the joints') are those whose world axes :meth:`frames` returns.
     """
 
-    def __init__(self, body: Body, joints: tuple[int, ...], known: tuple[int, ...] = ()) -> None:
+    def __init__(
+        self,
+        body: Body,
+        joints: tuple[int, ...],
+        known: tuple[int, ...] = (),
+        dofs: tuple[int, ...] | None = None,
+    ) -> None:
         plan = _plan(body)
         self.joints, self.known = joints, known
         n, world = len(joints), len(joints) + len(known)
@@ -113,32 +110,31 @@ class WalkLayout:
             if plan[j][0] >= 0 and (p >= row[j] if p < n else plan[j][0] not in known):
                 raise ValueError(f"walk: joint {j}'s parent is neither walked before it nor known")
         self.parent = parent
-        width = max([len(plan[j][2]) for j in joints] + [1])
-        slots = np.full((n, width), len(body.dofs))  # the padding reads a zero angle
-        axes, turning, moving = np.zeros((n, width, 3)), np.zeros((n, width), bool), []
+        pad = len(body.dofs)  # the padding reads a zero angle
+        turns, shifts, at = [[pad] * 3 for _ in joints], [[pad] * 3 for _ in joints], {}
         for i, j in enumerate(joints):
-            dofs = plan[j][2]
-            kinds = [rotates for _, _, rotates, _, _ in dofs]
-            if kinds != sorted(kinds):
-                raise ValueError(f"walk: joint {j} translates after it rotates")
-            for s, (d, axis, rotates, _, _) in enumerate(dofs):
-                slots[i, s], axes[i, s], turning[i, s] = d, axis, rotates
-                moving.append((d, i, s))
-        self.slots, self.axes = slots, axes
-        self.translating = np.where(turning, 0.0, 1.0)
-        self.translates = bool(np.any(~turning & (slots < len(body.dofs))))
-        outer = np.einsum("jsi,jsk->jsik", axes, axes)
+            kinds = [rotates for _, _, rotates, _, _ in plan[j][2]]
+            if kinds != sorted(kinds) or kinds.count(True) > 3 or kinds.count(False) > 3:
+                raise ValueError(f"walk: joint {j} must translate (≤ 3) before it rotates (≤ 3)")
+            for s, d in enumerate(d for d, _, rotates, _, _ in plan[j][2] if not rotates):
+                shifts[i][s], at[d] = d, (i, s, False)
+            for s, d in enumerate(d for d, _, rotates, _, _ in plan[j][2] if rotates):
+                turns[i][s], at[d] = d, (i, s, True)
+        axis = np.vstack([body.dof_axis, np.zeros(3)])
+        self.turns, self.shifts = np.array(turns), np.array(shifts)
+        self.turn_axes, self.shift_axes = axis[self.turns], axis[self.shifts]
+        self.translates = bool(np.any(self.shifts < pad))
+        on = (self.turns < pad)[..., None, None]
+        outer = np.einsum("jsi,jsk->jsik", self.turn_axes, self.turn_axes)
         eye = np.broadcast_to(np.eye(3), outer.shape)
-        on = turning[..., None, None]
-        self.outer = np.where(on, outer, eye)  # a padded or translating slot turns by I
+        self.outer = np.where(on, outer, eye)  # a padded slot turns by I
         self.rest = np.where(on, eye - outer, 0.0)
         # [a]ₓ, column k being a × e_k.
-        skew = np.swapaxes(np.cross(axes[..., None, :], np.eye(3)), -1, -2)
-        self.skew = np.where(on, skew, 0.0)
+        self.skew = np.swapaxes(np.cross(self.turn_axes[..., None, :], np.eye(3)), -1, -2)
         self.offsets = np.array([plan[j][1] if plan[j][0] >= 0 else np.zeros(3) for j in joints])
-        self.dofs = np.array([d for d, _, _ in moving], dtype=int)
-        self.dof_rows = np.array([i for _, i, _ in moving], dtype=int)
-        self.dof_slots = np.array([s for _, _, s in moving], dtype=int)
+        self.dofs = np.array(sorted(at) if dofs is None else dofs, dtype=int)
+        where = np.array([at[d] for d in self.dofs.tolist()], dtype=int).reshape(-1, 3)
+        self.dof_rows, self.dof_slots, self.dof_turns = where[:, 0], where[:, 1], where[:, 2] == 1
         # The pointer-jumping rounds: the rows still short of the known frames, and their
         # ancestors in that round.
         anc = np.append(parent, np.full(len(known) + 1, world))
@@ -148,54 +144,60 @@ class WalkLayout:
             self.rounds.append((sel, anc[sel].copy()))
             anc[sel] = anc[anc[sel]]
 
-    def local(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per joint: the product of its own rotations (n, 3, 3), its degrees of freedom's
-        axes in its parent's frame (n, 3, slots) and its origin there (n, 3) [m].
-        """
-        angles = np.append(np.asarray(theta, dtype=float), 0.0)[self.slots]
-        c, s = np.cos(angles)[..., None, None], np.sin(angles)[..., None, None]
-        turns = self.outer + c * self.rest + s * self.skew  # joints × slots × 3 × 3
-        product, axes = turns[:, 0], np.empty((len(self.joints), 3, self.slots.shape[1]))
-        axes[:, :, 0] = self.axes[:, 0]
-        for k in range(1, self.slots.shape[1]):
-            axes[:, :, k] = np.einsum("jik,jk->ji", product, self.axes[:, k])
-            product = product @ turns[:, k]
-        origin = self.offsets
-        if self.translates:  # the pelvis's x, y and z, along the axes of the world
-            origin = origin + np.einsum("jis,js->ji", axes, angles * self.translating)
-        return product, axes, origin
-
     def frames(
         self, theta: np.ndarray, known_rot: np.ndarray | None = None, known_pos=None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """World rotations (n, 3, 3) and origins (n, 3) [m] of the joints, the world axes and
-        anchors (its joint's origin) [m] of their degrees of freedom (dofs, 3) in the order of
-        :attr:`dofs`, from the ``known`` joints' world rotations (k, 3, 3) and origins (k, 3).
+        anchors (its joint's origin) [m] of :attr:`dofs` (dofs, 3), from the ``known``
+        joints' world rotations (k, 3, 3) and origins (k, 3).
         """
-        turns, axes, origin = self.local(theta)
+        angles = np.append(np.asarray(theta, dtype=float), 0.0)
+        turning = angles[self.turns]
+        c, s = np.cos(turning)[..., None, None], np.sin(turning)[..., None, None]
+        turns = self.outer + c * self.rest + s * self.skew  # joints × 3 slots × 3 × 3
+        # Each joint's rotations' axes in its parent's frame, a₁, R₁ a₂, R₁ R₂ a₃, and the
+        # product R₁ R₂ R₃.
+        axes = np.empty((len(self.joints), 3, 3))
+        axes[:, :, 0] = self.turn_axes[:, 0]
+        product = turns[:, 0]
+        for k in (1, 2):
+            axes[:, :, k] = np.einsum("jik,jk->ji", product, self.turn_axes[:, k])
+            product = product @ turns[:, k]
+        origin = self.offsets
+        if self.translates:  # the pelvis's x, y and z, along its parent's (the world's) axes
+            origin = origin + np.einsum("jsi,js->ji", self.shift_axes, angles[self.shifts])
         n, k = len(self.joints), len(self.known)
-        rot, pos = np.empty((n + k + 1, 3, 3)), np.empty((n + k + 1, 3))
-        rot[:n], pos[:n], rot[n + k], pos[n + k] = turns, origin, np.eye(3), 0.0
+        t = np.zeros((n + k + 1, 4, 4))
+        t[:, 3, 3] = 1.0
+        t[:n, :3, :3], t[:n, :3, 3], t[n + k, :3, :3] = product, origin, np.eye(3)
         if k:
-            rot[n : n + k], pos[n : n + k] = known_rot, known_pos
+            t[n : n + k, :3, :3], t[n : n + k, :3, 3] = known_rot, known_pos
         for sel, anc in self.rounds:
-            ra = rot[anc]
-            pos[sel] = pos[anc] + np.einsum("jik,jk->ji", ra, pos[sel])
-            rot[sel] = ra @ rot[sel]
-        before = rot[self.parent]  # each joint's frame before its own degrees of freedom
-        world_axes = before[self.dof_rows] @ axes[self.dof_rows, :, self.dof_slots][..., None]
-        return rot[:n], pos[:n], world_axes[..., 0], pos[self.dof_rows]
+            t[sel] = t[anc] @ t[sel]
+        rot, pos = t[:n, :3, :3], t[:n, :3, 3]
+        # A rotation's axis turns with its parent's frame; a translation's is its parent's.
+        rows, slots = self.dof_rows, self.dof_slots
+        local = np.where(
+            self.dof_turns[:, None], axes[rows, :, slots], self.shift_axes[rows, slots]
+        )
+        world_axes = np.einsum("dik,dk->di", t[self.parent[rows], :3, :3], local)
+        return rot, pos, world_axes, pos[rows]
 
 
-def walk_layout(body: Body, joints: tuple[int, ...], known: tuple[int, ...] = ()) -> WalkLayout:
+def walk_layout(
+    body: Body,
+    joints: tuple[int, ...],
+    known: tuple[int, ...] = (),
+    dofs: tuple[int, ...] | None = None,
+) -> WalkLayout:
     """The :class:`WalkLayout` of ``joints`` from ``known``, kept per body (the last 64)."""
     cache = body.__dict__.setdefault("_walk_layouts", {})
-    key = (joints, known)
+    key = (joints, known, dofs)
     found = cache.get(key)
     if found is None:
         if len(cache) >= 64:
             cache.pop(next(iter(cache)))
-        found = cache[key] = WalkLayout(body, joints, known)
+        found = cache[key] = WalkLayout(body, joints, known, dofs)
     return found
 
 
@@ -254,10 +256,8 @@ def _walk_arrays(
     """:func:`walk` for numpy, through the :class:`WalkLayout` of ``joints``."""
     outside = tuple(sorted({int(body.parent[j]) for j in joints} - {*joints, -1}))
     layout = walk_layout(body, joints, outside)
-    given = [known[j] for j in outside]
-    rot, pos, axes, anchors = layout.frames(
-        theta, np.array([r for r, _ in given]), np.array([p for _, p in given])
-    )
+    rots, poss = zip(*(known[j] for j in outside)) if outside else ((), ())
+    rot, pos, axes, anchors = layout.frames(theta, np.array(rots), np.array(poss))
     frames = dict(known)
     frames.update(zip(joints, zip(rot, pos)))
     return frames, dict(zip(layout.dofs.tolist(), zip(axes, anchors)))

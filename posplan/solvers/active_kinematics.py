@@ -59,12 +59,14 @@ class _Shape:
         walked = tuple(j for j in self.moving if j != 0) if rooted else self.moving
         outside = {int(body.parent[j]) for j in walked} - set(walked) - {-1}
         self.known = tuple(sorted(outside))
-        self.layout = walk_layout(body, walked, self.known)
+        # The walk returns the axes of the active degrees of freedom it walks (one it does
+        # not moves none of the problem's points, and keeps a zero axis).
+        owned = set(body.dof_joint[self.active_dofs].tolist()) & set(walked)
+        self.walked_dofs = np.flatnonzero(np.isin(body.dof_joint[self.active_dofs], list(owned)))
+        dofs = tuple(self.active_dofs[self.walked_dofs].tolist())
+        self.layout = walk_layout(body, walked, self.known, dofs)
         self.walked = np.array(walked, dtype=int)
-        # Where each active degree of freedom's axis is in the walk's (−1: not walked, as
-        # one that moves none of the problem's points).
-        where = {d: i for i, d in enumerate(self.layout.dofs.tolist())}
-        self.dof_at = np.array([where.get(d, -1) for d in self.active_dofs.tolist()], dtype=int)
+        self.all_walked = len(dofs) == len(self.active_dofs)
         self.signs = np.zeros((len(body.joints), len(self.active_dofs)))
         owners = body.dof_joint[self.active_dofs]
         for j in needed:
@@ -82,6 +84,15 @@ class _Shape:
         self.com_weights = (
             self.signs[self.com_joints] * (self.com_masses / body.total_mass)[:, None]
         )
+        self.com_total = self.com_weights.sum(axis=0)
+        self._signed: dict[int, np.ndarray] = {}
+
+    def signed_coupling(self, joint: int) -> np.ndarray:
+        """The coupling rows (active dofs × parameters) times their signs for ``joint``."""
+        found = self._signed.get(joint)
+        if found is None:
+            found = self._signed[joint] = self.signs[joint][:, None] * self.coupling
+        return found
 
 
 def _shape(
@@ -143,8 +154,9 @@ class ActiveKinematics:
         self.want_jacobians = True
         self._zeros = np.zeros((3, len(self.active)))
         self._zeros.setflags(write=False)
-        self._axis_cols = np.zeros((3, len(self.active_dofs)))
-        self._anchor_cols = np.zeros((3, len(self.active_dofs)))
+        self._axes = np.zeros((len(self.active_dofs), 3))
+        self._anchors = np.zeros((len(self.active_dofs), 3))
+        self._basis: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def frames(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
@@ -173,14 +185,25 @@ class ActiveKinematics:
             known = (self.R[None, 0], self.P[None, 0])
         rot, pos, axes, anchors = shape.layout.frames(theta, *known)
         self.R[shape.walked], self.P[shape.walked] = rot, pos
-        # The active degrees of freedom's world axes and anchors, as columns (3 × dofs), so
-        # that a Jacobian is one product away; one not walked keeps zeros.
-        at = shape.dof_at
-        if len(at) and at.min() >= 0:
-            self._axis_cols, self._anchor_cols = axes[at].T, anchors[at].T
-        elif len(at):
-            self._axis_cols = np.where(at >= 0, axes[at].T, 0.0)
-            self._anchor_cols = np.where(at >= 0, anchors[at].T, 0.0)
+        # The active degrees of freedom's world axes and anchors (dofs × 3); one not walked
+        # keeps zeros.
+        if shape.all_walked:
+            self._axes, self._anchors = axes, anchors
+        else:
+            self._axes[shape.walked_dofs], self._anchors[shape.walked_dofs] = axes, anchors
+        self._basis = None
+
+    def _columns(self) -> tuple[np.ndarray, np.ndarray]:
+        """The Jacobian columns ∂x/∂θ_k of a world point x as an affine map of x,
+        S_k x + e_k: for a rotation S_k = [a_k]ₓ and e_k = −a_k × c_k (so a_k × (x − c_k)),
+        for a translation S_k = 0 and e_k = a_k; (dofs, 3, 3) and (dofs, 3), once per posture.
+        """
+        if self._basis is None:
+            rotation = self._shape.rotation[:, None]
+            skew = ((self._axes * rotation) @ _SKEW).reshape(-1, 3, 3)
+            shift = self._axes * ~rotation - np.einsum("kij,kj->ki", skew, self._anchors)
+            self._basis = (skew, shift)
+        return self._basis
 
     def root_posture(self) -> np.ndarray:
         """The pelvis's six parameters (x, y, z [m], yaw, pitch, roll [rad]) of the frames
@@ -207,16 +230,16 @@ class ActiveKinematics:
         """∂x/∂q_active of world point ``x`` fixed in ``joint``'s frame (3 × n)."""
         if not self.want_jacobians:
             return self._zeros
-        axes = self._axis_cols
-        moment = _cross_cols(axes, x[:, None] - self._anchor_cols)
-        cols = np.where(self._shape.rotation, moment, axes) * self._shape.signs[joint]
-        return cols @ self._shape.coupling
+        skew, shift = self._columns()
+        return (skew @ x + shift).T @ self._shape.signed_coupling(joint)
 
     def point_jacobians(self, joints: np.ndarray, x: np.ndarray) -> np.ndarray:
         """∂x_i/∂q_active of world points ``x`` (m, 3) fixed in ``joints`` (m,): (m, 3, n)."""
         if not self.want_jacobians:
             return np.zeros((len(joints), 3, len(self.active)))
-        return np.swapaxes(self._columns(joints, x), 1, 2) @ self._shape.coupling
+        skew, shift = self._columns()
+        cols = (np.einsum("kij,mj->mik", skew, x) + shift.T) * self._shape.signs[joints][:, None]
+        return cols @ self._shape.coupling
 
     def gradient_rows(self, joints: np.ndarray, x: np.ndarray, grad: np.ndarray) -> np.ndarray:
         """∇f_i · ∂x_i/∂q_active for world points ``x`` (m, 3) fixed in ``joints`` (m,) and
@@ -224,59 +247,36 @@ class ActiveKinematics:
         """
         if not self.want_jacobians:
             return np.zeros((len(joints), len(self.active)))
-        per_dof = np.einsum("mkc,mc->mk", self._columns(joints, x), grad)
-        return per_dof @ self._shape.coupling
-
-    def _columns(self, joints: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """∂x_i/∂θ_k (m, dofs, 3) of world points ``x`` (m, 3) fixed in ``joints``."""
-        axes = self._axis_cols.T  # dofs × 3
-        moment = _cross_last(axes[None], x[:, None] - self._anchor_cols.T[None])
-        cols = np.where(self._shape.rotation[None, :, None], moment, axes[None])
-        return cols * self._shape.signs[joints][..., None]
+        skew, shift = self._columns()
+        per_dof = np.einsum("mi,kij,mj->mk", grad, skew, x) + grad @ shift.T
+        return (per_dof * self._shape.signs[joints]) @ self._shape.coupling
 
     def direction_jacobian(self, joint: int, v: np.ndarray) -> np.ndarray:
         """∂v/∂q_active of a world direction ``v`` fixed in ``joint``'s frame (3 × n)."""
         if not self.want_jacobians:
             return self._zeros
-        cols = _cross_cols(self._axis_cols, v[:, None]) * self._shape.rotation
-        return (cols * self._shape.signs[joint]) @ self._shape.coupling
+        skew, _ = self._columns()
+        return (skew @ v).T @ self._shape.signed_coupling(joint)
 
     def com(self) -> tuple[np.ndarray, np.ndarray]:
         """The whole-body centre of mass [m] and its Jacobian (3 × n), all segments at once:
-        ∂c/∂θ_k = a_k × (Σ_s w_sk x_s − W_k c_k) with w_sk = ±m_s/M for the segments that
-        degree of freedom k moves (and W_k = Σ_s w_sk).
+        ∂c/∂θ_k = S_k (Σ_s w_sk x_s) + W_k e_k (:meth:`_columns`) with w_sk = ±m_s/M for the
+        segments that degree of freedom k moves and W_k = Σ_s w_sk.
         """
         shape = self._shape
         points = self.points(shape.com_joints, shape.com_offsets)
         c = shape.com_masses @ points / self.body.total_mass
         if not self.want_jacobians:
             return c, self._zeros
-        w = shape.com_weights  # segments × active dofs
-        pulled = (w.T @ points).T  # 3 × dofs
-        total = w.sum(axis=0)
-        moment = _cross_cols(self._axis_cols, pulled - total * self._anchor_cols)
-        cols = np.where(shape.rotation, moment, self._axis_cols * total)
-        return c, cols @ shape.coupling
+        skew, shift = self._columns()
+        pulled = shape.com_weights.T @ points  # dofs × 3
+        cols = np.einsum("kij,kj->ki", skew, pulled) + shape.com_total[:, None] * shift
+        return c, cols.T @ shape.coupling
 
 
-def _cross_cols(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Column-wise a × b for (3, k) arrays, b possibly (3, 1) (numpy's cross is slow on
-    small arrays).
-    """
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
-
-
-def _cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The cross product a × b over the last axis (of length 3), broadcast."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
+#: [a]ₓ = a @ _SKEW, reshaped to 3 × 3 (row-major: [[0, −z, y], [z, 0, −x], [−y, x, 0]]).
+_SKEW = np.zeros((3, 9))
+_SKEW[[2, 1, 2, 0, 1, 0], [1, 2, 3, 5, 6, 7]] = [-1.0, 1.0, 1.0, -1.0, -1.0, 1.0]
 
 
 def _static_frames(

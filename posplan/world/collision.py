@@ -127,6 +127,8 @@ class SceneGeometry:
         skip = ignore if isinstance(ignore, np.ndarray) else self.ignored(ignore)
         keep = ~skip[part]
         cap, part = cap[keep], part[keep]
+        if not len(cap):  # nothing within the cut-off: no exact distance to compute
+            return cap, part, np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
         d = np.empty(len(cap))
         grad, point = np.empty((len(cap), 3)), np.empty((len(cap), 3))
         kinds = self.kinds[part]

@@ -31,7 +31,7 @@ through the Jacobian of the point p.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -61,8 +61,9 @@ def capsule_arrays(A: object, B: object, r: object) -> tuple[np.ndarray, np.ndar
     """``A``, ``B`` as (n, 3) float arrays and ``r`` as (n,), checked: wrong shapes, negative
     radii or non-finite numbers are named.
     """
-    A2 = np.atleast_2d(np.asarray(A, dtype=float))
-    B2 = np.atleast_2d(np.asarray(B, dtype=float))
+    if _checked_already(A, B, r):
+        return A, B, r
+    A2, B2 = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (A, B))
     if A2.ndim != 2 or A2.shape[1] != 3 or B2.shape != A2.shape:
         raise GeometryError(
             f"capsules: the end points A and B must both be (n, 3), got "
@@ -78,6 +79,17 @@ def capsule_arrays(A: object, B: object, r: object) -> tuple[np.ndarray, np.ndar
     if np.any(r2 < 0):
         raise GeometryError("capsules: a radius r is negative")
     return A2, B2, np.array(r2)
+
+
+def _checked_already(A: Any, B: Any, r: Any) -> bool:
+    """Whether :func:`capsule_arrays` would return ``A``, ``B``, ``r`` as they are (one sum
+    tells finite numbers; one that overflows leaves the answer to the full check).
+    """
+    if not all(type(a) is np.ndarray and a.dtype == np.float64 for a in (A, B, r)):
+        return False
+    n = A.shape[0] if A.ndim == 2 else -1
+    ok = A.shape == B.shape == (n, 3) and r.shape == (n,)
+    return ok and bool(np.isfinite(A.sum() + B.sum() + r.sum())) and (n == 0 or r.min() >= 0)
 
 
 # -- frames -------------------------------------------------------------------------------
