@@ -20,7 +20,8 @@ planning positioner's formulation) and an arm alone (the rest of the figure stat
 
 Each problem is evaluated at ``--postures`` postures, half near its seed (standing) and half
 near a stoop over the parcel, drawn with a fixed seed, in turn (so that no evaluation finds
-its posture already computed), ``--repeats`` times.
+its posture already computed), ``--repeats`` times. The times are the process's CPU time,
+so that other processes on a busy machine count as little as they can.
 ``--dump FILE`` also writes every evaluation's residuals and Jacobians (a pickle) so that two
 versions of the code can be compared number for number. It measures only: it is never part of
 the test run's pass or fail. Run it with ``python benchmarks/evaluate.py`` (under a minute).
@@ -130,9 +131,9 @@ def median_ms(call, xs: list[np.ndarray], repeats: int) -> float:
     times = []
     for _ in range(repeats):
         for x in xs:
-            t = time.perf_counter()
+            t = time.process_time()
             call(x)
-            times.append(time.perf_counter() - t)
+            times.append(time.process_time() - t)
     return 1000.0 * statistics.median(times)
 
 
@@ -157,9 +158,9 @@ def main() -> None:
         xs = postures(problem, args.postures, rng)
         builds = []
         for _ in range(args.repeats):
-            t = time.perf_counter()
+            t = time.process_time()
             pot = Potentials(problem, rooted=rooted)
-            builds.append(time.perf_counter() - t)
+            builds.append(time.process_time() - t)
         pot.evaluate(xs[0])  # warm-up: any per-shape set-up happens here
         per_problem[name] = {
             "active": len(problem.active),

@@ -82,14 +82,14 @@ def capsule_arrays(A: object, B: object, r: object) -> tuple[np.ndarray, np.ndar
 
 
 def _checked_already(A: Any, B: Any, r: Any) -> bool:
-    """Whether :func:`capsule_arrays` would return ``A``, ``B``, ``r`` as they are (one sum
-    tells finite numbers; one that overflows leaves the answer to the full check).
-    """
+    """Whether :func:`capsule_arrays` may return ``A``, ``B`` and ``r`` as they are."""
     if not all(type(a) is np.ndarray and a.dtype == np.float64 for a in (A, B, r)):
         return False
     n = A.shape[0] if A.ndim == 2 else -1
-    ok = A.shape == B.shape == (n, 3) and r.shape == (n,)
-    return ok and bool(np.isfinite(A.sum() + B.sum() + r.sum())) and (n == 0 or r.min() >= 0)
+    if A.shape != (n, 3) or B.shape != (n, 3) or r.shape != (n,) or (n and r.min() < 0):
+        return False
+    with np.errstate(all="ignore"):  # one sum tells finite numbers, or overflows to the check
+        return bool(np.isfinite(A.sum() + B.sum() + r.sum()))
 
 
 # -- frames -------------------------------------------------------------------------------

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from posplan.body import Body, BodyError, Pose, build_body
-from posplan.body.kinematics import NUMPY
+from posplan.body.kinematics import BATCH_FROM, NUMPY, WalkLayout, walk
 from posplan.body.symbolic import CASADI, SymbolicKinematics, symbolic_kinematics
 
 SEEDS = (0, 1, 2, 3)
@@ -111,6 +111,61 @@ def test_vectors_are_unit(body: Body) -> None:
     pose = Pose(body, sample(body, np.random.default_rng(5)))
     for name in body.vectors:
         assert np.linalg.norm(pose.vector(name)) == pytest.approx(1.0, abs=1e-12)
+
+
+class JointByJoint:
+    """numpy's arithmetic, but not :class:`~posplan.body.kinematics.NumpyOps`: :func:`walk`
+    then visits the joints one by one, the definition the arrays must reproduce.
+    """
+
+    def __getattr__(self, name: str):
+        return getattr(NUMPY, name)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_the_walk_on_arrays_is_the_joint_by_joint_walk(body: Body, seed: int) -> None:
+    theta = body.coupling @ sample(body, np.random.default_rng(seed))
+    joints = range(len(body.joints))
+    frames, axes = walk(body, theta, NUMPY, joints)
+    one_by_one, axes_one_by_one = walk(body, theta, JointByJoint(), joints)
+    assert len(joints) >= BATCH_FROM
+    for j in joints:
+        assert np.abs(frames[j][0] - one_by_one[j][0]).max() < 1e-13
+        assert np.abs(frames[j][1] - one_by_one[j][1]).max() < 1e-13
+    assert sorted(axes) == sorted(axes_one_by_one) == list(range(len(body.dofs)))
+    for d, (axis, anchor) in axes.items():
+        assert np.abs(axis - axes_one_by_one[d][0]).max() < 1e-13
+        if body.dof_is_rotation[d]:  # a translation's anchor is any point on its line
+            assert np.abs(anchor - axes_one_by_one[d][1]).max() < 1e-13
+
+
+def test_the_walk_on_arrays_goes_on_from_known_frames(body: Body) -> None:
+    theta = body.coupling @ sample(body, np.random.default_rng(7))
+    every, every_axis = walk(body, theta, NUMPY, range(len(body.joints)))
+    # The left arm and its fingers, from the shoulder's frame.
+    shoulder = body.joint_index["LeftShoulder"]
+    arm = tuple(j for j in range(len(body.joints)) if shoulder in body.ancestors[j] - {j})
+    assert len(arm) >= BATCH_FROM
+    frames, axes = walk(body, theta, NUMPY, arm, {shoulder: every[shoulder]})
+    for j in arm:
+        assert np.abs(frames[j][0] - every[j][0]).max() < 1e-13
+        assert np.abs(frames[j][1] - every[j][1]).max() < 1e-13
+    for d, (axis, _) in axes.items():
+        assert np.abs(axis - every_axis[d][0]).max() < 1e-13
+    # Only the degrees of freedom asked for, in that order.
+    wanted = tuple(sorted(axes)[::-3])
+    rot, pos, some, _ = WalkLayout(body, arm, (shoulder,), wanted).frames(
+        theta, every[shoulder][0][None], every[shoulder][1][None]
+    )
+    assert np.abs(some - np.array([axes[d][0] for d in wanted])).max() < 1e-15
+
+
+def test_the_walk_on_arrays_names_a_joint_it_cannot_reach(body: Body) -> None:
+    hand = body.joint_index["LeftHand"]
+    with pytest.raises(ValueError, match=f"joint {hand}'s parent"):
+        WalkLayout(body, (hand,))  # its parent neither walked before it nor known
+    with pytest.raises(ValueError, match="parent"):
+        WalkLayout(body, (hand, body.parent[hand]))  # walked, but after it
 
 
 # -- numeric against symbolic ----------------------------------------------------------------

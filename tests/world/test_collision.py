@@ -242,3 +242,13 @@ def test_a_head_clearance_keeps_the_head_out_of_the_top_while_the_hand_reaches_u
     head = [c.name for c in capsules(BODY)].index("head")
     out = geo.clearance(A[[head]], B[[head]], r[[head]], ignore=("block",))
     assert out.distance[0] >= -1e-4
+
+
+def test_capsules_far_from_every_part_have_no_pairs() -> None:
+    geo = SceneGeometry(paper_table_scene())
+    A = np.array([[10.0, 10.0, 1.0], [-10.0, 5.0, 1.0]])
+    cap, part, d, grad, point = geo.pair_distances(A, A + 0.1, np.array([0.05, 0.05]), 0.5)
+    assert cap.shape == part.shape == d.shape == (0,) and grad.shape == point.shape == (0, 3)
+    out = geo.clearance(A, A + 0.1, np.array([0.05, 0.05]), 0.5)
+    assert np.all(out.distance == 0.5) and np.all(out.part == -1)
+    assert np.array_equal(out.point, A)

@@ -9,6 +9,7 @@ from scipy.spatial import cKDTree
 
 from posplan.world.distance import (
     GeometryError,
+    capsule_arrays,
     capsule_box,
     capsule_cylinder,
     capsule_mesh,
@@ -301,3 +302,22 @@ def test_a_negative_radius_is_named() -> None:
 def test_non_finite_end_points_are_named() -> None:
     with pytest.raises(GeometryError, match="B holds non-finite numbers"):
         capsule_box(np.zeros((1, 3)), [[0.0, np.nan, 0.0]], [0.1], np.eye(4), (1, 1, 1))
+
+
+def test_arrays_already_checked_pass_as_they_are_and_bad_ones_are_still_named() -> None:
+    A, B, r = np.zeros((2, 3)), np.ones((2, 3)), np.array([0.1, 0.2])
+    out = capsule_arrays(A, B, r)
+    assert out[0] is A and out[1] is B and out[2] is r
+    # Huge but finite numbers overflow the quick sum and go through the full check.
+    huge = np.full((2, 3), 1e308)
+    assert np.array_equal(capsule_arrays(huge, huge, r)[0], huge)
+    with pytest.raises(GeometryError, match="A holds non-finite numbers"):
+        capsule_arrays(np.array([[0.0, np.inf, 0.0], [0.0, 0.0, 0.0]]), B, r)
+    with pytest.raises(GeometryError, match="r holds non-finite numbers"):
+        capsule_arrays(A, B, np.array([0.1, np.nan]))
+    with pytest.raises(GeometryError, match="a radius r is negative"):
+        capsule_arrays(A, B, np.array([0.1, -0.2]))
+    with pytest.raises(GeometryError, match=r"the radii r must be \(2,\)"):
+        capsule_arrays(A, B, np.array([0.1, 0.2, 0.3]))
+    with pytest.raises(GeometryError, match=r"end points A and B must both be \(n, 3\)"):
+        capsule_arrays(A, np.ones((3, 3)), r)
