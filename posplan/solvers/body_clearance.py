@@ -32,6 +32,7 @@ import numpy as np
 from posplan.body import Body
 from posplan.body.geometry import Capsule, capsules
 from posplan.solvers.goals import BodyClearance, CapsuleField, ProblemError
+from posplan.world.broadphase import NearbyPairs
 
 if TYPE_CHECKING:
     from posplan.solvers.active_kinematics import ActiveKinematics
@@ -112,12 +113,13 @@ def scene_capsule_field(
     ``contact``'s exemptions and the parts named in ``ignore``.
     """
     skip = geometry.ignored(ignore)  # an unknown name is reported now, not mid-solve
+    near = NearbyPairs(geometry.tree)  # the capsules move little from one call to the next
 
     def field(
         A: np.ndarray, B: np.ndarray, r: np.ndarray, names: Sequence[str]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         named = list(names) if contact is not None else None
-        out = geometry.clearance(A, B, r, cutoff, skip, contact, named)
+        out = geometry.clearance(A, B, r, cutoff, skip, contact, named, near)
         return out.distance, out.gradient, out.point
 
     return field

@@ -222,8 +222,10 @@ class Potentials:
             x, J = self._point(goal.point)
             return TermValue(goal.label, True, w * (x - self._targets[id(goal)]), w * J)
         v, J = self.vector(goal.vector)
-        d = np.asarray(goal.direction, dtype=float)
-        d = d / np.linalg.norm(d)
+        d = self._targets.get(id(goal))
+        if d is None:  # the unit direction, once per problem
+            d = np.asarray(goal.direction, dtype=float)
+            d = self._targets[id(goal)] = d / np.linalg.norm(d)
         s = w * VECTOR_SCALE
         return TermValue(goal.label, True, s * (v - d), s * J)
 

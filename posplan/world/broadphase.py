@@ -93,6 +93,41 @@ class PartTree:
         return np.sort(part)
 
 
+class NearbyPairs:
+    """:meth:`PartTree.pairs` for a set of query boxes that moves a little at a time (one
+    capsule set through a descent's steps or an execution's frames).
+
+    A query's boxes grown by ``slack`` [m] are asked of the tree once; while every later box
+    stays inside its grown one, its pairs are the remembered candidates it overlaps, tested
+    as the tree tests them (closed boxes): every part that overlaps it overlaps the grown box
+    too, so the pairs and their order are the tree's own.
+    """
+
+    def __init__(self, tree: PartTree, slack: float = 0.05) -> None:
+        self.tree, self.slack = tree, slack
+        self._grown: tuple[np.ndarray, np.ndarray] | None = None
+        self._pairs = (np.zeros(0, dtype=int), np.zeros(0, dtype=int))
+        #: How many queries went to the tree (the others were answered from its last answer).
+        self.asked = 0
+
+    def pairs(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every (query, part) whose boxes overlap, as :meth:`PartTree.pairs` gives them."""
+        grown = self._grown
+        if (
+            grown is None
+            or grown[0].shape != lo.shape
+            or (lo < grown[0]).any()
+            or (hi > grown[1]).any()
+        ):
+            self._grown = grown = (lo - self.slack, hi + self.slack)
+            self._pairs = self.tree.pairs(*grown)
+            self.asked += 1
+        query, part = self._pairs
+        bounds = self.tree.bounds[part]
+        keep = np.all((lo[query] <= bounds[:, 1]) & (hi[query] >= bounds[:, 0]), axis=1)
+        return query[keep], part[keep]
+
+
 def capsule_boxes(
     A: np.ndarray, B: np.ndarray, r: np.ndarray, cutoff: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -101,4 +136,4 @@ def capsule_boxes(
     return np.minimum(A, B) - grow, np.maximum(A, B) + grow
 
 
-__all__ = ["PartTree", "capsule_boxes"]
+__all__ = ["NearbyPairs", "PartTree", "capsule_boxes"]

@@ -29,7 +29,7 @@ import numpy as np
 
 from posplan.body.geometry import capsules, world_capsules
 from posplan.errors import close_names
-from posplan.world.broadphase import PartTree, capsule_boxes
+from posplan.world.broadphase import NearbyPairs, PartTree, capsule_boxes
 from posplan.world.distance import (
     GeometryError,
     capsule_arrays,
@@ -110,20 +110,25 @@ class SceneGeometry:
         ignore: Iterable[str] | np.ndarray = (),
         contact: GraspContact | None = None,
         names: list[str] | None = None,
+        near: NearbyPairs | None = None,
     ) -> tuple[np.ndarray, ...]:
         """Every (capsule, part) pair whose boxes come within ``cutoff`` [m]: capsule indices,
         part indices, signed distances [m], gradients and axis points, as arrays. ``ignore``
         is names (see :meth:`ignored`) or already a mask over the parts. With a grasp
         ``contact``, ``names`` gives each capsule's name: the grasping hand's pairs with the
         grasped object are left out, and its pairs with the support near the object count
-        as far as their depth exceeds the hand's thickness.
+        as far as their depth exceeds the hand's thickness. ``near`` (on :attr:`tree`) keeps
+        the broad phase's candidates from one query of the same capsules to the next.
         """
-        A, B, r = capsule_arrays(A, B, r)
+        return self._pairs(*capsule_arrays(A, B, r), cutoff, ignore, contact, names, near)
+
+    def _pairs(self, A, B, r, cutoff, ignore, contact, names, near) -> tuple[np.ndarray, ...]:
+        """:meth:`pair_distances` of capsules :func:`capsule_arrays` has checked."""
         if not (np.isfinite(cutoff) and cutoff >= 0):
             raise GeometryError(f"cutoff: must be a finite distance ≥ 0 [m], got {cutoff!r}")
         if contact is not None and (names is None or len(names) != len(A)):
             raise GeometryError("contact: the capsules' names are needed, one per capsule")
-        cap, part = self.tree.pairs(*capsule_boxes(A, B, r, cutoff))
+        cap, part = (self.tree if near is None else near).pairs(*capsule_boxes(A, B, r, cutoff))
         skip = ignore if isinstance(ignore, np.ndarray) else self.ignored(ignore)
         keep = ~skip[part]
         cap, part = cap[keep], part[keep]
@@ -166,16 +171,17 @@ class SceneGeometry:
         ignore: Iterable[str] | np.ndarray = (),
         contact: GraspContact | None = None,
         names: list[str] | None = None,
+        near: NearbyPairs | None = None,
     ) -> Clearances:
         """For capsules ``A``–``B`` (n, 3) of radii ``r`` (n,) [m]: the signed distance to the
         nearest part, the part, the gradient with respect to the closest axis point and that
         point. A capsule with no part nearer than ``cutoff`` [m] gets the cut-off, part −1,
         a zero gradient and its end ``A`` as the point. ``contact`` and ``names``: the grasp's
         exemptions, as for :meth:`pair_distances` (the palm guard of
-        :meth:`colliding_parts` needs a posture and is not applied here).
+        :meth:`colliding_parts` needs a posture and is not applied here), and so is ``near``.
         """
         A, B, r = capsule_arrays(A, B, r)
-        cap, part, d, grad, point = self.pair_distances(A, B, r, cutoff, ignore, contact, names)
+        cap, part, d, grad, point = self._pairs(A, B, r, cutoff, ignore, contact, names, near)
         out = Clearances(
             np.full(len(A), float(cutoff)), np.full(len(A), -1), np.zeros((len(A), 3)), A.copy()
         )

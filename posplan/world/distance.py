@@ -55,6 +55,8 @@ MESH_SAMPLES = 17
 MESH_ROUNDS = 5
 #: Below this length [m] a vector has no direction: the gradient falls back to a fixed one.
 TINY = 1e-12
+#: The pairs (k < m) of the six lines ±x_i(t) − half_i whose intersections a box search tries.
+_PAIRS = np.triu_indices(6, 1)
 
 
 def capsule_arrays(A: object, B: object, r: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -83,7 +85,7 @@ def capsule_arrays(A: object, B: object, r: object) -> tuple[np.ndarray, np.ndar
 
 def _checked_already(A: Any, B: Any, r: Any) -> bool:
     """Whether :func:`capsule_arrays` may return ``A``, ``B`` and ``r`` as they are."""
-    if not all(type(a) is np.ndarray and a.dtype == np.float64 for a in (A, B, r)):
+    if not (type(A) is type(B) is type(r) is np.ndarray and A.dtype == B.dtype == r.dtype == float):
         return False
     n = A.shape[0] if A.ndim == 2 else -1
     if A.shape != (n, 3) or B.shape != (n, 3) or r.shape != (n,) or (n and r.min() < 0):
@@ -182,15 +184,13 @@ def capsule_box(A, B, r, pose, extents) -> Distances:
         # Inside: the six lines ±x_i(t) − half_i, pairwise intersections.
         slope = np.concatenate([d, -d], axis=1)
         icpt = np.concatenate([a - half, -a - half], axis=1)
-        k, m = np.triu_indices(6, 1)
+        k, m = _PAIRS
         meet = (icpt[:, m] - icpt[:, k]) / (slope[:, k] - slope[:, m])
         meet = np.clip(np.where(np.isfinite(meet), meet, 0.0), 0.0, 1.0)
     t = np.concatenate([ends, quad, meet], axis=1)
-    s, _ = box_field(a[:, None] + t[..., None] * d[:, None], half[:, None])
+    s, grads = box_field(a[:, None] + t[..., None] * d[:, None], half[:, None])
     best = np.argmin(s, axis=1)
-    tb = t[np.arange(n), best]
-    local = a + tb[:, None] * d
-    value, grad = box_field(local, half)
+    tb, value, grad = t[np.arange(n), best], s[np.arange(n), best], grads[np.arange(n), best]
     return value - r, _to_world(rot, grad), A + tb[:, None] * (B - A)
 
 

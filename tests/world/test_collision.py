@@ -16,7 +16,7 @@ from posplan.solvers.checks import call_distance
 from posplan.solvers.goals import Balance, Clearance, FeetFixed, JointLimits, PointGoal
 from posplan.solvers.problem import placement_problem
 from posplan.solvers.scipy_ik import ScipyIK
-from posplan.world.broadphase import PartTree
+from posplan.world.broadphase import NearbyPairs, PartTree
 from posplan.world.collision import SceneGeometry
 from posplan.world.distance import GeometryError, capsule_part
 from posplan.world.grasp import grasp_contact
@@ -78,6 +78,35 @@ def test_the_tree_finds_exactly_the_overlapping_boxes(backend: str) -> None:
     overlap = np.all((qlo[:, None] <= bounds[None, :, 1]) & (qhi[:, None] >= bounds[None, :, 0]), 2)
     assert got == set(zip(*map(np.ndarray.tolist, np.nonzero(overlap))))
     assert len(got) > 50
+
+
+@pytest.mark.parametrize("backend", ["rtree", "numpy"])
+def test_remembered_candidates_give_the_trees_own_pairs_in_its_order(backend: str) -> None:
+    rng = np.random.default_rng(6)
+    lo = rng.uniform(-3, 3, (400, 3))
+    bounds = np.stack([lo, lo + rng.uniform(0.01, 0.8, (400, 3))], axis=1)
+    # Touching boxes count: some parts' faces lie on the walk's grid.
+    bounds[:40] = np.round(bounds[:40], 1)
+    tree = PartTree(bounds, backend)
+    near = NearbyPairs(tree, slack=0.05)
+    qlo = np.round(rng.uniform(-3, 3, (30, 3)), 1)
+    size = rng.uniform(0.0, 0.5, (30, 3))
+    steps = 0
+    for _ in range(60):
+        qlo = qlo + rng.normal(0.0, 0.01, qlo.shape) * (rng.uniform(size=(30, 1)) < 0.8)
+        for got, want in zip(near.pairs(qlo, qlo + size), tree.pairs(qlo, qlo + size)):
+            assert np.array_equal(got, want)
+        steps += len(want)
+    assert steps > 60 and 1 < near.asked < 30  # asked again when a box left its margin
+    jump = qlo + 1.0  # far from where the candidates came from: the tree is asked again
+    asked = near.asked
+    for got, want in zip(near.pairs(jump, jump + size), tree.pairs(jump, jump + size)):
+        assert np.array_equal(got, want)
+    assert near.asked == asked + 1
+    fewer = near.pairs(jump[:5], jump[:5] + size[:5])  # another number of boxes: asked anew
+    assert near.asked == asked + 2 and np.array_equal(
+        fewer[0], tree.pairs(jump[:5], jump[:5] + size[:5])[0]
+    )
 
 
 def test_the_tree_rejects_bad_input() -> None:
