@@ -241,7 +241,8 @@ class Executor:
                     "pelvis", target, weight=GUIDE_WEIGHT, tolerance=GUIDE_TOLERANCE, name="guide"
                 )
             )
-        if not goals:  # nothing to solve: the feet and the pelvis stay exactly where they are
+        on_path = any(m.index in self.paths for m in running)
+        if not goals and not on_path:  # nothing to solve: the feet and pelvis stay put
             start = np.where(self.guide.lower_body, before.q, start)
         field = self.holding.field(self.schedule, t)
         swinging = [side for side in ("left", "right") if side not in stance.sides]
@@ -259,8 +260,9 @@ class Executor:
             del self.anchors[side]
         self.solve_seconds.append(solution.seconds)
         # A posture that breaks a standing constraint is not taken: the figure holds still,
-        # and the monitor sees the goals fall behind.
-        solved = solution.q if solution.standing else before.q
+        # and the monitor sees the goals fall behind. A joint-space path's own posture was
+        # checked when it was planned (the feet, balance, clearance): it is kept instead.
+        solved = solution.q if solution.standing else (start if on_path else before.q)
         q = self.holding.fingers(self.body, solved, self.schedule, t)
         pose = Pose(self.body, q)
         for index in parts:
@@ -300,7 +302,9 @@ class Executor:
         key posture, or a move replanned so, goes the key postures' way; a rise out of a
         crouch is a height goal).
         """
-        track = self.tracks[m.index] = start_track(m, before, self.holding.lift_height(m))
+        approach = self.holding.approach(self.schedule, m, before)
+        lift = self.holding.lift_height(m)
+        track = self.tracks[m.index] = start_track(m, before, lift, approach)
         track.height_only = m.index in self.height_only
         whole_figure = m.pivot in ("toes", "feet") or m.index in self.keyed_paths
         if whole_figure and m.primitive == "move" and self.guide.guided(m):
