@@ -56,6 +56,9 @@ MAX_STEP = 1.0
 #: singular value 1e-7 to 1e-9 of the largest whose inverse would throw the step a third of
 #: a radian away. The genuine ones are above 1e-2 of the largest.
 RANK_CUT = 1e-5
+#: The share κ of the goals' damping λ that damps the constraint rows' own step: small, so
+#: that the rows are met to first order at any ordinary damping (κλ ≪ s²).
+ROW_DAMPING = 1e-3
 #: How many slow steps in a row end a descent given a ``stall`` share (:func:`descend`).
 PATIENCE = 3
 #: How many times its tolerance a point goal may miss by when a ``stall`` ends a descent
@@ -349,9 +352,10 @@ def _constrained_step(
     H: np.ndarray, g: np.ndarray, C: np.ndarray, c: np.ndarray, damping: float
 ) -> np.ndarray:
     """δ minimising ½ δᵀ(H + λI)δ + gᵀδ subject to C δ = −c, by the null-space method: the
-    least-norm δ₀ with C δ₀ = −c (damped by λ too), plus the best step within C's null
-    space. The feet's rows depend on each other (three points fix a foot's six degrees of
-    freedom), so C's rank is taken from its singular values (:data:`RANK_CUT`).
+    least-norm δ₀ with C δ₀ = −c (damped by :data:`ROW_DAMPING` λ), plus the best step
+    within C's null space. The feet's rows depend on each other (three points fix a foot's
+    six degrees of freedom), so C's rank is taken from its singular values
+    (:data:`RANK_CUT`).
     """
     n = len(g)
     # Levenberg's damping, λ I, not Marquardt's λ diag(JᵀJ): the goals' scales are alike,
@@ -365,12 +369,13 @@ def _constrained_step(
         return -step if info == 0 else -np.linalg.lstsq(A, g, rcond=None)[0]
     U, S, Vt = np.linalg.svd(C, full_matrices=True)
     rank = int(np.sum(S > S[0] * RANK_CUT)) if len(S) and S[0] > 0 else 0
-    # Damped like the goals' step (Tikhonov, s / (s² + λ)): at a low damping the rows are
-    # met to first order, but a direction the rows hardly move (a straight-legged stance
-    # asked to shift its centre of mass) would take a huge step, and the damping ladder
-    # must be able to shorten it as it shortens the rest.
+    # Damped as the ladder raises the goals' damping (Tikhonov, s / (s² + κλ)): at the
+    # damping of an ordinary step the rows are met to first order, but a direction the rows
+    # hardly move (a straight-legged stance asked to shift its centre of mass) would take a
+    # huge step, and the ladder must be able to shorten it as it shortens the rest.
     Sr = S[:rank]
-    particular = -(Vt[:rank].T @ ((U[:, :rank].T @ c) * (Sr / (Sr * Sr + damping))))
+    filtered = Sr / (Sr * Sr + ROW_DAMPING * damping)
+    particular = -(Vt[:rank].T @ ((U[:, :rank].T @ c) * filtered))
     N = Vt[rank:].T
     if N.shape[1] == 0:
         return particular
