@@ -3,8 +3,9 @@ constraint a whole-figure joint-space path keeps, :mod:`posplan.motion.whole_bod
 
 :class:`FeetProjection` moves a posture onto its feet planted by a few Gauss–Newton steps of
 the feet's constraint rows (three sole points a foot, where the feet stand), over the
-pelvis's and the legs' parameters, the least-norm step each time: the rest of the figure keeps
-its values, and a posture whose feet already stand is left as it is.
+pelvis's and the legs' parameters, the least-norm step each time (a parameter a step would take
+past its limit stops on it): the rest of the figure keeps its values, and a posture whose feet
+already stand is left as it is.
 """
 
 from __future__ import annotations
@@ -80,16 +81,27 @@ class FeetProjection:
 
     def __call__(self, x: np.ndarray) -> np.ndarray | None:
         """``x`` with the feet planted (a new array), or None when a few steps do not plant
-        them or the result leaves the joint limits.
+        them or the result leaves the joint limits. A leg's parameter that a step would take
+        past its limit stops on it and moves no more (a deep squat's knee on its limit stays
+        there while the others plant the feet).
         """
         x = np.array(x, dtype=float)
+        legs = np.array(self._legs)
+        low, high = self.lower[legs], self.upper[legs]
+        free = np.ones(len(legs), dtype=bool)
         for _ in range(PROJECTION_STEPS + 1):
             r, J = self.residual(x)
             if float(np.max(np.abs(r))) <= FEET_TOLERANCE:
                 inside = np.all(x >= self.lower - 1e-9) and np.all(x <= self.upper + 1e-9)
                 return x if inside else None
-            step, *_ = np.linalg.lstsq(J, -r, rcond=1e-8)
-            x[self._legs] += step
+            if not np.any(free):
+                return None
+            step = np.zeros(len(legs))
+            step[free], *_ = np.linalg.lstsq(J[:, free], -r, rcond=1e-8)
+            moved = x[legs] + step
+            within = np.clip(moved, np.minimum(low, x[legs]), np.maximum(high, x[legs]))
+            free &= within == moved
+            x[legs] = within
         return None
 
     def posture(self, x: np.ndarray) -> np.ndarray:

@@ -25,8 +25,8 @@ is the same every run, unless the time budget cut the search or the smoothing sh
 :func:`posture_checker` builds ``is_free`` for the figure: the body in ``base_q`` with the
 active parameters set to ``x`` is free when every capsule (the fingers left out unless named)
 keeps ``margin`` [m] from the scene's capsule field (:mod:`posplan.solvers.body_clearance`).
-Only the joints the active parameters move are recomputed; a capsule they do not move is
-checked once, when the checker is built.
+:func:`posture_clearance` gives that least clearance itself. Only the joints the active
+parameters move are recomputed; a capsule they do not move is checked once, at the start.
 """
 
 from __future__ import annotations
@@ -54,6 +54,7 @@ __all__ = [
     "JointPathError",
     "plan_joint_path",
     "posture_checker",
+    "posture_clearance",
 ]
 
 #: How many random shortcuts the smoothing tries by default.
@@ -346,13 +347,29 @@ def posture_checker(
     """
     if not math.isfinite(margin):
         raise JointPathError(f"margin: expected a finite distance [m], got {margin!r}")
+    least = posture_clearance(body, base_q, active, field, segments)
+    return lambda x: least(x) >= margin
+
+
+def posture_clearance(
+    body: Body,
+    base_q: np.ndarray,
+    active: Sequence[int],
+    field: CapsuleField,
+    segments: Sequence[str] = (),
+) -> Callable[[np.ndarray], float]:
+    """The least clearance [m] from the scene (at most the field's cut-off) of the capsules
+    :func:`posture_checker` checks, as a function of the ``active`` parameters ``x`` (the
+    rest as in ``base_q``). Raises :class:`JointPathError` on a bad posture, index or
+    segment name.
+    """
     q0 = np.array(base_q, dtype=float)
     if q0.shape != (len(body.params),) or not np.all(np.isfinite(q0)):
         raise JointPathError(f"base_q: expected {len(body.params)} finite posture parameters")
     idx = [int(i) for i in active]
     if not idx or len(set(idx)) != len(idx) or not all(0 <= i < len(q0) for i in idx):
         raise JointPathError(f"active: expected distinct parameter indices, got {list(active)}")
-    clearance = BodyClearance("joint path", field, margin=margin, segments=tuple(segments))
+    clearance = BodyClearance("joint path", field, margin=0.0, segments=tuple(segments))
     caps = clearance_capsules(body, clearance)
     unknown = sorted(set(segments) - {k.name for k in caps})
     if unknown:
@@ -364,22 +381,22 @@ def posture_checker(
     known = {j: (base.rotations[j], base.positions[j]) for j in range(count) if not moved[j]}
     joints = tuple(j for j in range(count) if moved[j])
     still = [k for k in caps if not moved[k.joint]]
+    fixed = math.inf  # the least clearance of the capsules the chain cannot move
     if still:
         d, _, _ = call_capsule_field(
             clearance, *_capsule_arrays(still, base), [k.name for k in still]
         )
-        if np.any(d < margin):
-            return lambda x: False  # a capsule the chain cannot move is in the scene
+        fixed = float(np.min(d))
     caps = [k for k in caps if moved[k.joint]]
     if not caps:
-        return lambda x: True
+        return lambda x: fixed
     which = np.array([k.joint for k in caps])
     a_off = np.array([k.a for k in caps], dtype=float)
     b_off = np.array([k.b for k in caps], dtype=float)
     radii = np.array([k.radius for k in caps])
     names = [k.name for k in caps]
 
-    def is_free(x: np.ndarray) -> bool:
+    def least(x: np.ndarray) -> float:
         q = q0.copy()
         q[idx] = x
         frames, _ = walk(body, body.coupling @ q, NUMPY, joints, known)
@@ -388,9 +405,9 @@ def posture_checker(
         A = pos + np.einsum("kij,kj->ki", rot, a_off)
         B = pos + np.einsum("kij,kj->ki", rot, b_off)
         d, _, _ = call_capsule_field(clearance, A, B, radii, names)
-        return bool(np.all(d >= margin))
+        return min(fixed, float(np.min(d)))
 
-    return is_free
+    return least
 
 
 def _capsule_arrays(

@@ -4,13 +4,14 @@ the path planner of Ching & Badler; §3.3: balance).
 
 :func:`joint_space` replaces the motion in trouble from time ``t`` by a path in joint space:
 
-- **the whole figure**, when the motion ends in a key posture of the plan
-  (:mod:`posplan.motion.guide`): the key posture, its feet put where the figure stands now,
-  is the goal (the planner's own posture: balanced and clear), and the path runs over the
-  legs, the pelvis, the spine, the neck and both arms with the standing feet planted
-  (:func:`~posplan.motion.whole_body_path.plan_whole_body_path`);
-- **the motion's chain**, else (or when the whole figure finds no path): the goal posture is
-  solved clear of the scene and balanced, and a path to it searched over the chain from the
+- **the whole figure**, first: a goal posture where the feet stand now (the key posture the
+  motion ends in, moved onto the feet, or the motion's goal solved there as a frame is,
+  :mod:`posplan.motion.path_goal`), and a path to it over the legs, the pelvis, the spine,
+  the neck and both arms with the standing feet planted
+  (:func:`~posplan.motion.whole_body_path.plan_whole_body_path`); the next goal posture is
+  tried when one cannot be reached, within :data:`WHOLE_SECONDS`;
+- **the motion's chain**, when the whole figure finds no path: the goal posture is solved
+  clear of the scene and balanced, and a path to it searched over the chain from the
   motion's pivot (:func:`~posplan.motion.joint_path.plan_joint_path`).
 
 One motion gets at most :data:`TRIES` joint-space cycles: a path that brought the figure to
@@ -20,6 +21,7 @@ The other motions running then stop and run again after the path, from where it 
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -29,10 +31,9 @@ from posplan.body import Pose
 from posplan.body.balance import margin, support_polygon
 from posplan.body.joint_speeds import peak_speeds
 from posplan.motion.executor_state import ExecutorState
-from posplan.motion.feet_projection import FEET_TOLERANCE
-from posplan.motion.guide import KEY_REACH
 from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_checker
 from posplan.motion.monitor import DANGER
+from posplan.motion.path_goal import goal_postures
 from posplan.motion.profiles import minimum_jerk
 from posplan.motion.schedule import Motion, delay_later
 from posplan.motion.stepping import soles
@@ -52,8 +53,8 @@ from posplan.solvers.scipy_ik import ScipyIK
 TRIES = 2
 #: The speed [rad/s] of a chain path's fastest joint, and the shortest path [s].
 JOINT_SPEED, SHORTEST_PATH = 1.0, 0.5
-#: The wall time [s] a path search may take.
-SEARCH_SECONDS = 3.0
+#: The wall time [s] a path search may take, and the whole figure's goals and paths together.
+SEARCH_SECONDS, WHOLE_SECONDS = 3.0, 8.0
 #: The shortest time [s] a motion stopped for the path runs again after it.
 SHORTEST = 0.4
 
@@ -69,7 +70,7 @@ def joint_space(ex: ExecutorState, m: Motion, t: float) -> tuple[tuple[str, ...]
     if ex.attempts[key] > TRIES:
         return (), f"joint space was tried {TRIES} times for {m.action} already"
     why_whole = ""
-    if ex.guide.guided(m) and m.planned is not None:
+    if m.primitive in ("move", "orient") and m.part is not None:
         found = _whole_figure(ex, m, t)
         if isinstance(found, str):
             why_whole = found
@@ -82,53 +83,48 @@ def joint_space(ex: ExecutorState, m: Motion, t: float) -> tuple[tuple[str, ...]
 
 
 def _whole_figure(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] | str:
-    """The whole figure's path to the key posture ``m`` ends in (its duration [s] and its
-    postures by time), or why there is none.
+    """The whole figure's path to a goal posture of ``m`` where the feet stand (the key
+    posture ``m`` ends in, moved there, or solved there: :mod:`posplan.motion.path_goal`):
+    its duration [s] and its postures by time, or why there is none. Each goal gets what is
+    left of :data:`WHOLE_SECONDS`.
     """
     pose = ex.poses[-1]
     body = ex.body
-    goal = _key_where_the_feet_are(pose, ex.guide.keys[int(m.planned)])  # type: ignore[arg-type]
-    if m.primitive == "move" and m.point is not None and m.part in body.points:
-        off = float(np.linalg.norm(Pose(body, goal, hands=False).point(str(m.part)) - m.point))
-        if off > KEY_REACH:
-            return f"the key posture, where the feet stand, is {1e3 * off:.0f} mm off the goal"
-    try:
-        path = plan_whole_body_path(
-            body,
-            pose.q,
-            goal,
-            ex.holding.field(ex.schedule, t),
-            soles(pose),
-            peak_speeds(body),
-            seed=ex.seed,
-            max_seconds=SEARCH_SECONDS,
-        )
-    except JointPathError as exc:
-        return f"the whole figure's path cannot start: {exc}"
-    if path is None:
-        return "the whole figure's path planner found no path"
-    params = list(path.params)
+    field = ex.holding.field(ex.schedule, t)
+    key = ex.guide.keys.get(int(m.planned)) if m.planned is not None else None
+    began = time.perf_counter()
+    why: list[str] = []
+    for goal in goal_postures(body, pose, key, m, field, why):
+        left = WHOLE_SECONDS - (time.perf_counter() - began)
+        if left <= 0.0:
+            why.append(f"no time was left of the {WHOLE_SECONDS:.0f} s for another goal")
+            break
+        try:
+            path = plan_whole_body_path(
+                body,
+                pose.q,
+                goal,
+                field,
+                soles(pose),
+                peak_speeds(body),
+                seed=ex.seed,
+                max_seconds=min(SEARCH_SECONDS, left),
+            )
+        except JointPathError as exc:
+            why.append(f"the whole figure's path cannot start: {exc}")
+            if "start posture" in str(exc):
+                break
+            continue
+        if path is None:
+            why.append("the whole figure's path planner found no path")
+            continue
+        params = list(path.params)
 
-    def at(time_now: float) -> tuple[list[int], np.ndarray]:
-        return params, path.values((time_now - t) / path.duration)
+        def at(time_now: float, path=path, params=params) -> tuple[list[int], np.ndarray]:
+            return params, path.values((time_now - t) / path.duration)
 
-    return path.duration, at
-
-
-def _key_where_the_feet_are(pose: Pose, key: np.ndarray) -> np.ndarray:
-    """The key posture ``key`` moved level so that its feet's midpoint is where ``pose``'s
-    is (a replanned walk may have put the feet elsewhere than the plan did).
-    """
-    q = np.array(key, dtype=float)
-    there = Pose(pose.body, q, hands=False)
-    mid_key = 0.5 * (there.point("left_foot") + there.point("right_foot"))
-    mid_now = 0.5 * (pose.point("left_foot") + pose.point("right_foot"))
-    shift = mid_now - mid_key
-    if float(np.hypot(shift[0], shift[1])) > FEET_TOLERANCE:
-        index = pose.body.param_index
-        q[index["Hips.x"]] += shift[0]
-        q[index["Hips.y"]] += shift[1]
-    return q
+        return path.duration, at
+    return "; ".join(why) or "no goal posture for the whole figure"
 
 
 def _chain(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] | str:

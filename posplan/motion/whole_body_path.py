@@ -17,7 +17,11 @@ which is balanced and clear), with the standing feet as constraints:
 - **Balanced and clear.** The projected posture keeps its centre of mass
   :data:`BALANCE_MARGIN` [m] inside the support polygon of the standing feet and every
   capsule (the fingers left out, the grasp's contact left out by the field)
-  :data:`CLEARANCE` [m] from the scene.
+  :data:`CLEARANCE` [m] from the scene. The start is taken as it is (a frame execution
+  already took, kept as the frames keep theirs), and the goal needs only the frames'
+  margins (:data:`END_BALANCE`, :data:`END_CLEARANCE`): near an end, within
+  :data:`RAMP_SECONDS` of it at the allowed speeds, the least margins rise from the end's own
+  to the full ones.
 - **Straight first.** The straight edge in joint space (projected) is tried first, then
   RRT-Connect (:func:`~posplan.motion.joint_path.plan_joint_path`) in the box the start and
   the goal span, widened by :data:`PAD`; its path is shortened by random shortcuts.
@@ -41,7 +45,8 @@ import numpy as np
 from posplan.body import Body, Pose
 from posplan.body.balance import margin
 from posplan.motion.feet_projection import FeetProjection
-from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_checker
+from posplan.motion.frame_solve import FRAME_CLEARANCE, MOVING_MARGIN
+from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_clearance
 from posplan.motion.profiles import minimum_jerk
 from posplan.solvers.goals import CapsuleField
 
@@ -57,6 +62,12 @@ BALANCE_MARGIN = 0.007
 #: Every capsule's least clearance [m] from the scene on the path (above the frame
 #: positioner's 5 mm).
 CLEARANCE = 0.008
+#: The least balance margin and clearance [m] of a goal posture: the frames' own (the
+#: goal is solved as a frame is), less what planting its feet again may cost.
+END_BALANCE, END_CLEARANCE = MOVING_MARGIN - 5e-4, FRAME_CLEARANCE - 5e-4
+#: The time [s] at the allowed speeds over which the least margins a posture on the path must
+#: keep rise from an end's own (the start is a frame already taken) to the full ones.
+RAMP_SECONDS = 0.25
 #: How far beyond the start and the goal the search's box reaches: [rad] for a rotation,
 #: [m] for the pelvis's translation.
 PAD, PAD_TRANSLATION = 0.35, 0.12
@@ -147,38 +158,51 @@ def plan_whole_body_path(
     (the goal's feet planted where the start's stand, or at ``anchors``), balanced over
     ``polygon`` (k, 2) [m] and clear of the scene by ``field``, timed by the parameters'
     ``peaks`` [rad/s]; None when no path was found within ``max_seconds`` [s]. Raises
-    :class:`~posplan.motion.joint_path.JointPathError` naming why when the start or the
-    goal posture breaks a constraint.
+    :class:`~posplan.motion.joint_path.JointPathError` naming why when the start's feet or
+    the goal's cannot be planted, or the goal keeps less than the frames' margins.
     """
     params = figure_params(body)
     start_q = np.asarray(start_q, dtype=float)
     project = FeetProjection(body, start_q, params, anchors)
     goal_x = np.asarray(goal_q, dtype=float)[params]
-    clear = (
-        (lambda x: True)
-        if field is None
-        else posture_checker(body, start_q, params, field, margin=CLEARANCE)
+    least = (
+        (lambda x: math.inf) if field is None else posture_clearance(body, start_q, params, field)
     )
     poly = np.asarray(polygon, dtype=float)
+    rate = _allowed_speeds(body, params, peaks)
+
+    def measured(planted: np.ndarray) -> tuple[float, float]:
+        com = Pose(body, project.posture(planted), hands=False).com()
+        return margin(com[:2], poly), least(planted)
+
+    start_x = project(start_q[params])
+    if start_x is None:
+        raise JointPathError("the start posture's feet cannot be planted where they stand")
+    planted_goal = project(goal_x)
+    if planted_goal is None:
+        raise JointPathError("the goal posture is not on a free path: its feet cannot be planted")
+    ramps = [(start_x, *measured(start_x)), (planted_goal, *measured(planted_goal))]
+    _, goal_balance, goal_clearance = ramps[1]
+    if goal_balance < END_BALANCE or goal_clearance < END_CLEARANCE:
+        raise JointPathError(
+            "the goal posture is not on a free path: "
+            + _shortfall(goal_balance, goal_clearance, END_BALANCE, END_CLEARANCE)
+        )
 
     def why_not(x: np.ndarray) -> str:
         planted = project(x)
         if planted is None:
             return "its feet cannot stay where they stand within the joint limits"
-        com = Pose(body, project.posture(planted), hands=False).com()
-        off = margin(com[:2], poly)
-        if off < BALANCE_MARGIN:
-            return f"its centre of mass is {1e3 * off:.0f} mm inside the support"
-        if not clear(planted):
-            return f"a capsule comes within {1e3 * CLEARANCE:.0f} mm of the scene"
-        return ""
+        balance, clearance = measured(planted)
+        need_balance, need_clearance = BALANCE_MARGIN, CLEARANCE
+        for end, own_balance, own_clearance in ramps:  # the ends as they are, then the full
+            share = min(1.0, float(np.max(np.abs(planted - end) / rate)) / RAMP_SECONDS)
+            need_balance = min(need_balance, own_balance + share * (BALANCE_MARGIN - own_balance))
+            need_clearance = min(
+                need_clearance, own_clearance + share * (CLEARANCE - own_clearance)
+            )
+        return _shortfall(balance, clearance, need_balance - 1e-9, need_clearance - 1e-9)
 
-    start_x = project(start_q[params])
-    planted_goal = project(goal_x)
-    for end, x in (("start", start_x), ("goal", planted_goal)):
-        why = "its feet cannot be planted" if x is None else why_not(x)
-        if why:
-            raise JointPathError(f"the {end} posture is not on a free path: {why}")
     lower, upper = _box(body, params, project, start_x, planted_goal)
     began = time.perf_counter()
     staged = _staged(body, params, start_x, planted_goal, lower, upper, lambda x: not why_not(x))
@@ -204,7 +228,6 @@ def plan_whole_body_path(
     postures = _samples(waypoints, project)
     if any(why_not(x) for x in postures[1:-1]):  # the search's edges, checked finer
         return None
-    rate = _allowed_speeds(body, params, peaks)
     legs = np.max(np.abs(np.diff(postures, axis=0)) / rate, axis=1)
     elapsed = np.concatenate([[0.0], np.cumsum(legs)])
     duration = max(SHORTEST, PEAK_RATIO * float(elapsed[-1]))
@@ -221,6 +244,17 @@ def plan_whole_body_path(
         time.perf_counter() - began,
         project,
     )
+
+
+def _shortfall(balance: float, clearance: float, need_balance: float, need_clearance: float) -> str:
+    """What of the balance ``balance`` and the clearance ``clearance`` [m] falls short of
+    what is needed, in words ("" when neither does).
+    """
+    if balance < need_balance:
+        return f"its centre of mass is {1e3 * balance:.1f} mm inside the support"
+    if clearance < need_clearance:
+        return f"a capsule comes within {1e3 * clearance:.1f} mm of the scene"
+    return ""
 
 
 def _staged(
