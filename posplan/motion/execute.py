@@ -306,7 +306,9 @@ class Executor:
         lift = self.holding.lift_height(m)
         track = self.tracks[m.index] = start_track(m, before, lift, approach)
         track.height_only = m.index in self.height_only
-        whole_figure = m.pivot in ("toes", "feet") or m.index in self.keyed_paths
+        # A reach with a final approach goes the key postures' way to its pre-grasp point.
+        guided = m.index in self.keyed_paths or approach is not None
+        whole_figure = m.pivot in ("toes", "feet") or guided
         if whole_figure and m.primitive == "move" and self.guide.guided(m):
             part = str(m.part)
             track.path = lambda at: self.guide.point(part, at, [m])
