@@ -12,6 +12,10 @@ rest of the scene.
 Without ``rtree`` the same answer comes from testing every box (linear in the parts, but
 vectorised); :attr:`PartTree.backend` (``"rtree"`` or ``"numpy"``) says which one a tree
 uses. (trimesh's mesh distances need ``rtree`` in any case.)
+
+A positioner asks again and again about capsules that move a little at a time (§3.2: every
+step of the descent, every executed frame): :class:`NearbyPairs` asks the tree about boxes
+grown by a margin and answers the queries that stay within them from those candidates.
 """
 
 from __future__ import annotations
