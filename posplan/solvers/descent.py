@@ -64,6 +64,9 @@ PATIENCE = 3
 #: How many times its tolerance a point goal may miss by when a ``stall`` ends a descent
 #: (a vector goal's tolerance is not loosened: a degree is already a fair share of a turn).
 LOOSE = 3.0
+#: How many slow steps in a row end a ``stall``-ed descent however far its goals are: they
+#: are held back by the constraints, and more steps would gain a fraction of a millimetre.
+HELD_BACK = 8
 
 
 def met(pot: Potentials, terms: list[TermValue]) -> bool:
@@ -164,8 +167,10 @@ def descend(
         done = met(pot, terms)
         if moved < 1e-13:
             break
-        if slow >= PATIENCE and constraints_met(pot, terms) and goals_met(pot, terms, LOOSE):
-            break
+        if slow >= PATIENCE and constraints_met(pot, terms):
+            # Near its goals, or held back from them for long: what is left is the lag.
+            if slow >= HELD_BACK or goals_met(pot, terms, LOOSE):
+                break
     return Descent(x, terms, cost, done, iterations, evaluations)
 
 

@@ -219,11 +219,12 @@ def test_every_capsule_keeps_clear_of_the_scene() -> None:
     assert not solved.ok  # the goal is inside the block: not met
 
 
-def test_a_stalled_frame_ends_early_only_near_its_goal() -> None:
+def test_a_stalled_frame_ends_early_near_its_goal_or_held_back_from_it() -> None:
     """A frame whose goal is a hair out of reach stops once its steps stall, its standing
-    constraints met; a goal far out of reach is not given up so soon.
+    constraints met; a goal far out of reach only after :data:`HELD_BACK` slow steps, and
+    no farther from it than the patient descent ends.
     """
-    from posplan.solvers.descent import LOOSE
+    from posplan.solvers.descent import HELD_BACK, PATIENCE
 
     stalling, patient = FrameSolver(BODY, stall=0.05), FrameSolver(BODY, stall=0.0)
     reach = NEUTRAL.point("right_hand") + (1.5, 0.0, 0.3)
@@ -233,15 +234,15 @@ def test_a_stalled_frame_ends_early_only_near_its_goal() -> None:
     a = stalling.solve(REST, [far_goal], Stance(), None, BALANCING_JOINTS)
     b = patient.solve(REST, [far_goal], Stance(), None, BALANCING_JOINTS)
     assert a.standing and b.standing
-    # Far from its goal: the stall never ends it (more than LOOSE tolerances away).
-    gap = np.linalg.norm(Pose(BODY, a.q).point("right_hand") - reach)
-    assert gap > LOOSE * far_goal.tolerance
-    assert a.placement.iterations == b.placement.iterations
-    # A goal a tolerance or so out of reach of the rate bound: the stall ends it early.
+    assert HELD_BACK < a.placement.iterations < b.placement.iterations
+    gap_a = np.linalg.norm(Pose(BODY, a.q).point("right_hand") - reach)
+    gap_b = np.linalg.norm(Pose(BODY, b.q).point("right_hand") - reach)
+    assert gap_b > 0.1 and gap_a - gap_b < 0.005
+    # A goal a tolerance or so out of reach of the rate bound: the stall ends it at once.
     rate = np.full(len(REST), 1e-3)
     goal = PointGoal("right_hand", tuple(near), name="reach", tolerance=0.01)
     c = stalling.solve(REST, [goal], Stance(), None, BALANCING_JOINTS, rate=rate)
     d = patient.solve(REST, [goal], Stance(), None, BALANCING_JOINTS, rate=rate)
     assert c.standing and d.standing
     assert not c.ok and not d.ok  # the rate bound holds the hand short of it
-    assert c.placement.iterations < d.placement.iterations / 2
+    assert c.placement.iterations < min(d.placement.iterations / 2, HELD_BACK + PATIENCE)
