@@ -6,6 +6,11 @@ the feet's constraint rows (three sole points a foot, where the feet stand), ove
 pelvis's and the legs' parameters, the least-norm step each time (a parameter a step would take
 past its limit stops on it): the rest of the figure keeps its values, and a posture whose feet
 already stand is left as it is.
+
+Given a support polygon and a least margin, the projection also keeps the centre of mass that
+far inside it (§3.3), as a person bending forward puts the hips back: each edge the centre of
+mass is too near adds the row of its distance inside, and the pelvis and the legs move it in
+with the feet where they stand.
 """
 
 from __future__ import annotations
@@ -15,8 +20,9 @@ from collections.abc import Mapping
 import numpy as np
 
 from posplan.body import Body, Pose
+from posplan.body.balance import halfplanes
 from posplan.motion.joint_path import JointPathError
-from posplan.solvers.goals import FeetFixed, PointGoal
+from posplan.solvers.goals import Balance, FeetFixed, PointGoal
 from posplan.solvers.potentials import Potentials
 from posplan.solvers.problem import ProblemError, placement_problem
 
@@ -26,6 +32,9 @@ __all__ = ["FEET_TOLERANCE", "FeetProjection"]
 FEET_TOLERANCE = 2e-4
 #: Gauss–Newton steps a projection onto the feet fixed may take.
 PROJECTION_STEPS = 8
+#: How far [m] the centre of mass may fall short of the margin asked of a projection; a
+#: step aims this much beyond it.
+BALANCE_SLACK = 2e-4
 
 
 class FeetProjection:
@@ -33,7 +42,8 @@ class FeetProjection:
     a posture (the rest as in ``base_q``) moved, by Gauss–Newton on the feet's constraint rows
     over the pelvis's and the legs' parameters, until every sole point of each foot in
     ``anchors`` ((3, 3) [m] a side; by default where ``base_q`` stands them) is within
-    :data:`FEET_TOLERANCE` of its place.
+    :data:`FEET_TOLERANCE` of its place; with ``polygon`` ((k, 2) [m], counter-clockwise),
+    the centre of mass kept the margin asked of a call inside it (module docstring).
     """
 
     def __init__(
@@ -42,15 +52,17 @@ class FeetProjection:
         base_q: np.ndarray,
         params: list[int],
         anchors: Mapping[str, np.ndarray] | None = None,
+        polygon: np.ndarray | None = None,
     ) -> None:
         self.body, self.params = body, list(params)
         self.base = np.array(base_q, dtype=float)
         pelvis = Pose(body, self.base, hands=False).point("pelvis")
+        self._edges = None if polygon is None else halfplanes(np.asarray(polygon, dtype=float))
         try:
             problem = placement_problem(
                 body,
                 [PointGoal("pelvis", tuple(float(v) for v in pelvis))],
-                [FeetFixed()],
+                [FeetFixed(), *([Balance()] if polygon is not None else [])],
                 active=self.params,
                 seed=self.base,
             )
@@ -79,11 +91,12 @@ class FeetProjection:
             jac += [self._kin.point_jacobian(joint, p)[:, self._legs] for p in points]
         return np.concatenate(rows), np.vstack(jac)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray | None:
-        """``x`` with the feet planted (a new array), or None when a few steps do not plant
-        them or the result leaves the joint limits. A leg's parameter that a step would take
-        past its limit stops on it and moves no more (a deep squat's knee on its limit stays
-        there while the others plant the feet).
+    def __call__(self, x: np.ndarray, balance: float | None = None) -> np.ndarray | None:
+        """``x`` with the feet planted (a new array), and with a ``balance`` margin [m] the
+        centre of mass at least that far inside the polygon (less :data:`BALANCE_SLACK`); None
+        when a few steps do not do it or the result leaves the joint limits. A leg's
+        parameter that a step would take past its limit stops on it and moves no more (a deep
+        squat's knee on its limit stays there while the others plant the feet).
         """
         x = np.array(x, dtype=float)
         legs = np.array(self._legs)
@@ -91,13 +104,23 @@ class FeetProjection:
         free = np.ones(len(legs), dtype=bool)
         for _ in range(PROJECTION_STEPS + 1):
             r, J = self.residual(x)
-            if float(np.max(np.abs(r))) <= FEET_TOLERANCE:
-                inside = np.all(x >= self.lower - 1e-9) and np.all(x <= self.upper + 1e-9)
-                return x if inside else None
+            rows, jac = [r], [J]
+            if balance is not None and self._edges is not None:
+                normal, offset = self._edges
+                com, com_jac = self._kin.com()
+                inside = offset - normal @ com[:2]
+                short = inside < balance - BALANCE_SLACK
+                if np.any(short):
+                    rows.append(balance + BALANCE_SLACK - inside[short])
+                    jac.append(normal[short] @ com_jac[:2][:, self._legs])
+            if len(rows) == 1 and float(np.max(np.abs(r))) <= FEET_TOLERANCE:
+                inside_limits = np.all(x >= self.lower - 1e-9) and np.all(x <= self.upper + 1e-9)
+                return x if inside_limits else None
             if not np.any(free):
                 return None
+            A, b = np.vstack(jac), -np.concatenate(rows)
             step = np.zeros(len(legs))
-            step[free], *_ = np.linalg.lstsq(J[:, free], -r, rcond=1e-8)
+            step[free], *_ = np.linalg.lstsq(A[:, free], b, rcond=1e-8)
             moved = x[legs] + step
             within = np.clip(moved, np.minimum(low, x[legs]), np.maximum(high, x[legs]))
             free &= within == moved

@@ -54,7 +54,9 @@ TRIES = 2
 #: The speed [rad/s] of a chain path's fastest joint, and the shortest path [s].
 JOINT_SPEED, SHORTEST_PATH = 1.0, 0.5
 #: The wall time [s] a path search may take, and the whole figure's goals and paths together.
-SEARCH_SECONDS, WHOLE_SECONDS = 3.0, 8.0
+SEARCH_SECONDS, WHOLE_SECONDS = 8.0, 14.0
+#: The chain's goal posture solve's restarts (each a whole descent with the clearance).
+CHAIN_RESTARTS = 2
 #: The shortest time [s] a motion stopped for the path runs again after it.
 SHORTEST = 0.4
 
@@ -147,7 +149,7 @@ def _chain(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] | str:
         problem = placement_problem(body, [goal], constraints, seed=pose.q)
     except ProblemError as exc:
         return f"the goal posture cannot be posed: {exc}"
-    placement = ScipyIK(restarts=6, comfort_iterations=0, seed=ex.seed).solve(problem)
+    placement = ScipyIK(restarts=CHAIN_RESTARTS, comfort_iterations=0, seed=ex.seed).solve(problem)
     if not placement.ok:
         return f"no posture meets the goal clear of the scene ({placement.message})"
     chain = list(problem.active)

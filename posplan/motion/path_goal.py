@@ -10,7 +10,8 @@ replanned, a step taken shorter) and the key posture may sit on a joint limit. S
 1. **the key posture moved** level and turned about the vertical
    (:func:`key_where_the_feet_are`) so that its feet's midpoint and heading are the
    figure's now, when the motion's part still comes within
-   :data:`~posplan.motion.guide.KEY_REACH` of its goal there;
+   :data:`~posplan.motion.guide.KEY_REACH` of its goal there, or is the pelvis (whose goal
+   is where the posture lowers it over the feet, wherever they stand);
 2. **solved from the key posture moved**: the motion's goal with the standing constraints of a
    frame (:class:`~posplan.motion.frame_solve.FrameSolver`: the feet where they stand now, the
    balance, the joint limits, the clearance), over the whole figure, the descent starting
@@ -116,7 +117,7 @@ def goal_postures(
         if m.primitive == "move" and m.point is not None and m.part in body.points:
             part = Pose(body, moved, hands=False).point(str(m.part))
             off = float(np.linalg.norm(part - np.asarray(m.point, dtype=float)))
-        if off <= KEY_REACH:
+        if off <= KEY_REACH or m.part == "pelvis":  # the pelvis's goal is the posture's
             yield moved
         else:
             why.append(f"the key posture, where the feet stand, is {1e3 * off:.0f} mm off the goal")

@@ -13,9 +13,10 @@ trouble): the motion in trouble is stopped there, and
   clear of the scene part it would meet (searched along the scene's outward normal, up, and
   back along the way it came, the straight segments to and from it kept clear), while the
   part's primary goal is disabled; then the primary motion runs again from there;
-- **joint-space**: when no via point clears, or the part has been rerouted twice already, the
-  goal posture is solved with every capsule clear and a path to it searched over the active
-  chain with RRT-Connect (:mod:`posplan.motion.joint_path`).
+- **joint-space**: when no via point clears, or the part has been rerouted twice already (a
+  via point's own trouble counts against the motion it detours for, and the path then goes
+  to that motion's goal), a path in joint space to a goal posture
+  (:mod:`posplan.motion.joint_space_cycle`).
 
 The motions that were to start later move later by the time the cycle adds. Each cycle is a
 :class:`~posplan.motion.executed.Cycle`: when, why, what was replanned, how long it took.
@@ -99,7 +100,9 @@ def replan(ex: ExecutorState, found: Trouble, t: float, trouble_pose: Pose) -> C
     if motion is None:
         why = f"no running motion moves the {found.part}, so none can be replanned"
         return Cycle(t, why, found.part, "avoid", (), time.perf_counter() - started, False)
-    key = (found.part, motion.planned if motion.planned is not None else motion.action)
+    detoured = _detoured(ex, motion)  # a via point's trouble counts against its motion's
+    owner = detoured or motion
+    key = (found.part, owner.planned if owner.planned is not None else owner.action)
     ex.attempts[key] = ex.attempts.get(key, 0) + 1
     avoiding = found.kind in ("collision", "blocked")
     if avoiding and ex.attempts[key] <= AVOID_TRIES and motion.primitive == "move" and motion.point:
@@ -108,7 +111,9 @@ def replan(ex: ExecutorState, found: Trouble, t: float, trouble_pose: Pose) -> C
             return Cycle(
                 t, found.detail, found.part, "avoid", added, time.perf_counter() - started, True
             )
-    added, why = joint_space(ex, motion, t)
+    if detoured is not None:  # the path goes where the via point was on the way to
+        _stop(ex, motion, t)
+    added, why = joint_space(ex, owner, t)
     return Cycle(
         t,
         found.detail if added else f"{found.detail}; {why}",
@@ -173,6 +178,26 @@ def _motion_to_replan(ex: ExecutorState, found: Trouble, t: float) -> Motion | N
     same = [m for m in running if side and str(m.part).startswith(side)]
     moving = same or [m for m in running if m.part != "pelvis"] or running
     return max(moving, key=lambda m: m.end) if moving else None
+
+
+def _detoured(ex: ExecutorState, m: Motion) -> Motion | None:
+    """The motion that ``m``, a via point's move (:func:`_avoid`), detours for: the one put
+    in right after the via point's first move (a via point's move run again keeps its
+    action), followed on when that is a via point's too; None when ``m`` is no via point's.
+    """
+    for _ in range(len(ex.schedule)):
+        if m.primitive != "move" or m.planned is not None or m.origin != "replanned":
+            return None
+        first = next(o for o in ex.schedule if o.action == m.action)
+        if first.index + 1 >= len(ex.schedule):
+            return None
+        after = ex.schedule[first.index + 1]
+        if after.primitive != "move" or after.start < first.end - 1e-6:
+            return None
+        if after.planned is not None:
+            return after
+        m = after  # a via point on the way to another via point: on to its motion
+    return None
 
 
 def _avoid(

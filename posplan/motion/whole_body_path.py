@@ -10,10 +10,13 @@ but the fingers' and the toes' (the pelvis's six, the legs', the spine's, the ne
 arms'), from the last good posture to a goal posture (the key posture the planner computed,
 which is balanced and clear), with the standing feet as constraints:
 
-- **Feet planted.** Every configuration ``x`` the search visits is projected onto the feet
-  fixed (:class:`FeetProjection`): a few Gauss–Newton steps of the feet's constraint rows
-  (:mod:`posplan.motion.feet_projection`). A configuration whose feet do not come within
-  its tolerance, or whose projection leaves the joint limits, is not free.
+- **Feet planted, hips over them.** Every configuration ``x`` the search visits is
+  projected onto the feet fixed and the centre of mass the least margin it needs there
+  inside the support (:class:`FeetProjection`): a few Gauss–Newton steps of the feet's
+  constraint rows and the support's edges over the pelvis and the legs
+  (:mod:`posplan.motion.feet_projection`), as a person bending forward puts the hips back.
+  A configuration whose projection does not converge or leaves the joint limits is not
+  free.
 - **Balanced and clear.** The projected posture keeps its centre of mass
   :data:`BALANCE_MARGIN` [m] inside the support polygon of the standing feet and every
   capsule (the fingers left out, the grasp's contact left out by the field)
@@ -44,7 +47,7 @@ import numpy as np
 
 from posplan.body import Body, Pose
 from posplan.body.balance import margin
-from posplan.motion.feet_projection import FeetProjection
+from posplan.motion.feet_projection import BALANCE_SLACK, FeetProjection
 from posplan.motion.frame_solve import FRAME_CLEARANCE, MOVING_MARGIN
 from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_clearance
 from posplan.motion.profiles import minimum_jerk
@@ -91,9 +94,9 @@ STAGES = (
 )
 #: The spacing (max-norm, [rad] or [m]) of the edge checks and of the timed samples.
 RESOLUTION = 0.02
-#: The search's coarser spacing (its path is checked again at :data:`RESOLUTION`), and the
-#: spread of its samples about the straight way, as a share of the box.
-SEARCH_RESOLUTION, TUBE = 0.04, 0.25
+#: The search's coarser spacing (its path is checked again at :data:`RESOLUTION`, against the
+#: frames' margins), and the spread of its samples about the straight way, as a share of the box.
+SEARCH_RESOLUTION, TUBE = 0.02, 0.25
 
 _FINGERS = ("Index", "Middle", "Ring", "Pinky", "Thumb")
 _TRANSLATIONS = ("Hips.x", "Hips.y", "Hips.z")
@@ -129,7 +132,7 @@ class WholeBodyPath:
     samples: int
     checks: int
     seconds: float
-    projection: FeetProjection
+    plant: Callable[[np.ndarray], np.ndarray | None]
 
     def values(self, tau: float) -> np.ndarray:
         """The path's parameters at the share ``tau`` ∈ [0, 1] of its duration (minimum
@@ -138,7 +141,7 @@ class WholeBodyPath:
         s = minimum_jerk(float(np.clip(tau, 0.0, 1.0)))
         at = s * float(self.elapsed[-1])
         x = np.array([np.interp(at, self.elapsed, col) for col in self.postures.T])
-        planted = self.projection(x)
+        planted = self.plant(x)
         return x if planted is None else planted
 
 
@@ -163,12 +166,12 @@ def plan_whole_body_path(
     """
     params = figure_params(body)
     start_q = np.asarray(start_q, dtype=float)
-    project = FeetProjection(body, start_q, params, anchors)
+    poly = np.asarray(polygon, dtype=float)
+    project = FeetProjection(body, start_q, params, anchors, poly)
     goal_x = np.asarray(goal_q, dtype=float)[params]
     least = (
         (lambda x: math.inf) if field is None else posture_clearance(body, start_q, params, field)
     )
-    poly = np.asarray(polygon, dtype=float)
     rate = _allowed_speeds(body, params, peaks)
 
     def measured(planted: np.ndarray) -> tuple[float, float]:
@@ -189,19 +192,33 @@ def plan_whole_body_path(
             + _shortfall(goal_balance, goal_clearance, END_BALANCE, END_CLEARANCE)
         )
 
-    def why_not(x: np.ndarray) -> str:
-        planted = project(x)
-        if planted is None:
-            return "its feet cannot stay where they stand within the joint limits"
-        balance, clearance = measured(planted)
+    def needs(x: np.ndarray) -> tuple[float, float]:
+        """The least balance margin and clearance [m] a posture near ``x`` must keep."""
         need_balance, need_clearance = BALANCE_MARGIN, CLEARANCE
         for end, own_balance, own_clearance in ramps:  # the ends as they are, then the full
-            share = min(1.0, float(np.max(np.abs(planted - end) / rate)) / RAMP_SECONDS)
+            share = min(1.0, float(np.max(np.abs(x - end) / rate)) / RAMP_SECONDS)
             need_balance = min(need_balance, own_balance + share * (BALANCE_MARGIN - own_balance))
             need_clearance = min(
                 need_clearance, own_clearance + share * (CLEARANCE - own_clearance)
             )
-        return _shortfall(balance, clearance, need_balance - 1e-9, need_clearance - 1e-9)
+        return need_balance, need_clearance
+
+    def plant(x: np.ndarray) -> np.ndarray | None:
+        """``x`` with the feet planted and the centre of mass kept in (or None)."""
+        return project(x, needs(x)[0])
+
+    def why_not(x: np.ndarray, fine: bool = False) -> str:
+        planted = plant(x)
+        if planted is None:
+            return "its feet cannot stay where they stand within the joint limits and balance"
+        balance, clearance = measured(planted)
+        need_balance, need_clearance = needs(x)
+        if fine:  # between the search's checks: the frames' margins
+            need_balance, need_clearance = (
+                min(need_balance, END_BALANCE),
+                min(need_clearance, END_CLEARANCE),
+            )
+        return _shortfall(balance, clearance, need_balance - BALANCE_SLACK, need_clearance - 1e-9)
 
     lower, upper = _box(body, params, project, start_x, planted_goal)
     began = time.perf_counter()
@@ -225,8 +242,8 @@ def plan_whole_body_path(
         if path is None:
             return None
         waypoints, way, samples, checks = path.waypoints, "rrt-connect", path.samples, path.checks
-    postures = _samples(waypoints, project)
-    if any(why_not(x) for x in postures[1:-1]):  # the search's edges, checked finer
+    postures = _samples(waypoints, plant)
+    if any(why_not(x, fine=True) for x in postures[1:-1]):  # the search's edges, finer
         return None
     legs = np.max(np.abs(np.diff(postures, axis=0)) / rate, axis=1)
     elapsed = np.concatenate([[0.0], np.cumsum(legs)])
@@ -242,7 +259,7 @@ def plan_whole_body_path(
         samples,
         checks,
         time.perf_counter() - began,
-        project,
+        plant,
     )
 
 
@@ -355,15 +372,15 @@ def _box(
     return lower, np.maximum(upper, lower)
 
 
-def _samples(waypoints: np.ndarray, project: FeetProjection) -> np.ndarray:
+def _samples(waypoints: np.ndarray, plant: Callable[[np.ndarray], np.ndarray | None]) -> np.ndarray:
     """The path's edges sampled at most :data:`RESOLUTION` apart (max-norm), each sample
-    projected onto the feet planted (as the search checked it), ends included.
+    planted as the search checked it, ends included.
     """
     out = [waypoints[0]]
     for a, b in zip(waypoints[:-1], waypoints[1:]):
         m = max(1, math.ceil(float(np.max(np.abs(b - a))) / RESOLUTION))
         for k in range(1, m + 1):
             x = a + (b - a) * (k / m)
-            planted = project(x)
+            planted = plant(x)
             out.append(x if planted is None else planted)
     return np.array(out)
