@@ -12,6 +12,7 @@ replanned motion follows on from its end. Lengths are metres, times seconds.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -239,3 +240,63 @@ def test_an_executed_reach_past_the_board_records_its_cycles(env: Environment) -
         assert c.kind in ("slower", "avoid", "joint-space", "footsteps")
     assert done.status == "complete", done.reason
     assert min(f.clearance for f in done.frames) >= DANGER
+
+
+def test_a_via_points_trouble_is_its_detoured_motions() -> None:
+    from types import SimpleNamespace
+
+    from posplan.motion.replanning import _detoured
+
+    reach = Motion(
+        0,
+        "move",
+        "move(agent, agent.toes, agent.pelvis, [0.3, 0, 0.6])",
+        1.0,
+        2.0,
+        "pelvis",
+        "toes",
+        (0.3, 0.0, 0.6),
+        planned=4,
+    )
+    via = Motion(
+        1,
+        "move",
+        "move(agent, agent.toes, agent.head, [0.2, 0, 1.2])",
+        1.0,
+        1.4,
+        "head",
+        None,
+        (0.2, 0.0, 1.2),
+        origin="replanned",
+    )
+    resume = Motion(
+        2,
+        "move",
+        reach.action,
+        1.4,
+        2.4,
+        "pelvis",
+        "toes",
+        reach.point,
+        planned=4,
+        origin="replanned",
+    )
+    via2 = Motion(
+        3,
+        "move",
+        "move(agent, agent.toes, agent.head, [0.2, 0, 1.3])",
+        1.2,
+        1.5,
+        "head",
+        None,
+        (0.2, 0.0, 1.3),
+        origin="replanned",
+    )
+    via_again = Motion(4, "move", via.action, 1.5, 1.9, "head", None, via.point, origin="replanned")
+    ex = SimpleNamespace(schedule=[reach, via, resume, via2, via_again])
+    assert _detoured(ex, via) == resume
+    assert _detoured(ex, via_again) == resume  # a via point run again: its first's motion
+    assert _detoured(ex, reach) is None and _detoured(ex, resume) is None
+    assert _detoured(ex, via2) == resume  # a via point on the way to a via point
+    lone = SimpleNamespace(schedule=[reach, replace(via2, index=1)])
+    assert _detoured(lone, lone.schedule[1]) is None  # nothing put in after it
