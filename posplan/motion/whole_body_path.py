@@ -8,7 +8,8 @@ torso forward, the head under the table's edge, the hand to the object. A path o
 cannot do that, so :func:`plan_whole_body_path` searches over every parameter of the figure
 but the fingers' and the toes' (the pelvis's six, the legs', the spine's, the neck's, both
 arms'), from the last good posture to a goal posture (the key posture the planner computed,
-which is balanced and clear), with the standing feet as constraints:
+which is balanced and clear, or one solved where the feet stand now,
+:mod:`posplan.motion.path_goal`), with the standing feet as constraints:
 
 - **Feet planted, hips over them.** Every configuration ``x`` the search visits is
   projected onto the feet fixed and the centre of mass the least margin it needs there
@@ -94,8 +95,9 @@ STAGES = (
 )
 #: The spacing (max-norm, [rad] or [m]) of the edge checks and of the timed samples.
 RESOLUTION = 0.02
-#: The search's coarser spacing (its path is checked again at :data:`RESOLUTION`, against the
-#: frames' margins), and the spread of its samples about the straight way, as a share of the box.
+#: The search's spacing (as fine: at twice it, a hand swept through a table top between two
+#: checks; its path is checked again at :data:`RESOLUTION` against the frames' margins), and
+#: the spread of its samples about the straight way, as a share of the box.
 SEARCH_RESOLUTION, TUBE = 0.02, 0.25
 
 _FINGERS = ("Index", "Middle", "Ring", "Pinky", "Thumb")
