@@ -180,7 +180,9 @@ def plan_whole_body_path(
         com = Pose(body, project.posture(planted), hands=False).com()
         return margin(com[:2], poly), least(planted)
 
-    start_x = project(start_q[params])
+    # A frame's or a solved posture may lie a hair outside a limit: the ends start inside.
+    start_x = project(np.clip(start_q[params], project.lower, project.upper))
+    goal_x = np.clip(goal_x, project.lower, project.upper)
     if start_x is None:
         raise JointPathError("the start posture's feet cannot be planted where they stand")
     planted_goal = project(goal_x)

@@ -147,3 +147,14 @@ def test_a_start_with_only_the_frames_margin_is_taken_as_it_is(env) -> None:
         q = start.copy()
         q[params] = path.values(float(tau))
         assert margin(Pose(body, q, hands=False).com()[:2], polygon) >= own - 1e-3
+
+
+def test_a_start_a_hair_outside_a_limit_is_taken_as_it_is(env) -> None:
+    body = env.body
+    index = body.param_index["RightForeArm.flexion"]
+    start = env.q.copy()
+    start[index] = body.lower[index] - 4e-7  # a frame's solve, to its tolerance
+    bent = _set(env, env.q, **{"RightForeArm__flexion": 0.5})
+    path = plan_whole_body_path(body, start, bent, None, soles(env.pose), peak_speeds(body))
+    assert path is not None and path.way == "straight"
+    assert abs(path.values(0.0)[list(path.params).index(index)] - start[index]) < 1e-6
