@@ -107,7 +107,8 @@ def goal_postures(
 ) -> Iterator[np.ndarray]:
     """The goal postures for a whole-figure path of motion ``m`` from ``pose`` (module
     docstring), the best first; ``key`` is the plan's key posture ``m`` ends in (None: none).
-    Why each candidate left out or failed was not a goal is appended to ``why``.
+    Why a candidate was left out, or its solve failed, is appended to ``why`` (the caller
+    adds why a path could not reach one).
     """
     seeds = []
     if key is not None:
