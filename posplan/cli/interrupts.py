@@ -8,8 +8,10 @@ before anything heavy is imported.
 from __future__ import annotations
 
 import importlib
+import os
 import signal
 import sys
+import threading
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from types import FrameType
@@ -28,9 +30,34 @@ def _raise_terminated(signum: int, frame: FrameType | None) -> None:
 
 
 def install_handlers() -> None:
-    """SIGINT raises ``KeyboardInterrupt``, SIGTERM raises :class:`Terminated`."""
+    """SIGINT raises ``KeyboardInterrupt``, SIGTERM raises :class:`Terminated`; one raised
+    where Python cannot let it through (a finaliser) is delivered again (:func:`_redeliver`).
+    """
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _raise_terminated)
+    if sys.unraisablehook is not _redeliver:
+        global _next_hook
+        _next_hook = sys.unraisablehook
+        sys.unraisablehook = _redeliver
+
+
+_next_hook = sys.unraisablehook
+
+
+def _redeliver(unraisable: object) -> None:
+    """The hook for exceptions Python has to drop (raised in ``__del__``, as when a signal
+    arrives while a library's object is finalised): an interruption is sent again, so that
+    its handler raises it in the program's own code; anything else goes to the hook before.
+    """
+    exc = getattr(unraisable, "exc_value", None)
+    if isinstance(exc, KeyboardInterrupt):
+        signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+        # Sent from another thread, a moment later: raised now, here, it would be dropped
+        # again; the main thread takes it at its next instruction out of the finaliser (and
+        # should that be another finaliser, this hook sends it once more).
+        threading.Timer(0.001, os.kill, (os.getpid(), signum)).start()
+        return
+    _next_hook(unraisable)  # type: ignore[arg-type]
 
 
 def exit_code_of(exc: KeyboardInterrupt) -> int:

@@ -184,3 +184,35 @@ def test_the_commands_that_read_scenes_import_trimesh_before_they_run():
     ):
         assert parser.parse_args(argv).libraries == ("trimesh",), argv
     assert parser.parse_args(["check", "a.rules"]).libraries == ()
+
+
+FINALISED = """
+import sys
+import time
+from posplan.cli import interrupts
+
+interrupts.install_handlers()
+
+
+class Finalised:
+    def __del__(self):  # a signal that arrives while a library's object is finalised
+        raise interrupts.Terminated
+
+
+try:
+    Finalised()  # dropped at once: its finaliser's exception cannot propagate
+    time.sleep(5.0)  # the program goes on with its work
+except interrupts.Terminated:
+    print("terminated in the program's own code")
+    sys.exit(143)
+print("the interruption was lost")
+"""
+
+
+def test_an_interruption_raised_in_a_finaliser_is_delivered_again() -> None:
+    done = subprocess.run(
+        [sys.executable, "-c", FINALISED], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 143, done.stdout + done.stderr
+    assert done.stdout.strip() == "terminated in the program's own code"
+    assert "Exception ignored" not in done.stderr

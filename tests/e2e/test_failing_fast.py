@@ -58,9 +58,10 @@ def test_a_phone_under_a_board_too_low_for_a_hand_fails_fast_naming_both(tmp_pat
     plan = plan_task(load_task(path), execute=False)
     assert not plan.ok
     assert plan.solves == 0  # no positioner call: the goal alone fails
-    # (About 2.2 s today: after the goal-level nogood the planner still tries the lowering
-    # alternatives the reach was posed under; the placement search itself takes 10 ms.)
-    assert plan.seconds < 4.0
+    # Fast in work, not in seconds (a loaded machine says nothing of the code): after the
+    # goal-level nogood the planner still tries the lowering alternatives the reach was posed
+    # under, about 6,500 engine steps today (some 2 s), and never a placement search.
+    assert plan.steps < 20_000
     first = plan.explanation.render().splitlines()[0]
     assert first.startswith("no plan: the right hand cannot fit at the phone: cabinet.board is ")
     assert "mm thick" in first and "mm short" in first
