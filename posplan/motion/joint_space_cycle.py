@@ -21,6 +21,7 @@ The other motions running then stop and run again after the path, from where it 
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -197,8 +198,10 @@ def schedule_path(
     """Put the path ``at`` of ``duration`` [s] in for motion ``m`` from ``t`` [s]: ``m``
     and the other motions running then (steps and walks apart) stop, the path runs, the
     others run again after it (at least :data:`SHORTEST`), what was to follow moves later.
-    The actions put in.
+    The actions put in. The path takes a whole number of frames (it holds its last posture
+    for what is left of the last one), so that what follows keeps to the frames' times.
     """
+    duration = math.ceil(duration / ex.dt - 1e-6) * ex.dt
     index = len(ex.schedule)
     moved = replace(
         m,

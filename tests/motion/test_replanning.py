@@ -300,3 +300,22 @@ def test_a_via_points_trouble_is_its_detoured_motions() -> None:
     assert _detoured(ex, via2) == resume  # a via point on the way to a via point
     lone = SimpleNamespace(schedule=[reach, replace(via2, index=1)])
     assert _detoured(lone, lone.schedule[1]) is None  # nothing put in after it
+
+
+def test_a_joint_space_path_takes_whole_frames(env: Environment) -> None:
+    """The path's time is rounded up to whole frames: what follows keeps to the frames'
+    times (no frame a fraction of a period after the one before).
+    """
+    from posplan.motion.joint_space_cycle import schedule_path
+
+    ex = started(env)
+    reach = ex.schedule[0]
+
+    def at(_: float) -> tuple[list[int], np.ndarray]:
+        return list(range(len(env.q))), env.q
+
+    schedule_path(ex, reach, 0.0, 1.21, at)  # longer than the 1.2 s the reach had
+    path, hold = ex.schedule[-1], ex.schedule[1]
+    assert path.index in ex.paths
+    assert path.end == pytest.approx(37 / FPS)
+    assert hold.start == pytest.approx(path.end), "the hold follows on from the path"
