@@ -155,7 +155,10 @@ def margin(point: np.ndarray, polygon: np.ndarray) -> float:
 
 
 GRASP = re.compile(r"grasp\(\s*[^,]+,\s*[\w-]+\.(left_hand|right_hand)\s*,\s*([\w-]+)")
-_MOVE = re.compile(r"move\(.*,\s*[\w-]+\.(left_hand|right_hand)\s*,\s*\[([^\]]+)\]\)\s*$")
+#: A move of a hand to a point; a move execution replanned in joint space says so after it.
+_MOVE = re.compile(
+    r"move\(.*,\s*[\w-]+\.(left_hand|right_hand)\s*,\s*\[([^\]]+)\]\)(?:\s*\(joint space\))?\s*$"
+)
 
 
 def target_of(motion: dict[str, Any]) -> tuple[str, np.ndarray] | None:

@@ -156,3 +156,12 @@ def test_the_margin_is_signed_distance_to_the_polygon():
     assert margin(np.array([0.1, 0.05]), square) == pytest.approx(0.05)
     assert margin(np.array([0.19, 0.05]), square) == pytest.approx(0.01)
     assert margin(np.array([0.23, 0.14]), square) == pytest.approx(-0.05)
+
+
+@pytest.mark.parametrize("tail", ["", " (joint space)"])
+def test_a_hand_move_is_read_as_planned_and_as_replanned_in_joint_space(tail: str) -> None:
+    action = f"move(agent, agent.pelvis, agent.left_hand, [1, 0.1, 0.03]){tail}"
+    hand, target = plan_checks.target_of({"primitive": "move", "action": action})
+    assert hand == "left_hand" and target.tolist() == [1.0, 0.1, 0.03]
+    pelvis = "move(agent, agent.toes, agent.pelvis, [0.7, 0.6, 0.5]) (joint space)"
+    assert plan_checks.target_of({"primitive": "move", "action": pelvis}) is None
