@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -302,6 +302,9 @@ class Executor:
         key posture, or a move replanned so, goes the key postures' way; a rise out of a
         crouch is a height goal).
         """
+        key_goal = self.guide.key_goal(m, before)
+        if key_goal is not None:  # the planner's own answer to the goal, where it is clear
+            m = replace(m, point=key_goal)
         approach = self.holding.approach(self.schedule, m, before)
         lift = self.holding.lift_height(m)
         track = self.tracks[m.index] = start_track(m, before, lift, approach)

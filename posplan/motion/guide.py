@@ -50,6 +50,14 @@ _LEGS = (
 )
 
 
+#: How near [m] the feet must stand to the key posture's for its part to be a move's goal.
+KEY_FEET = 0.02
+#: How far [m] off a move's stated goal its key posture's part may be to be its goal; for a
+#: move of the whole figure (about the toes: the pelvis lowered, the eyes lowered to look) the
+#: stated goal is a height over the feet, and balance puts the point where it is.
+KEY_GOAL, KEY_GOAL_POSTURAL = 0.15, 0.4
+
+
 class Guide:
     """Key postures ``keys`` ((time [s], posture q)) of the figure ``body`` over the chart
     ``schedule`` (module docstring).
@@ -79,6 +87,27 @@ class Guide:
     def guided(self, m: Motion) -> bool:
         """Whether a key posture is where motion ``m`` ends."""
         return m.planned is not None and m.planned in self.keys
+
+    def key_goal(self, m: Motion, pose: Pose) -> tuple[float, float, float] | None:
+        """Where the key posture that ``m`` ends in puts ``m``'s part [m], when that is the
+        better goal for a move: the feet of the figure ``pose`` stand where the key
+        posture's do (within :data:`KEY_FEET`) and the point is off ``m``'s goal but within
+        :data:`KEY_GOAL` of it (:data:`KEY_GOAL_POSTURAL` about the toes). The planner met
+        a region, a reach or a tolerance there, and the key posture is its answer, balanced
+        and clear; else None.
+        """
+        if not self.guided(m) or m.primitive != "move" or m.point is None or m.part is None:
+            return None
+        key = Pose(self.body, self.keys[int(m.planned)], hands=False)  # type: ignore[arg-type]
+        for side in ("left", "right"):
+            if np.linalg.norm(key.point(f"{side}_foot") - pose.point(f"{side}_foot")) > KEY_FEET:
+                return None
+        there = key.point(str(m.part))
+        off = float(np.linalg.norm(there - np.asarray(m.point, dtype=float)))
+        limit = KEY_GOAL_POSTURAL if m.pivot in ("toes", "feet") else KEY_GOAL
+        if not 1e-3 < off <= limit:
+            return None
+        return (float(there[0]), float(there[1]), float(there[2]))
 
     def begin(self, m: Motion, q: np.ndarray) -> None:
         """Motion ``m`` starts with the figure in posture ``q``."""
