@@ -374,9 +374,10 @@ def test_each_motion_carries_the_numbers_of_its_target_and_its_pivot(paper_plan)
     steps = [m for m in motions if m["primitive"] == "step"]
     assert {m["pivot"]["part"] for m in steps} == {"left_toes", "right_toes"}
     # The body's turn faces the goal from where the pelvis was put: its heading is that of
-    # the final posture's pelvis-to-goal direction on the ground.
+    # the final posture's pelvis-to-goal direction on the ground, within the few degrees by
+    # which the squat-and-bend moves the pelvis off its placement (some 5 cm, 0.5 m away).
     turn = next(m for m in motions if m["action"].startswith("orient(agent, agent.toes"))
     pelvis = paper_plan["keyframes"][-1]["points"]["pelvis"]
     goal = turn["target"]["toward"]
     heading = math.degrees(math.atan2(goal[1] - pelvis[1], goal[0] - pelvis[0]))
-    assert turn["target"]["heading_deg"] == pytest.approx(heading, abs=5.0)
+    assert turn["target"]["heading_deg"] == pytest.approx(heading, abs=8.0)
