@@ -32,13 +32,14 @@ from posplan.body import Pose
 from posplan.body.balance import margin, support_polygon
 from posplan.body.joint_speeds import peak_speeds
 from posplan.motion.executor_state import ExecutorState
+from posplan.motion.holding import PALM_DEPTH
 from posplan.motion.joint_path import JointPathError, plan_joint_path, posture_checker
 from posplan.motion.monitor import DANGER
 from posplan.motion.path_goal import goal_postures
 from posplan.motion.profiles import minimum_jerk
 from posplan.motion.schedule import Motion, delay_later
 from posplan.motion.stepping import soles
-from posplan.motion.whole_body_path import plan_whole_body_path
+from posplan.motion.whole_body_path import WholeBodyPath, plan_whole_body_path
 from posplan.solvers.goals import (
     Balance,
     BodyClearance,
@@ -121,6 +122,10 @@ def _whole_figure(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] 
         if path is None:
             why.append("the whole figure's path planner found no path")
             continue
+        deeper = _deeper_than_at_the_goal(ex, t, pose, path)
+        if deeper:
+            why.append(deeper)
+            continue
         params = list(path.params)
 
         def at(time_now: float, path=path, params=params) -> tuple[list[int], np.ndarray]:
@@ -128,6 +133,32 @@ def _whole_figure(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] 
 
         return path.duration, at
     return "; ".join(why) or "no goal posture for the whole figure"
+
+
+def _deeper_than_at_the_goal(ex: ExecutorState, t: float, pose: Pose, path: WholeBodyPath) -> str:
+    """Why ``path`` will not do when its grasping hand's palm goes deeper into the object
+    it grasps than at the path's end, by more than :data:`~posplan.motion.holding.PALM_DEPTH`
+    (the grasp's contact lets the hand touch its object, not pass through it), else "".
+    Sampled at every frame the path will take from ``t`` [s].
+    """
+    grasp = ex.holding.grasp_of(ex.schedule, t)
+    if grasp is None or grasp.obj is None:
+        return ""
+    hand, obj = str(grasp.part), grasp.obj
+    q = np.array(pose.q, dtype=float)
+    params = list(path.params)
+    frames = max(2, int(np.ceil(path.duration / ex.dt)) + 1)
+    depths = []
+    for tau in np.linspace(0.0, 1.0, frames):
+        q[params] = path.values(float(tau))
+        depths.append(ex.holding.capsule_depth(Pose(ex.body, q, hands=False), hand, obj))
+    deepest, end = max(depths), depths[-1]
+    if deepest <= end + PALM_DEPTH:
+        return ""
+    return (
+        f"the whole figure's path takes the {hand} {deepest * 1000:.0f} mm into the {obj}, "
+        f"{end * 1000:.0f} mm at its end"
+    )
 
 
 def _chain(ex: ExecutorState, m: Motion, t: float) -> tuple[float, Path] | str:
