@@ -15,6 +15,7 @@ prints one JSON object (progress goes to stderr)::
                            "execution": {"status", "reason", "motion_s", "frames",
                                          "compute_s", "motion_per_compute",
                                          "frame_solve_ms": {"median", "p95"},
+                                         "frame_evaluations": {"median", "mean", "p95"},
                                          "cycles": {"count", "kinds", "median_ms"},
                                          "joint_space": {"cycles", "ok", "median_ms"}},
                            "physics": {"frames", "worst_foot_slide_mm", "least_clearance_mm",
@@ -28,7 +29,10 @@ without a plan has ``execution`` and ``physics`` null. ``motion_s`` is the execu
 duration [s] (up to the stop, for one that stopped) and ``compute_s`` the time execution
 took to compute it [s] (:class:`posplan.motion.executed.Execution`); ``motion_per_compute``
 their ratio (the target: at least 10, a 7 s motion executed in under 0.7 s on a 2-core
-machine); ``frame_solve_ms`` the per-frame positioner's time [ms]; ``cycles`` the replanning
+machine); ``frame_solve_ms`` the per-frame positioner's time [ms], and
+``frame_evaluations`` its work in evaluations of the potentials (the measure a loaded or
+noisy machine does not change; one evaluation is timed by ``benchmarks/evaluate.py``);
+``cycles`` the replanning
 cycles, by kind, with the median latency [ms]; ``joint_space`` the cycles that fell back to
 the joint-space path planner, how many found a path, and their median time [ms]. ``physics``
 is :func:`motion_checks.check_motion` on the ``plan.json`` document ``posplan plan`` writes
@@ -101,6 +105,18 @@ def _median(values: Iterable[float | None], digits: int = 4) -> float | None:
     return round(statistics.median(kept), digits) if kept else None
 
 
+def _work(counts: Iterable[int]) -> dict[str, float | None]:
+    """The median, mean and 95th percentile of per-frame evaluation counts."""
+    values = np.asarray(list(counts), dtype=float)
+    if not len(values):
+        return {"median": None, "mean": None, "p95": None}
+    return {
+        "median": round(float(np.median(values)), 1),
+        "mean": round(float(values.mean()), 1),
+        "p95": round(float(np.percentile(values, 95)), 1),
+    }
+
+
 def execution_figures(execution: Any) -> dict[str, Any]:
     """The figures of one :class:`~posplan.motion.executed.Execution`."""
     cycles = execution.cycles
@@ -114,6 +130,7 @@ def execution_figures(execution: Any) -> dict[str, Any]:
         "compute_s": round(compute, 3),
         "motion_per_compute": round(execution.duration / compute, 2) if compute > 0 else None,
         "frame_solve_ms": _ms(execution.solve_seconds),
+        "frame_evaluations": _work(execution.solve_evaluations),
         "cycles": {
             "count": len(cycles),
             "kinds": dict(Counter(c.kind for c in cycles)),
@@ -203,6 +220,7 @@ def summary(results: list[dict[str, Any]]) -> dict[str, Any]:
         "median_motion_per_compute": med(runs, "motion_per_compute", 2),
         "median_frame_solve_ms": _median((r["frame_solve_ms"]["median"] for r in runs), 2),
         "median_frame_solve_p95_ms": _median((r["frame_solve_ms"]["p95"] for r in runs), 2),
+        "median_frame_evaluations": _median((r["frame_evaluations"]["mean"] for r in runs), 1),
         "median_cycles": _median((r["cycles"]["count"] for r in runs), 1),
         "median_cycle_ms": _median((r["cycles"]["median_ms"] for r in runs), 2),
         "cycle_kinds": dict(sum((Counter(r["cycles"]["kinds"]) for r in runs), Counter())),

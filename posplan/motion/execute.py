@@ -107,6 +107,7 @@ class Executor:
         self.poses: list[Pose] = []
         self.cycles: list[Cycle] = []
         self.solve_seconds: list[float] = []
+        self.solve_evaluations: list[int] = []
         self.barrier = 0  # frames before it belong to an earlier cycle: never undone
         self.attempts: dict[tuple[str, int | str], int] = {}
         self.walked: set[int] = set()  # the steps found too long and walked instead
@@ -174,6 +175,7 @@ class Executor:
             reason,
             time.perf_counter() - started,
             self.solve_seconds,
+            self.solve_evaluations,
         )
 
     def end(self) -> float:
@@ -259,6 +261,8 @@ class Executor:
         for side in [s for s in self.anchors if s not in stance.sides]:
             del self.anchors[side]
         self.solve_seconds.append(solution.seconds)
+        work = solution.placement.evaluations if solution.placement is not None else 0
+        self.solve_evaluations.append(int(work))
         # A posture that breaks a standing constraint is not taken: the figure holds still,
         # and the monitor sees the goals fall behind. A joint-space path's own posture was
         # checked when it was planned (the feet, balance, clearance): it is kept instead.

@@ -124,7 +124,8 @@ class Cycle:
 class Execution:
     """What executing a chart gave: ``status`` (``complete``, or ``stopped`` with the
     ``reason``), the frame rate [1/s], the frames, the replanning cycles, the chart as
-    executed, the compute time [s] and each frame's positioner time [s].
+    executed, the compute time [s], and each frame solve's positioner time [s] and count of
+    potential evaluations (a measure of the work that a loaded machine does not change).
     """
 
     body: Body
@@ -136,6 +137,7 @@ class Execution:
     reason: str | None = None
     compute_seconds: float = 0.0
     solve_seconds: list[float] = field(default_factory=list)
+    solve_evaluations: list[int] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:

@@ -29,6 +29,7 @@ EXECUTION_KEYS = {
     "compute_s",
     "motion_per_compute",
     "frame_solve_ms",
+    "frame_evaluations",
     "cycles",
     "joint_space",
 }
@@ -42,6 +43,10 @@ PHYSICS_KEYS = {
     "problems",
     "first_problem",
 }
+
+
+def summary_work(doc: dict) -> float:
+    return doc["summary"]["median_frame_evaluations"]
 
 
 def test_every_example_task_file_is_measured_once():
@@ -81,6 +86,9 @@ def test_one_example_gives_every_figure():
     assert ex["status"] in ("complete", "stopped") and ex["frames"] > 0 and ex["motion_s"] > 0
     assert set(ex["frame_solve_ms"]) == {"median", "p95"}
     assert ex["frame_solve_ms"]["median"] <= ex["frame_solve_ms"]["p95"]
+    work = ex["frame_evaluations"]
+    assert set(work) == {"median", "mean", "p95"} and 1 <= work["median"] <= work["p95"]
+    assert summary_work(doc) == work["mean"]
     assert set(ex["cycles"]) == {"count", "kinds", "median_ms"}
     assert sum(ex["cycles"]["kinds"].values()) == ex["cycles"]["count"]
     assert set(ex["joint_space"]) == {"cycles", "ok", "median_ms"}

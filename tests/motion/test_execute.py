@@ -152,3 +152,9 @@ def test_an_empty_chart_is_one_frame_of_the_start_posture(stand: Environment) ->
     done = execute(stand, [], fps=30)
     assert done.status == "complete" and len(done.frames) == 1
     assert np.array_equal(done.frames[0].q, stand.q)
+
+
+def test_each_frame_solve_counts_its_work(reached: Execution) -> None:
+    assert len(reached.solve_evaluations) == len(reached.solve_seconds) > 0
+    assert all(isinstance(n, int) and n >= 0 for n in reached.solve_evaluations)
+    assert sum(reached.solve_evaluations) > len(reached.solve_evaluations)  # descents ran
