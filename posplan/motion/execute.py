@@ -41,6 +41,7 @@ from posplan.motion.stepping import (
     start_walk,
 )
 from posplan.motion.tracks import Track, start_track
+from posplan.motion.walk_room import walk_round_cramped
 from posplan.solvers.goals import Goal, PointGoal
 from posplan.world.environment import Environment
 
@@ -133,6 +134,7 @@ class Executor:
                 else k * self.dt
             )
             walk_long_steps(self, self.frames[-1].time, t)
+            walk_round_cramped(self, self.frames[-1].time, t)
             pose, stance, running, found = self._frame(t, self.poses[-1])
             if found is None:
                 self._record(t, pose, stance, running)
