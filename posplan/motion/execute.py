@@ -36,6 +36,7 @@ from posplan.motion.stepping import (
     StepTrack,
     WalkTrack,
     heading_of,
+    landing_heading,
     soles,
     start_step,
     start_walk,
@@ -139,6 +140,12 @@ class Executor:
             if found is None:
                 self._record(t, pose, stance, running)
                 continue
+            if found.back_to is not None and found.back_to <= self.barrier:
+                # The trouble began in frames an earlier cycle settled: they are not undone,
+                # so the motion ends before them, every frame kept a sound one.
+                self._cut_at(found.back_to)
+                status, reason = "stopped", f"at {t:.2f} s {found.detail}, in settled frames"
+                break
             if len(self.cycles) >= self.budgets.cycles:
                 status, reason = "stopped", f"at {t:.2f} s {found.detail}; replanned too often"
                 break
@@ -156,8 +163,7 @@ class Executor:
             self.barrier = len(self.frames) - 1
             if not cycle.ok:
                 if found.back_to is not None:  # no frame known to be bad is kept
-                    cut = max(1, found.back_to)
-                    del self.frames[cut:], self.poses[cut:], self.anchored[cut:]
+                    self._cut_at(found.back_to)
                 # The cycle's reason begins with the trouble it met: said once.
                 why = (
                     cycle.reason
@@ -179,6 +185,10 @@ class Executor:
             self.solve_seconds,
             self.solve_evaluations,
         )
+
+    def _cut_at(self, k: int) -> None:
+        """The frames from frame ``k`` on dropped (the first is always kept)."""
+        del self.frames[max(1, k) :], self.poses[max(1, k) :], self.anchored[max(1, k) :]
 
     def end(self) -> float:
         return max((m.end for m in self.schedule), default=0.0)
@@ -331,7 +341,9 @@ class Executor:
             if m.primitive == "step" and m.point is not None and m.side is not None:
                 track = self.steps.get(m.index)
                 if track is None:
-                    goal = FootPlacement(m.side, (m.point[0], m.point[1]), self._heading(m, before))
+                    goal = FootPlacement(
+                        m.side, (m.point[0], m.point[1]), landing_heading(self.schedule, m, before)
+                    )
                     track = self.steps[m.index] = start_step(m, before, m.start, m.end, goal)
                 return track  # type: ignore[return-value]
             if m.primitive == "walk":
@@ -344,25 +356,6 @@ class Executor:
                         continue
                     self.steps[m.index] = walk
                 return walk.track_at(t, before)  # type: ignore[union-attr]
-        return None
-
-    def _heading(self, m: Motion, before: Pose) -> float:
-        """The heading [rad] a step's foot lands with: the body's heading that a turn of the
-        pelvis running with the step (or starting as it ends) gives, else the foot's own.
-        """
-        facing = self._facing_after(m)
-        if facing is not None:
-            return facing
-        from posplan.motion.footsteps import foot_placement
-
-        return foot_placement(before, str(m.side)).heading
-
-    def _facing_after(self, m: Motion) -> float | None:
-        for other in self.schedule:
-            if other.primitive != "orient" or other.part != "forward_vector":
-                continue
-            if other.start < m.end + 0.05 and other.end > m.start - 1e-9:
-                return heading_of(other.direction)
         return None
 
     def _forget_after(self, t: float) -> None:

@@ -167,6 +167,8 @@ class Holding:
         deepest, k = max(depths, default=(0.0, None))
         if k is None or deepest <= now + PALM_DEPTH:
             return None
+        # The trouble began at the first frame deeper than allowed, not at the deepest.
+        k = next(i for d, i in depths if d > now + PALM_DEPTH)
         reach = [m for m in schedule if m.primitive == "move" and m.part == hand]
         motion = max(reach, key=lambda m: m.end).index if reach else None
         detail = (

@@ -197,3 +197,17 @@ def frames_equal(a: Execution, b: Execution) -> None:
         c.to_json() | {"seconds": 0} for c in b.cycles
     ]
     assert [m.to_json() for m in a.chart] == [m.to_json() for m in b.chart]
+
+
+#: The block's centre on the stand (a 5 cm cube on a top at 0.92 m), and a point over it.
+BLOCK_CENTRE = (0.45, -0.2, 0.945)
+OVER_THE_BLOCK = (0.45, -0.2, 1.06)
+
+
+def hand_posture(env: Environment, point) -> np.ndarray:
+    """A standing posture with the right palm at ``point``, the scene not minded."""
+    goal = PointGoal("right_hand", tuple(point), pivot="pelvis")
+    problem = placement_problem(env.body, [goal], [FeetFixed(), JointLimits()], seed=env.q)
+    placement = ScipyIK(restarts=2, comfort_iterations=0, seed=0).solve(problem)
+    assert placement.ok, placement.message
+    return np.array(placement.posture, dtype=float)

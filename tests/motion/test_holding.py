@@ -6,9 +6,19 @@ object and its support; Table 6's ``carried``: a held object goes where the hand
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.execution_scenes import (
+    BLOCK_CENTRE,
+    OVER_THE_BLOCK,
+    REACH_GOAL,
+    STAND,
+    environment,
+    hand_posture,
+    reach_and_grasp,
+)
 
 from posplan.body import Pose, build_body
 from posplan.motion.approach import CLEAR
@@ -268,3 +278,21 @@ def test_a_hand_reaching_a_cup_goes_no_deeper_into_it_on_the_way_than_at_the_gra
                 f"at {f.time:.2f} s the palm is {depth * 1000:.0f} mm in the cup, "
                 f"{at_grasp * 1000:.0f} mm at the grasp"
             )
+
+
+def test_a_reach_deeper_on_the_way_goes_back_to_where_it_first_went_too_deep(
+    tmp_path: Path,
+) -> None:
+    """The trouble's frame is the first one deeper than the grasp allows, not the deepest."""
+    env = environment(tmp_path, "stand", STAND)
+    holding = Holding(env)
+    schedule = reach_and_grasp(REACH_GOAL)
+    over = Pose(env.body, hand_posture(env, OVER_THE_BLOCK))
+    inside = Pose(env.body, hand_posture(env, BLOCK_CENTRE))
+    deeper = Pose(env.body, hand_posture(env, (0.45, -0.2, 0.935)))
+    way = [env.pose, over, inside, deeper, over]
+    grasp = [m for m in schedule if m.primitive == "grasp"]
+    found = holding.deeper_on_the_way(grasp, schedule, over, way, 10)
+    assert found is not None and found.kind == "collision" and found.part == "right_hand"
+    assert found.back_to == 12  # the third frame of the way, the first inside the block
+    assert holding.deeper_on_the_way(grasp, schedule, over, way, 10) is None  # judged once

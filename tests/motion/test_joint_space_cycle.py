@@ -11,20 +11,20 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from helpers.execution_scenes import REACH_GOAL, STAND, environment, reach_and_grasp
+from helpers.execution_scenes import (
+    BLOCK_CENTRE,
+    OVER_THE_BLOCK,
+    REACH_GOAL,
+    STAND,
+    environment,
+    hand_posture,
+    reach_and_grasp,
+)
 
 from posplan.body import Pose
 from posplan.motion.holding import PALM_DEPTH, Holding
 from posplan.motion.joint_space_cycle import _deeper_than_at_the_goal
-from posplan.solvers.goals import FeetFixed, JointLimits, PointGoal
-from posplan.solvers.problem import placement_problem
-from posplan.solvers.scipy_ik import ScipyIK
 from posplan.world.environment import Environment
-
-#: The block's centre on the stand (a 5 cm cube on a top at 0.92 m).
-BLOCK_CENTRE = (0.45, -0.2, 0.945)
-#: A point over the block, clear of it.
-OVER_THE_BLOCK = (0.45, -0.2, 1.06)
 
 
 @dataclass
@@ -46,15 +46,6 @@ class StraightPath:
         return (1.0 - s) * self.postures[k] + s * self.postures[k + 1]
 
 
-def _hand_at(env: Environment, point) -> np.ndarray:
-    """A standing posture with the right palm at ``point``, the scene not minded."""
-    goal = PointGoal("right_hand", tuple(point), pivot="pelvis")
-    problem = placement_problem(env.body, [goal], [FeetFixed(), JointLimits()], seed=env.q)
-    placement = ScipyIK(restarts=2, comfort_iterations=0, seed=0).solve(problem)
-    assert placement.ok, placement.message
-    return np.array(placement.posture, dtype=float)
-
-
 @pytest.fixture(scope="module")
 def stand(tmp_path_factory) -> Environment:
     return environment(Path(tmp_path_factory.mktemp("cycle")), "stand", STAND)
@@ -68,7 +59,7 @@ def _executor(env: Environment) -> SimpleNamespace:
 
 def test_a_path_through_the_grasped_object_is_refused(stand: Environment) -> None:
     ex = _executor(stand)
-    inside, over = _hand_at(stand, BLOCK_CENTRE), _hand_at(stand, OVER_THE_BLOCK)
+    inside, over = hand_posture(stand, BLOCK_CENTRE), hand_posture(stand, OVER_THE_BLOCK)
     path = StraightPath(np.array([stand.q, inside, over]))
     why = _deeper_than_at_the_goal(ex, 0.5, stand.pose, path)  # type: ignore[arg-type]
     assert why.startswith("the whole figure's path takes the right_hand ")
@@ -77,7 +68,7 @@ def test_a_path_through_the_grasped_object_is_refused(stand: Environment) -> Non
 
 def test_a_path_that_ends_as_deep_as_it_goes_is_taken(stand: Environment) -> None:
     ex = _executor(stand)
-    inside, over = _hand_at(stand, BLOCK_CENTRE), _hand_at(stand, OVER_THE_BLOCK)
+    inside, over = hand_posture(stand, BLOCK_CENTRE), hand_posture(stand, OVER_THE_BLOCK)
     clear = StraightPath(np.array([stand.q, over]))
     assert _deeper_than_at_the_goal(ex, 0.5, stand.pose, clear) == ""  # type: ignore[arg-type]
     # Ending in the object, never deeper on the way than there (within PALM_DEPTH).
@@ -90,6 +81,6 @@ def test_a_path_that_ends_as_deep_as_it_goes_is_taken(stand: Environment) -> Non
 def test_no_grasp_ahead_no_guard(stand: Environment) -> None:
     ex = _executor(stand)
     ex.schedule = ex.schedule[:1]  # the reach alone
-    inside, over = _hand_at(stand, BLOCK_CENTRE), _hand_at(stand, OVER_THE_BLOCK)
+    inside, over = hand_posture(stand, BLOCK_CENTRE), hand_posture(stand, OVER_THE_BLOCK)
     path = StraightPath(np.array([stand.q, inside, over]))
     assert _deeper_than_at_the_goal(ex, 0.5, stand.pose, path) == ""  # type: ignore[arg-type]
