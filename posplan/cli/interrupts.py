@@ -42,6 +42,9 @@ def install_handlers() -> None:
 
 
 _next_hook = sys.unraisablehook
+#: How long [s] after a finaliser dropped an interruption it is sent again: long enough for
+#: the program to be out of the finaliser (and its hook) even on a loaded machine.
+REDELIVERY_DELAY = 0.05
 
 
 def _redeliver(unraisable: object) -> None:
@@ -55,7 +58,7 @@ def _redeliver(unraisable: object) -> None:
         # Sent from another thread, a moment later: raised now, here, it would be dropped
         # again; the main thread takes it at its next instruction out of the finaliser (and
         # should that be another finaliser, this hook sends it once more).
-        threading.Timer(0.001, os.kill, (os.getpid(), signum)).start()
+        threading.Timer(REDELIVERY_DELAY, os.kill, (os.getpid(), signum)).start()
         return
     _next_hook(unraisable)  # type: ignore[arg-type]
 

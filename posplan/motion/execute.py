@@ -35,6 +35,7 @@ from posplan.motion.step_reach import walk_long_steps
 from posplan.motion.stepping import (
     StepTrack,
     WalkTrack,
+    facing_after,
     heading_of,
     landing_heading,
     soles,
@@ -351,7 +352,7 @@ class Executor:
                 if walk is None:
                     try:
                         facing = heading_of(m.direction) if m.direction else None
-                        walk = start_walk(m, before, facing or self._facing_after(m))
+                        walk = start_walk(m, before, facing or facing_after(self.schedule, m))
                     except FootstepError:
                         continue
                     self.steps[m.index] = walk

@@ -327,15 +327,21 @@ def heading_of(direction: tuple[float, float, float] | None) -> float | None:
     return atan2(direction[1], direction[0])
 
 
-def landing_heading(schedule: Sequence[Motion], m: Motion, before: Pose) -> float:
-    """The heading [rad] step ``m``'s foot lands with: the body's heading that a turn of the
-    pelvis running with the step (or starting as it ends) gives, else the foot's own in
-    the figure ``before``.
+def facing_after(schedule: Sequence[Motion], m: Motion) -> float | None:
+    """The body's heading [rad] that a turn of the pelvis running with ``m`` (or starting
+    as it ends) gives, or None when no such turn runs.
     """
     for other in schedule:
         if other.primitive != "orient" or other.part != "forward_vector":
             continue
         if other.start < m.end + 0.05 and other.end > m.start - 1e-9:
-            facing = heading_of(other.direction)
-            return facing if facing is not None else foot_placement(before, str(m.side)).heading
-    return foot_placement(before, str(m.side)).heading
+            return heading_of(other.direction)
+    return None
+
+
+def landing_heading(schedule: Sequence[Motion], m: Motion, before: Pose) -> float:
+    """The heading [rad] step ``m``'s foot lands with: :func:`facing_after`, else the
+    foot's own in the figure ``before``.
+    """
+    facing = facing_after(schedule, m)
+    return facing if facing is not None else foot_placement(before, str(m.side)).heading

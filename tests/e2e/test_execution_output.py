@@ -10,6 +10,7 @@ import contextlib
 import copy
 import io
 import json
+import re
 from pathlib import Path
 
 import jsonschema
@@ -151,7 +152,10 @@ def test_the_summary_gives_frames_motion_and_compute_seconds_and_cycles(executed
     line = next(s for s in executed["stdout"].splitlines() if s.startswith("execut"))
     n = len(execution["frames"])
     assert f"{n} frames at 30 a second, {execution['duration']:.2f} s of motion" in line
-    assert f"computed in {execution['compute_seconds']:.2f} s" in line
+    # The line rounds the seconds to a hundredth, the document to a thousandth: the two
+    # agree within what the rounding leaves (1.475 may be written 1.47 or 1.48).
+    shown = float(re.search(r"computed in ([0-9.]+) s", line)[1])
+    assert abs(shown - execution["compute_seconds"]) <= 0.0051
     assert f"{len(execution['cycles'])} replanning cycle" in line
 
 
